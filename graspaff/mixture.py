@@ -1,0 +1,673 @@
+"""The affordance mixture: offset-aware Gaussian x orientation density, fitted by batched EM.
+
+SPEC §3. ``h(x, R) = sum_j w_j p_j(x, R) f_j(q)`` with the position part of
+:mod:`graspaff.position` and a Dimroth-Watson or girdle orientation part from
+:mod:`graspaff.orientation`. Densities are with respect to Lebesgue measure on R^3 (metres)
+times the uniform *probability* measure on S^3, so ``score_samples`` is in log(1/m^3).
+
+All ``n_init`` restarts are advanced together: the state of every attempt is an array with
+leading axes (attempt, component), and each E and M step is one dense matrix product between
+the responsibilities and a per-sample feature table computed once per fit (see
+:func:`graspaff.position.moment_features`).
+"""
+
+from __future__ import annotations
+
+import inspect
+import json
+import os
+import tempfile
+from dataclasses import dataclass
+from numbers import Integral, Real
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+from scipy.special import logsumexp
+
+from graspaff.orientation import (
+    DimrothWatson,
+    Girdle,
+    girdle_kappa_from_dispersion,
+    log_c_girdle,
+    log_c_watson,
+    orientation_from_dict,
+    scatter_eigh,
+    watson_kappa_from_dispersion,
+)
+from graspaff.position import (
+    UPDATE_ORDERS,
+    gaussian_quadratic,
+    moment_features,
+    moment_map,
+    offset_gaussian_log_pdf,
+    pack_quadratic,
+    qq_from_z,
+    unpack_moments,
+    update_offset_gaussian,
+)
+from graspaff.rotations import as_positions, as_unit_quaternions, quat_to_matrix
+
+OFFSET_MODES: tuple[str, ...] = ("learned", "fixed")
+#: Concentration every orientation part starts from.
+INITIAL_KAPPA = 5.0
+#: A component whose responsibilities sum to less than this many samples keeps its previous
+#: parameters (weight floored at ``WEIGHT_FLOOR``) instead of being re-estimated.
+MIN_COMPONENT_COUNT = 1.0
+WEIGHT_FLOOR = 1e-12
+#: Log-responsibilities are clipped here before ``exp``: far-underflowing arguments make
+#: ``exp`` an order of magnitude slower and contribute nothing.
+_LOG_CLIP = -100.0
+_FORMAT = "graspaff.AffordanceMixture"
+
+
+def _as_seed_sequence(random_state: Any) -> np.random.SeedSequence:
+    if isinstance(random_state, np.random.SeedSequence):
+        return random_state
+    if isinstance(random_state, np.random.Generator):
+        return np.random.SeedSequence(int(random_state.integers(2**63)))
+    if random_state is None or (isinstance(random_state, Integral) and random_state >= 0):
+        return np.random.SeedSequence(random_state)
+    raise ValueError(
+        f"random_state must be None, a non-negative int, a SeedSequence or a Generator, "
+        f"got {random_state!r}"
+    )
+
+
+def _check_pair(obj_p_hand: Any, obj_q_hand: Any, name: str = "") -> tuple[np.ndarray, ...]:
+    pre = f"{name}: " if name else ""
+    p = as_positions(obj_p_hand, f"{pre}obj_p_hand")
+    q = as_unit_quaternions(obj_q_hand, f"{pre}obj_q_hand")
+    if len(p) != len(q):
+        raise ValueError(
+            f"{pre}obj_p_hand and obj_q_hand must have the same length, got {len(p)} and {len(q)}"
+        )
+    if len(p) == 0:
+        raise ValueError(f"{pre}obj_p_hand is empty")
+    return p, q
+
+
+@dataclass
+class _Attempts:
+    """State of all attempts in scaled coordinates; leading axes (attempt, component)."""
+
+    log_weights: np.ndarray
+    means: np.ndarray
+    covariances: np.ndarray
+    offsets: np.ndarray
+    projectors: np.ndarray  # u u^T (Watson) or u1 u1^T + u2 u2^T (girdle), (K, M, 4, 4)
+    eigvecs: np.ndarray  # (K, M, 4, 4) columns = scatter eigenvectors, descending
+    kappas: np.ndarray
+    log_norms: np.ndarray
+
+
+@dataclass
+class _AttemptResults:
+    state: _Attempts
+    ell: np.ndarray  # (K,) final training ELL (scaled coordinates)
+    ell_history: np.ndarray  # (K, T) ELL after each M-step
+    ell_before_mstep: np.ndarray  # (K, T) ELL of the same responsibilities, old parameters
+    log_likelihood_history: np.ndarray  # (K, T) observed log-likelihood at each E-step
+    n_iter: np.ndarray  # (K,)
+    val_icl: np.ndarray | None  # (K,) ICL on the validation set (original units)
+
+
+class AffordanceMixture:
+    """Mixture of grasp affordances over hand poses in the object frame.
+
+    Each component ``j`` is ``w_j N(R s_j + x - mu_j; 0, V_j) f_j(q)`` with ``f_j`` a
+    Dimroth-Watson (first ``n_watson`` components) or girdle density (the next ``n_girdle``).
+
+    Parameters
+    ----------
+    n_watson, n_girdle : number of components of each orientation family (total >= 1).
+    offset : ``"learned"`` (per-component offset ``s_j``) or ``"fixed"`` (one given offset).
+    fixed_offset : (3,) hand-frame offset of the fixed variant, and the starting offset of the
+        learned one; None means zero.
+    n_init : number of EM attempts from random initial conditions, advanced together.
+    max_iter : EM steps per attempt (0 leaves the initial conditions).
+    tol : an attempt stops once its mean log-likelihood changes by less than ``tol``
+        (0: always run ``max_iter`` steps, as the paper's protocol does).
+    reg_covar : added to the diagonal of every covariance (m^2), as in scikit-learn.
+    zeta : ICL penalty factor.
+    random_state : None, int, ``numpy.random.SeedSequence`` or ``Generator``. Attempt ``k``
+        draws its initial conditions from the ``k``-th spawned child, so its result does not
+        depend on how many other attempts run beside it.
+    weights_init : (M,) initial weights for every attempt (default uniform).
+    means_init : (M, 3) initial reference-point means for every attempt (default: random
+        samples' reference points under the starting offset).
+    update : order of the offset/mean/covariance updates, ``"joint"`` (default: better
+        held-out CLL in ``benchmarks/compare_update_orders.py``, and monotone) or the paper's
+        ``"parallel"`` (see :func:`graspaff.position.update_offset_gaussian`).
+
+    Notes
+    -----
+    Initial conditions of one attempt: ``M`` distinct random training samples seed the
+    components; component ``j``'s mean is seed ``j``'s reference point ``x + R s0``, its
+    covariance isotropic with variance ``var(y) M^(-2/3)`` (``var(y)`` the mean per-axis
+    variance of all reference points), its offset ``s0 = fixed_offset``, its Watson axis the
+    seed's quaternion, or its girdle plane spanned by the seed's quaternion and a random
+    orthogonal one, with concentration ``INITIAL_KAPPA``.
+    """
+
+    def __init__(
+        self,
+        n_watson: int = 1,
+        n_girdle: int = 1,
+        offset: str = "learned",
+        fixed_offset: Sequence[float] | np.ndarray | None = None,
+        n_init: int = 60,
+        max_iter: int = 20,
+        tol: float = 0.0,
+        reg_covar: float = 1e-6,
+        zeta: float = 4.0,
+        random_state: Any = None,
+        weights_init: Sequence[float] | np.ndarray | None = None,
+        means_init: Sequence[Sequence[float]] | np.ndarray | None = None,
+        update: str = "joint",
+    ) -> None:
+        self.n_watson = n_watson
+        self.n_girdle = n_girdle
+        self.offset = offset
+        self.fixed_offset = fixed_offset
+        self.n_init = n_init
+        self.max_iter = max_iter
+        self.tol = tol
+        self.reg_covar = reg_covar
+        self.zeta = zeta
+        self.random_state = random_state
+        self.weights_init = weights_init
+        self.means_init = means_init
+        self.update = update
+
+    # ------------------------------------------------------------------ estimator contract
+    def get_params(self, deep: bool = True) -> dict[str, Any]:
+        """Constructor parameters (scikit-learn convention)."""
+        return {name: getattr(self, name) for name in _param_names()}
+
+    def set_params(self, **params: Any) -> "AffordanceMixture":
+        """Set constructor parameters (scikit-learn convention)."""
+        for name, value in params.items():
+            if name not in _param_names():
+                raise ValueError(f"unknown parameter {name!r} for AffordanceMixture")
+            setattr(self, name, value)
+        return self
+
+    @property
+    def n_components(self) -> int:
+        """Total number of components."""
+        return int(self.n_watson) + int(self.n_girdle)
+
+    def _check_params(self) -> None:
+        for name in ("n_watson", "n_girdle"):
+            v = getattr(self, name)
+            if not isinstance(v, Integral) or isinstance(v, bool) or v < 0:
+                raise ValueError(f"{name} must be a non-negative int, got {v!r}")
+        if self.n_components < 1:
+            raise ValueError(
+                f"n_watson + n_girdle must be at least 1, got {self.n_watson} + {self.n_girdle}"
+            )
+        if self.offset not in OFFSET_MODES:
+            raise ValueError(f"offset must be one of {OFFSET_MODES}, got {self.offset!r}")
+        if self.update not in UPDATE_ORDERS:
+            raise ValueError(f"update must be one of {UPDATE_ORDERS}, got {self.update!r}")
+        if not isinstance(self.n_init, Integral) or self.n_init < 1:
+            raise ValueError(f"n_init must be a positive int, got {self.n_init!r}")
+        if not isinstance(self.max_iter, Integral) or self.max_iter < 0:
+            raise ValueError(f"max_iter must be a non-negative int, got {self.max_iter!r}")
+        for name in ("tol", "reg_covar", "zeta"):
+            v = getattr(self, name)
+            if not isinstance(v, Real) or not np.isfinite(v) or v < 0:
+                raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
+        self._fixed_offset()
+        self._weights_init()
+        self._means_init()
+
+    def _fixed_offset(self) -> np.ndarray:
+        if self.fixed_offset is None:
+            return np.zeros(3)
+        s = np.asarray(self.fixed_offset, dtype=float)
+        if s.shape != (3,) or not np.all(np.isfinite(s)):
+            raise ValueError(
+                f"fixed_offset must be None or a finite 3-vector (metres, hand frame), "
+                f"got shape {s.shape}"
+            )
+        return s
+
+    def _weights_init(self) -> np.ndarray | None:
+        if self.weights_init is None:
+            return None
+        w = np.asarray(self.weights_init, dtype=float)
+        if w.shape != (self.n_components,) or not np.all(np.isfinite(w)) or np.any(w <= 0):
+            raise ValueError(
+                f"weights_init must be {self.n_components} positive finite numbers, got {w!r}"
+            )
+        if abs(w.sum() - 1.0) > 1e-6:
+            raise ValueError(f"weights_init must sum to 1, got sum {w.sum()}")
+        return w / w.sum()
+
+    def _means_init(self) -> np.ndarray | None:
+        if self.means_init is None:
+            return None
+        m = np.asarray(self.means_init, dtype=float)
+        if m.shape != (self.n_components, 3) or not np.all(np.isfinite(m)):
+            raise ValueError(
+                f"means_init must be a finite ({self.n_components}, 3) array, got shape {m.shape}"
+            )
+        return m
+
+    # ------------------------------------------------------------------ fitting
+    def fit(
+        self,
+        obj_p_hand: Any,
+        obj_q_hand: Any,
+        validation: tuple[Any, Any] | None = None,
+    ) -> "AffordanceMixture":
+        """Fit by EM from ``n_init`` random starts, advanced together.
+
+        Parameters
+        ----------
+        obj_p_hand : (N, 3) hand positions in the object frame (m).
+        obj_q_hand : (N, 4) hand orientations, unit quaternions (w, x, y, z).
+        validation : optional ``(obj_p_hand, obj_q_hand)``; if given the attempt with the
+            best (lowest) ICL on it is kept, otherwise the one with the best training ELL.
+
+        Returns
+        -------
+        self
+        """
+        self._check_params()
+        p, q = _check_pair(obj_p_hand, obj_q_hand)
+        if len(p) < self.n_components:
+            raise ValueError(
+                f"obj_p_hand has {len(p)} samples, fewer than the {self.n_components} components"
+            )
+        val = None
+        if validation is not None:
+            if not isinstance(validation, (tuple, list)) or len(validation) != 2:
+                raise ValueError("validation must be a pair (obj_p_hand, obj_q_hand)")
+            val = _check_pair(*validation, name="validation")
+        seeds = _as_seed_sequence(self.random_state).spawn(self.n_init)
+        res = self._fit_attempts(p, q, seeds, val)
+        score = res.val_icl if res.val_icl is not None else -res.ell
+        best = int(np.argmin(score))
+        self._set_fitted(res, best)
+        return self
+
+    def _frame(self, p: np.ndarray) -> tuple[np.ndarray, float]:
+        center = p.mean(axis=0)
+        scale = float(np.sqrt(p.var(axis=0).mean()))
+        return center, scale if scale > 0 else 1.0
+
+    def _initial_state(
+        self, p: np.ndarray, q: np.ndarray, R: np.ndarray, seeds: Sequence[np.random.SeedSequence]
+    ) -> _Attempts:
+        M, nw, K = self.n_components, int(self.n_watson), len(seeds)
+        s0 = self._fixed_offset() / self._scale
+        y = p + R @ s0
+        var_y = float(y.var(axis=0).mean())
+        idx = np.empty((K, M), dtype=int)
+        extra = np.empty((K, M, 4))
+        for k, seed in enumerate(seeds):
+            rng = np.random.default_rng(seed)
+            idx[k] = rng.choice(len(p), size=M, replace=False)
+            extra[k] = rng.normal(size=(M, 4))
+        means = y[idx]
+        means_init = self._means_init()
+        if means_init is not None:
+            means = np.broadcast_to((means_init - self._center) / self._scale, (K, M, 3)).copy()
+        w = self._weights_init()
+        log_w = np.log(np.full(M, 1.0 / M) if w is None else w)
+        u1 = q[idx]
+        u2 = extra - np.sum(extra * u1, -1, keepdims=True) * u1
+        u2 /= np.linalg.norm(u2, axis=-1, keepdims=True)
+        eigvecs = np.zeros((K, M, 4, 4))
+        eigvecs[..., 0] = u1
+        eigvecs[..., 1] = u2
+        proj = u1[..., :, None] * u1[..., None, :]
+        proj[:, nw:] += u2[:, nw:, :, None] * u2[:, nw:, None, :]
+        kappas = np.full((K, M), INITIAL_KAPPA)
+        return _Attempts(
+            log_weights=np.broadcast_to(log_w, (K, M)).copy(),
+            means=means,
+            covariances=np.broadcast_to(
+                (var_y * M ** (-2.0 / 3.0) + self._reg) * np.eye(3), (K, M, 3, 3)
+            ).copy(),
+            offsets=np.broadcast_to(s0, (K, M, 3)).copy(),
+            projectors=proj,
+            eigvecs=eigvecs,
+            kappas=kappas,
+            log_norms=self._log_norms(kappas),
+        )
+
+    def _log_norms(self, kappas: np.ndarray) -> np.ndarray:
+        nw = int(self.n_watson)
+        out = np.empty_like(kappas)
+        out[:, :nw] = log_c_watson(kappas[:, :nw])
+        out[:, nw:] = log_c_girdle(kappas[:, nw:])
+        return out
+
+    def _coefficients(self, st: _Attempts) -> np.ndarray:
+        """(K, M, 91) weights with ``log(w_j g_j(z)) = weights . unique(z z^T)``."""
+        G = gaussian_quadratic(st.means, st.covariances, st.offsets)
+        K, M = st.kappas.shape
+        lin = st.kappas[..., None] * (
+            st.projectors.reshape(K, M, 16) @ qq_from_z().reshape(16, 13)
+        )
+        G[..., :, 12] += 0.5 * lin
+        G[..., 12, :] += 0.5 * lin
+        G[..., 12, 12] += st.log_weights - st.log_norms
+        return pack_quadratic(G)
+
+    def _m_step(self, st: _Attempts, S: np.ndarray, S_all: np.ndarray, N: int) -> _Attempts:
+        nw = int(self.n_watson)
+        n = S[..., 12, 12]
+        empty = n < MIN_COMPONENT_COUNT
+        S_safe = np.where(empty[..., None, None], S_all, S)
+        n_safe = S_safe[..., 12, 12]
+        means, covs, offs = update_offset_gaussian(
+            S_safe,
+            st.means,
+            st.covariances,
+            st.offsets,
+            learn_offset=self.offset == "learned",
+            update=self.update,
+            reg_covar=self._reg,
+        )
+        T = (S_safe[..., :, 12] @ qq_from_z().reshape(16, 13).T).reshape(n.shape + (4, 4))
+        T /= n_safe[..., None, None]
+        lam, vecs = scatter_eigh(T)
+        kappas = np.empty_like(n)
+        proj = vecs[..., :, 0, None] * vecs[..., None, :, 0]
+        kappas[:, :nw] = watson_kappa_from_dispersion(np.clip(1.0 - lam[:, :nw, 0], 0.0, 1.0))
+        g = vecs[:, nw:, :, 1]
+        proj[:, nw:] += g[..., :, None] * g[..., None, :]
+        kappas[:, nw:] = girdle_kappa_from_dispersion(
+            np.clip(lam[:, nw:, 2] + lam[:, nw:, 3], 0.0, 1.0)
+        )
+        w = np.maximum(n, WEIGHT_FLOOR * N)
+        log_w = np.log(w / w.sum(axis=1, keepdims=True))
+        log_norms = self._log_norms(kappas)
+        if not empty.any():
+            return _Attempts(log_w, means, covs, offs, proj, vecs, kappas, log_norms)
+        e3 = empty[..., None]
+        e4 = empty[..., None, None]
+        return _Attempts(
+            log_weights=log_w,
+            means=np.where(e3, st.means, means),
+            covariances=np.where(e4, st.covariances, covs),
+            offsets=np.where(e3, st.offsets, offs),
+            projectors=np.where(e4, st.projectors, proj),
+            eigvecs=np.where(e4, st.eigvecs, vecs),
+            kappas=np.where(empty, st.kappas, kappas),
+            log_norms=np.where(empty, st.log_norms, log_norms),
+        )
+
+    def _fit_attempts(
+        self,
+        p: np.ndarray,
+        q: np.ndarray,
+        seeds: Sequence[np.random.SeedSequence],
+        validation: tuple[np.ndarray, np.ndarray] | None = None,
+    ) -> _AttemptResults:
+        """Run EM for every seeded attempt at once (arrays validated by the caller)."""
+        self._center, self._scale = self._frame(p)
+        self._reg = self.reg_covar / self._scale**2
+        ps = (p - self._center) / self._scale
+        R = quat_to_matrix(q)
+        N, M, K, T = len(p), self.n_components, len(seeds), int(self.max_iter)
+        to_moments = moment_map()
+        phi = moment_features(ps, q)  # (N, F)
+        phi_t = np.ascontiguousarray(phi.T)
+        S_all = unpack_moments(phi.sum(axis=0) @ to_moments)
+        st = self._initial_state(ps, q, R, seeds)
+
+        buf = np.empty((K * M, N))
+        resp3 = buf.reshape(K, M, N)
+
+        def e_step(coef: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            """Responsibilities into ``buf``; returns per-attempt log-likelihood and moments."""
+            np.matmul(coef.reshape(K * M, -1) @ to_moments.T, phi_t, out=buf)
+            mx = resp3.max(axis=1)
+            np.subtract(resp3, mx[:, None, :], out=resp3)
+            np.maximum(buf, _LOG_CLIP, out=buf)
+            np.exp(buf, out=buf)
+            tot = resp3.sum(axis=1)
+            np.divide(resp3, tot[:, None, :], out=resp3)
+            loglik = (mx + np.log(tot)).sum(axis=1)
+            moments = (buf @ phi).reshape(K, M, -1) @ to_moments
+            return loglik, moments
+
+        ell_hist = np.zeros((K, T))
+        ell_before = np.zeros((K, T))
+        ll_hist = np.zeros((K, T))
+        n_iter = np.zeros(K, dtype=int)
+        active = np.ones(K, dtype=bool)
+        coef = self._coefficients(st)
+        prev_ll = np.full(K, -np.inf)
+        for t in range(T):
+            loglik, moments = e_step(coef)
+            ll_hist[:, t] = loglik
+            ell_before[:, t] = np.einsum("kmf,kmf->k", coef, moments)
+            new = self._m_step(st, unpack_moments(moments), S_all, N)
+            if not active.all():
+                new = _select(active, new, st)
+            st = new
+            coef = self._coefficients(st)
+            ell_hist[:, t] = np.einsum("kmf,kmf->k", coef, moments)
+            n_iter += active
+            if self.tol > 0:
+                active &= ~(np.abs(loglik - prev_ll) / N < self.tol)
+                prev_ll = loglik
+                if not active.any():
+                    break
+        _, moments = e_step(coef)
+        ell = np.einsum("kmf,kmf->k", coef, moments)
+        log_jac = 3.0 * np.log(self._scale)
+        val_icl = None
+        if validation is not None:
+            vp, vq = validation
+            phi_v = moment_features((vp - self._center) / self._scale, vq)
+            L = (coef.reshape(K * M, -1) @ to_moments.T @ phi_v.T).reshape(K, M, -1)
+            cll = L.max(axis=1).sum(axis=1) - len(vp) * log_jac
+            val_icl = -2.0 * cll + self.zeta * self.n_parameters() * np.log(len(vp))
+        return _AttemptResults(
+            state=st,
+            ell=ell - N * log_jac,
+            ell_history=ell_hist[:, : n_iter.max(initial=0)] - N * log_jac,
+            ell_before_mstep=ell_before[:, : n_iter.max(initial=0)] - N * log_jac,
+            log_likelihood_history=ll_hist[:, : n_iter.max(initial=0)] - N * log_jac,
+            n_iter=n_iter,
+            val_icl=val_icl,
+        )
+
+    def _set_fitted(self, res: _AttemptResults, k: int) -> None:
+        st, c, sc = res.state, self._center, self._scale
+        nw = int(self.n_watson)
+        self.weights_ = np.exp(st.log_weights[k])
+        self.kinds_ = ["watson"] * nw + ["girdle"] * int(self.n_girdle)
+        self.means_ = c + sc * st.means[k]
+        self.covariances_ = sc**2 * st.covariances[k]
+        self.offsets_ = sc * st.offsets[k]
+        self.orientations_ = [
+            DimrothWatson(st.eigvecs[k, j, :, 0], float(st.kappas[k, j]))
+            if j < nw
+            else Girdle(st.eigvecs[k, j, :, :2].T, float(st.kappas[k, j]))
+            for j in range(self.n_components)
+        ]
+        self.n_iter_ = int(res.n_iter[k])
+        self.ell_history_ = res.ell_history[k, : self.n_iter_].copy()
+        self.log_likelihood_history_ = res.log_likelihood_history[k, : self.n_iter_].copy()
+
+    # ------------------------------------------------------------------ scoring
+    def _check_fitted(self) -> None:
+        if not hasattr(self, "weights_"):
+            raise ValueError("this AffordanceMixture is not fitted yet; call fit first")
+
+    def _weighted_log_prob(self, obj_p_hand: Any, obj_q_hand: Any) -> np.ndarray:
+        """(N, M) ``log(w_j g_j(x_i, R_i))``."""
+        self._check_fitted()
+        p, q = _check_pair(obj_p_hand, obj_q_hand)
+        R = quat_to_matrix(q)
+        cols = [
+            np.log(w) + offset_gaussian_log_pdf(p, R, mu, V, s) + o.log_pdf(q)
+            for w, mu, V, s, o in zip(
+                self.weights_,
+                self.means_,
+                self.covariances_,
+                self.offsets_,
+                self.orientations_,
+                strict=True,
+            )
+        ]
+        return np.stack(cols, axis=1)
+
+    def score_samples(self, obj_p_hand: Any, obj_q_hand: Any) -> np.ndarray:
+        """Log-density ``log h(x_i, R_i)`` per sample.
+
+        Base measure: Lebesgue on R^3 (metres) times the uniform probability on S^3.
+        """
+        return logsumexp(self._weighted_log_prob(obj_p_hand, obj_q_hand), axis=1)
+
+    def score(self, obj_p_hand: Any, obj_q_hand: Any) -> float:
+        """Mean log-density per sample (see :meth:`score_samples`)."""
+        return float(self.score_samples(obj_p_hand, obj_q_hand).mean())
+
+    def predict_proba(self, obj_p_hand: Any, obj_q_hand: Any) -> np.ndarray:
+        """(N, M) responsibilities."""
+        L = self._weighted_log_prob(obj_p_hand, obj_q_hand)
+        return np.exp(L - logsumexp(L, axis=1, keepdims=True))
+
+    def predict(self, obj_p_hand: Any, obj_q_hand: Any) -> np.ndarray:
+        """(N,) index of the most likely component of each sample."""
+        return np.argmax(self._weighted_log_prob(obj_p_hand, obj_q_hand), axis=1)
+
+    def ell(self, obj_p_hand: Any, obj_q_hand: Any) -> float:
+        """Expected log-likelihood ``sum_ij a_ij log(w_j g_j)`` (base measure as above)."""
+        L = self._weighted_log_prob(obj_p_hand, obj_q_hand)
+        a = np.exp(L - logsumexp(L, axis=1, keepdims=True))
+        return float(np.sum(a * L))
+
+    def cll(self, obj_p_hand: Any, obj_q_hand: Any) -> float:
+        """Completed log-likelihood: each sample under its most likely component only."""
+        return float(self._weighted_log_prob(obj_p_hand, obj_q_hand).max(axis=1).sum())
+
+    def icl(self, obj_p_hand: Any, obj_q_hand: Any) -> float:
+        """``-2 CLL + zeta * n_parameters * log N`` on the given set (lower is better)."""
+        n = len(np.asarray(obj_p_hand))
+        return -2.0 * self.cll(obj_p_hand, obj_q_hand) + self.zeta * self.n_parameters() * np.log(n)
+
+    def n_parameters(self) -> int:
+        """Free parameters (SPEC §3): weights M-1; per component mean 3 + covariance 6,
+        learned offset 3, Watson 4 / girdle 5."""
+        per = 9 + (3 if self.offset == "learned" else 0)
+        return (
+            self.n_components - 1
+            + self.n_components * per
+            + int(self.n_watson) * DimrothWatson.n_parameters
+            + int(self.n_girdle) * Girdle.n_parameters
+        )
+
+    def sample(
+        self, n: int, random_state: Any = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Draw ``n`` hand poses.
+
+        Returns
+        -------
+        obj_p_hand : (n, 3) hand positions: sampled reference point minus ``R s_j``.
+        obj_q_hand : (n, 4) hand orientations.
+        labels : (n,) component of each sample.
+        """
+        self._check_fitted()
+        if not isinstance(n, Integral) or n < 0:
+            raise ValueError(f"n must be a non-negative int, got {n!r}")
+        rng = np.random.default_rng(random_state)
+        labels = rng.choice(self.n_components, size=n, p=self.weights_ / self.weights_.sum())
+        p = np.empty((n, 3))
+        q = np.empty((n, 4))
+        for j in range(self.n_components):
+            sel = np.flatnonzero(labels == j)
+            if len(sel) == 0:
+                continue
+            y = rng.multivariate_normal(self.means_[j], self.covariances_[j], size=len(sel))
+            qj = np.asarray(self.orientations_[j].sample(len(sel), rng), dtype=float)
+            p[sel] = y - quat_to_matrix(qj) @ self.offsets_[j]
+            q[sel] = qj
+        return p, q, labels
+
+    # ------------------------------------------------------------------ persistence
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dictionary of the parameters and the fitted state."""
+        params = self.get_params()
+        for name in ("fixed_offset", "weights_init", "means_init"):
+            if params[name] is not None:
+                params[name] = np.asarray(params[name], dtype=float).tolist()
+        if not (params["random_state"] is None or isinstance(params["random_state"], Integral)):
+            params["random_state"] = None
+        elif params["random_state"] is not None:
+            params["random_state"] = int(params["random_state"])
+        out: dict[str, Any] = {"format": _FORMAT, "version": 1, "params": params}
+        if hasattr(self, "weights_"):
+            out["fitted"] = {
+                "weights": self.weights_.tolist(),
+                "kinds": list(self.kinds_),
+                "means": self.means_.tolist(),
+                "covariances": self.covariances_.tolist(),
+                "offsets": self.offsets_.tolist(),
+                "orientations": [o.to_dict() for o in self.orientations_],
+                "n_iter": self.n_iter_,
+                "ell_history": self.ell_history_.tolist(),
+                "log_likelihood_history": self.log_likelihood_history_.tolist(),
+            }
+        return out
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> "AffordanceMixture":
+        """Inverse of :meth:`to_dict`."""
+        if not isinstance(d, dict) or d.get("format") != _FORMAT:
+            raise ValueError(f"d is not a {_FORMAT} dictionary")
+        model = cls(**d["params"])
+        f = d.get("fitted")
+        if f is not None:
+            model.weights_ = np.asarray(f["weights"], dtype=float)
+            model.kinds_ = list(f["kinds"])
+            model.means_ = np.asarray(f["means"], dtype=float)
+            model.covariances_ = np.asarray(f["covariances"], dtype=float)
+            model.offsets_ = np.asarray(f["offsets"], dtype=float)
+            model.orientations_ = [orientation_from_dict(o) for o in f["orientations"]]
+            model.n_iter_ = int(f["n_iter"])
+            model.ell_history_ = np.asarray(f["ell_history"], dtype=float)
+            model.log_likelihood_history_ = np.asarray(f["log_likelihood_history"], dtype=float)
+        return model
+
+    def save(self, path: str | os.PathLike) -> None:
+        """Write :meth:`to_dict` as JSON, atomically (temporary file + ``os.replace``)."""
+        path = Path(path)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
+        try:
+            with os.fdopen(fd, "w") as fh:
+                json.dump(self.to_dict(), fh, indent=1)
+            os.replace(tmp, path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> "AffordanceMixture":
+        """Read a model written by :meth:`save`."""
+        with open(path) as fh:
+            return cls.from_dict(json.load(fh))
+
+
+def _param_names() -> list[str]:
+    return [n for n in inspect.signature(AffordanceMixture.__init__).parameters if n != "self"]
+
+
+def _select(mask: np.ndarray, new: _Attempts, old: _Attempts) -> _Attempts:
+    """Per-attempt choice between two states (``mask`` True -> ``new``)."""
+    out = {}
+    for name in _Attempts.__dataclass_fields__:
+        a, b = getattr(new, name), getattr(old, name)
+        out[name] = np.where(mask.reshape((-1,) + (1,) * (a.ndim - 1)), a, b)
+    return _Attempts(**out)

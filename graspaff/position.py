@@ -1,0 +1,279 @@
+"""The position part of an affordance component: a Gaussian over the grasp reference point.
+
+SPEC §3: for a posture ``(x_i, R_i)`` and component ``j`` with hand-frame offset ``s_j``,
+the reference point is ``y_ij = R_i s_j + x_i`` and
+``p_j(x_i, R_i) = N(R_i s_j + x_i - mu_j; 0, V_j)``.
+
+Two representations live here:
+
+* a direct one (:func:`offset_gaussian_log_pdf`), used to score a fitted model, and
+* a *moment-feature* one used by the batched EM in :mod:`graspaff.mixture`. With
+  ``z_i = (vec R_i, x_i, 1)`` (13 numbers) the residual is linear, ``delta_ij = C_j z_i``,
+  so ``log p_j`` is a quadratic form in ``z_i``; so is the orientation log-density, because
+  the entries of ``q q^T`` are linear in ``(vec R, 1)``. Every E-step is therefore one matrix
+  product between per-component coefficients and a per-sample feature table computed once
+  per fit, and every M-step needs only ``sum_i a_ij z_i z_i^T`` -- again one matrix product.
+  The feature table is stored in a compact basis (:data:`N_FEATURES` = 71 columns: the 35
+  quartic monomials of ``q``, ``q q^T`` times ``x`` and ``x x^T``) that spans the same
+  functions as the 91 unique entries of ``z z^T`` on rotations, with a fixed linear map
+  between the two.
+
+The offset/mean/covariance M-step is :func:`update_offset_gaussian`, with the paper's
+parallel order and the joint ``(mu, s)`` solve (see its docstring for the unidentifiable
+case).
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from itertools import combinations_with_replacement
+from typing import Literal
+
+import numpy as np
+from scipy import stats
+
+from graspaff.rotations import quat_to_matrix
+
+UpdateOrder = Literal["joint", "parallel"]
+UPDATE_ORDERS: tuple[str, ...] = ("joint", "parallel")
+
+#: Size of ``z = (vec R, x, 1)``.
+Z_DIM = 13
+_IU = np.triu_indices(Z_DIM)
+#: Number of unique entries of ``z z^T``.
+N_MOMENTS = len(_IU[0])
+_OFFDIAG_FACTOR = np.where(_IU[0] == _IU[1], 1.0, 2.0)
+_QUARTIC = list(combinations_with_replacement(range(4), 4))
+_QQ = list(combinations_with_replacement(range(4), 2))
+_XX = list(combinations_with_replacement(range(3), 2))
+#: Columns of the compact per-sample feature table.
+N_FEATURES = len(_QUARTIC) + 3 * len(_QQ) + len(_XX)
+
+#: Relative size below which a direction of the offset is treated as unidentifiable: the
+#: rotations of a component's samples spread by less than about 0.6 degrees about it.
+IDENTIFIABILITY_RCOND = 1e-4
+
+
+def offset_gaussian_log_pdf(
+    obj_p_hand: np.ndarray,
+    obj_R_hand: np.ndarray,
+    mean: np.ndarray,
+    covariance: np.ndarray,
+    hand_s: np.ndarray,
+) -> np.ndarray:
+    """Log-density of the position part of one component, w.r.t. Lebesgue measure on R^3.
+
+    Parameters
+    ----------
+    obj_p_hand : (N, 3) hand positions in the object frame.
+    obj_R_hand : (N, 3, 3) hand rotations in the object frame.
+    mean : (3,) reference-point mean ``mu_j`` (object frame).
+    covariance : (3, 3) covariance ``V_j``.
+    hand_s : (3,) offset from the hand to the reference point, in the hand frame.
+
+    Returns
+    -------
+    (N,) array of ``log N(R_i s + x_i - mu; 0, V)``.
+    """
+    delta = obj_R_hand @ np.asarray(hand_s, float) + obj_p_hand - mean
+    return stats.multivariate_normal(mean=np.zeros(3), cov=covariance).logpdf(delta).reshape(-1)
+
+
+def _z_vectors(obj_p_hand: np.ndarray, obj_R_hand: np.ndarray) -> np.ndarray:
+    n = len(obj_p_hand)
+    return np.concatenate([obj_R_hand.reshape(n, 9), obj_p_hand, np.ones((n, 1))], axis=1)
+
+
+def _compact_features(obj_p_hand: np.ndarray, obj_q_hand: np.ndarray) -> np.ndarray:
+    q = obj_q_hand
+    quartic = np.stack([q[:, a] * q[:, b] * q[:, c] * q[:, d] for a, b, c, d in _QUARTIC], 1)
+    qq = np.stack([q[:, a] * q[:, b] for a, b in _QQ], 1)
+    qqx = (qq[:, :, None] * obj_p_hand[:, None, :]).reshape(len(q), -1)
+    xx = np.stack([obj_p_hand[:, a] * obj_p_hand[:, b] for a, b in _XX], 1)
+    return np.concatenate([quartic, qqx, xx], axis=1)
+
+
+@lru_cache(maxsize=1)
+def _basis_maps() -> tuple[np.ndarray, np.ndarray]:
+    """Fixed linear maps of the moment machinery, found numerically so they stay consistent
+    with :func:`graspaff.rotations.quat_to_matrix` by construction.
+
+    Returns ``(to_moments, qq_from_z)``: ``moments = features @ to_moments`` gives the 91
+    unique entries of ``z z^T``; ``q q^T = qq_from_z @ z`` (shape (4, 4, 13)).
+    """
+    rng = np.random.default_rng(0)
+    n = 400
+    q = rng.normal(size=(n, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    x = rng.normal(size=(n, 3))
+    z = _z_vectors(x, quat_to_matrix(q))
+    moments = z[:, _IU[0]] * z[:, _IU[1]]
+    feats = _compact_features(x, q)
+    to_moments, *_ = np.linalg.lstsq(feats, moments, rcond=None)
+    zr = np.concatenate([z[:, :9], z[:, 12:]], axis=1)
+    qq = (q[:, :, None] * q[:, None, :]).reshape(n, 16)
+    coef, *_ = np.linalg.lstsq(zr, qq, rcond=None)
+    if not (
+        np.allclose(feats @ to_moments, moments, atol=1e-10)
+        and np.allclose(zr @ coef, qq, atol=1e-12)
+    ):
+        raise RuntimeError("moment basis is not exact; quat_to_matrix convention changed?")
+    qq_from_z = np.zeros((4, 4, Z_DIM))
+    qq_from_z[:, :, :9] = coef[:9].T.reshape(4, 4, 9)
+    qq_from_z[:, :, 12] = coef[9].reshape(4, 4)
+    return to_moments, qq_from_z
+
+
+def moment_features(obj_p_hand: np.ndarray, obj_q_hand: np.ndarray) -> np.ndarray:
+    """Per-sample feature table ``(N, N_FEATURES)`` of the batched EM.
+
+    ``features @ moment_map()`` equals the unique entries of ``z_i z_i^T`` with
+    ``z_i = (vec R_i, x_i, 1)``; positions should be centred and scaled to O(1) first so
+    that the quadratic forms built on it do not cancel catastrophically.
+    """
+    return _compact_features(np.asarray(obj_p_hand, float), np.asarray(obj_q_hand, float))
+
+
+def moment_map() -> np.ndarray:
+    """``(N_FEATURES, N_MOMENTS)`` map from :func:`moment_features` to unique ``z z^T``."""
+    return _basis_maps()[0]
+
+
+def qq_from_z() -> np.ndarray:
+    """``(4, 4, 13)`` linear map with ``q q^T = qq_from_z() @ z`` for ``z = (vec R, x, 1)``."""
+    return _basis_maps()[1]
+
+
+def unpack_moments(packed: np.ndarray) -> np.ndarray:
+    """Unique entries ``(..., 91)`` -> symmetric ``(..., 13, 13)``."""
+    full = np.empty(packed.shape[:-1] + (Z_DIM, Z_DIM))
+    full[..., _IU[0], _IU[1]] = packed
+    full[..., _IU[1], _IU[0]] = packed
+    return full
+
+
+def pack_quadratic(G: np.ndarray) -> np.ndarray:
+    """Symmetric ``(..., 13, 13)`` coefficients -> ``(..., 91)`` weights with
+    ``z^T G z = weights . unique(z z^T)``."""
+    return G[..., _IU[0], _IU[1]] * _OFFDIAG_FACTOR
+
+
+def residual_map(means: np.ndarray, hand_s: np.ndarray) -> np.ndarray:
+    """``C`` with ``R s + x - mu = C z`` for ``z = (vec R, x, 1)``; shape ``(..., 3, 13)``."""
+    shape = means.shape[:-1]
+    C = np.zeros(shape + (3, Z_DIM))
+    for a in range(3):
+        C[..., a, 3 * a : 3 * a + 3] = hand_s
+        C[..., a, 9 + a] = 1.0
+    C[..., :, 12] = -means
+    return C
+
+
+def gaussian_quadratic(
+    means: np.ndarray, covariances: np.ndarray, hand_s: np.ndarray
+) -> np.ndarray:
+    """Batched ``G`` with ``log p_j(x, R) = z^T G z`` (normaliser folded into ``G[12, 12]``)."""
+    C = residual_map(means, hand_s)
+    L = np.linalg.cholesky(covariances)
+    # Whitened residual map: delta^T V^-1 delta = |L^-1 C z|^2.
+    W = np.linalg.inv(L) @ C
+    G = -0.5 * np.swapaxes(W, -1, -2) @ W
+    log_det = 2.0 * np.log(np.diagonal(L, axis1=-2, axis2=-1)).sum(-1)
+    G[..., 12, 12] -= 0.5 * log_det + 1.5 * np.log(2.0 * np.pi)
+    return G
+
+
+def _blocks(S: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Sufficient statistics out of ``S = sum_i a_i z_i z_i^T`` (shape (..., 13, 13))."""
+    n = S[..., 12, 12]
+    sum_R = S[..., :9, 12].reshape(S.shape[:-2] + (3, 3))
+    sum_x = S[..., 9:12, 12]
+    sum_RR = S[..., :9, :9].reshape(S.shape[:-2] + (3, 3, 3, 3))  # [a,b,c,d]: R_ab R_cd
+    sum_Rx = S[..., :9, 9:12].reshape(S.shape[:-2] + (3, 3, 3))  # [a,b,c]: R_ab x_c
+    return n, sum_R, sum_x, sum_RR, sum_Rx
+
+
+def _matvec(M: np.ndarray, v: np.ndarray) -> np.ndarray:
+    return (M @ v[..., None])[..., 0]
+
+
+def update_offset_gaussian(
+    S: np.ndarray,
+    means: np.ndarray,
+    covariances: np.ndarray,
+    hand_s: np.ndarray,
+    *,
+    learn_offset: bool,
+    update: UpdateOrder = "joint",
+    reg_covar: float = 0.0,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One M-step of the position part of every component, batched over leading axes.
+
+    Parameters
+    ----------
+    S : (..., 13, 13) ``sum_i a_ij z_i z_i^T`` per component (see :func:`moment_features`);
+        must have ``S[..., 12, 12] > 0`` (the caller handles empty components).
+    means, covariances, hand_s : (..., 3), (..., 3, 3), (..., 3) current parameters.
+    learn_offset : update ``hand_s``; if False it is kept (fixed-offset variant).
+    update : ``"joint"``: ``(mu, s)`` maximise the expected log-likelihood jointly given the
+        current ``V`` (an ECM step, cannot lower it), then ``V`` given the new ``(mu, s)``.
+        ``"parallel"``: the paper's order, ``s`` from the old ``mu`` and ``V``, ``mu`` from
+        the old ``s``, ``V`` from the old ``(mu, s)``.
+    reg_covar : added to the diagonal of every new covariance.
+
+    Returns
+    -------
+    (means, covariances, hand_s) : the updated parameters.
+
+    Notes
+    -----
+    Eliminating ``mu`` leaves ``H s = -g`` with ``H = sum a (R - Rbar)^T A (R - Rbar)``.
+    Directions of ``s`` along which the component's rotations hardly vary (eigenvalues of
+    ``H`` below ``IDENTIFIABILITY_RCOND * n * tr(A)/3``) are not identifiable: a shift of
+    ``s`` there is undone by a shift of ``mu``. Both orders update ``s`` only inside the
+    identifiable subspace and keep its current value (initially the fixed offset) in the
+    others; for the joint order this is an exact conditional maximisation over a subspace
+    containing the current point, so the step still cannot lower the expected
+    log-likelihood. With all orientations equal the offset stays put and the position part
+    is an ordinary Gaussian mixture of ``x + R s``.
+    """
+    n, sum_R, sum_x, sum_RR, sum_Rx = _blocks(S)
+    if learn_offset:
+        A = np.linalg.inv(covariances)
+        nn = n[..., None, None]
+        R_bar = sum_R / nn
+        x_bar = sum_x / n[..., None]
+        # sum_i a R^T A R, [b, d] = sum_ac A_ac sum_RR[a, b, c, d], as one batched matmul.
+        lead = sum_RR.shape[:-4]
+        RtAR = (
+            np.moveaxis(sum_RR, (-4, -2), (-2, -1)).reshape(lead + (9, 9)) @ A.reshape(lead + (9, 1))
+        ).reshape(lead + (3, 3))
+        RtAx = np.einsum("...ac,...abc->...b", A, sum_Rx)
+        RbtA = np.swapaxes(R_bar, -1, -2) @ A
+        H = RtAR - nn * (RbtA @ R_bar)
+        g = RtAx - n[..., None] * np.einsum("...ij,...j->...i", RbtA, x_bar)
+        lam, U = np.linalg.eigh(0.5 * (H + np.swapaxes(H, -1, -2)))
+        scale = IDENTIFIABILITY_RCOND * n * np.trace(A, axis1=-2, axis2=-1) / 3.0
+        keep = lam > scale[..., None]
+        inv_lam = np.where(keep, 1.0 / np.where(keep, lam, 1.0), 0.0)
+        if update == "joint":
+            grad = np.einsum("...ij,...j->...i", H, hand_s) + g
+            step = -_matvec(U, inv_lam * _matvec(np.swapaxes(U, -1, -2), grad))
+        else:
+            # Paper: s = (sum a R^T A R)^-1 sum a R^T A (mu - x), projected on the
+            # identifiable subspace.
+            A_mu = np.einsum("...ij,...j->...i", A, means)
+            rhs = np.einsum("...ab,...a->...b", sum_R, A_mu) - RtAx
+            s_par = np.linalg.solve(RtAR, rhs[..., None])[..., 0]
+            step = _matvec(U, keep * _matvec(np.swapaxes(U, -1, -2), s_par - hand_s))
+        new_s = hand_s + step
+    else:
+        new_s = hand_s
+    # The parallel order takes the mean from the previous offset and V from the previous
+    # (mu, s); the joint order (and the fixed offset) from the new ones.
+    parallel = learn_offset and update == "parallel"
+    new_means = (_matvec(sum_R, hand_s if parallel else new_s) + sum_x) / n[..., None]
+    C = residual_map(means, hand_s) if parallel else residual_map(new_means, new_s)
+    new_cov = C @ S @ np.swapaxes(C, -1, -2) / n[..., None, None]
+    new_cov = 0.5 * (new_cov + np.swapaxes(new_cov, -1, -2)) + reg_covar * np.eye(3)
+    return new_means, new_cov, new_s
