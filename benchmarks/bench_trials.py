@@ -1,0 +1,164 @@
+"""Benchmark of the batched grasp test on the hammer scene (not a test).
+
+Measures, in one run:
+
+* trials per second of ``sim.evaluate_postures`` at 1 and 2 rollout threads (a trial = one
+  posture: close + settle, then six 1 s perturbations = 3500 steps of 2 ms);
+* the harness overhead: its 1-thread wall time divided by the time of a bare Python loop of
+  ``mujoco.mj_step`` that simulates the same trials (same model, same initial states, same
+  controls, same total number of steps) on one ``MjData``.
+
+The postures are the hammer's known-good fixtures (half precision, half power), so every trial
+runs all its steps. Usage::
+
+    .venv/bin/python benchmarks/bench_trials.py [--trials 48] [--repeats 2] [--out bench.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import tempfile
+import time
+from pathlib import Path
+
+import sys
+
+import mujoco
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # run from a checkout
+
+from sim import evaluate_postures  # noqa: E402
+from sim.grasp_test import (  # noqa: E402
+    CLOSE_STEPS,
+    GRAVITY,
+    PUSH_DIRECTIONS,
+    PUSH_STEPS,
+    SETTLE_STEPS,
+    _closing_targets,
+    _control_vector,
+    _initial_states,
+)
+from sim.scene import load_scene  # noqa: E402
+
+FIXTURE = Path(__file__).resolve().parent.parent / "tests" / "sim" / "fixtures" / "known_good" / "hammer.json"
+
+
+def _postures(n: int) -> tuple[np.ndarray, np.ndarray, list[str]]:
+    data = json.loads(FIXTURE.read_text())["postures"]
+    idx = np.arange(n) % len(data)
+    p = np.array([data[i]["obj_p_hand"] for i in idx], dtype=float)
+    q = np.array([data[i]["obj_q_hand"] for i in idx], dtype=float)
+    return p, q / np.linalg.norm(q, axis=1, keepdims=True), [data[i]["synergy"] for i in idx]
+
+
+def bare_loop(p: np.ndarray, q: np.ndarray, synergy: list[str]) -> tuple[float, int]:
+    """Seconds spent in ``mj_step`` for the same trials, and the number of steps."""
+    scene = load_scene("hammer")
+    model = scene.model
+    data = mujoco.MjData(model)
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS.value
+    init = _initial_states(scene, p, q, data)
+    after = np.empty(mujoco.mj_stateSize(model, spec))
+    steps = 0
+    elapsed = 0.0
+
+    def apply(control: np.ndarray) -> None:
+        data.ctrl[:] = control[: model.nu]
+        data.eq_active[:] = control[model.nu : model.nu + model.neq]
+        data.mocap_pos[0] = control[-7:-4]
+        data.mocap_quat[0] = control[-4:]
+
+    for i in range(p.shape[0]):
+        targets = _closing_targets(scene, synergy[i])
+        held = _control_vector(scene, targets, True, p[i], q[i])
+        free = _control_vector(scene, targets, False, p[i], q[i])
+        mujoco.mj_resetData(model, data)
+        mujoco.mj_setState(model, data, init[i], spec)
+        apply(held)
+        t0 = time.perf_counter()
+        for _ in range(CLOSE_STEPS):
+            mujoco.mj_step(model, data)
+        elapsed += time.perf_counter() - t0
+        apply(free)
+        t0 = time.perf_counter()
+        for _ in range(SETTLE_STEPS):
+            mujoco.mj_step(model, data)
+        elapsed += time.perf_counter() - t0
+        mujoco.mj_getState(model, data, after, spec)
+        steps += CLOSE_STEPS + SETTLE_STEPS
+        for direction in PUSH_DIRECTIONS:
+            mujoco.mj_resetData(model, data)
+            mujoco.mj_setState(model, data, after, spec)
+            apply(free)
+            data.ctrl[scene.perturb_act] = scene.obj_mass * GRAVITY * direction
+            t0 = time.perf_counter()
+            for _ in range(PUSH_STEPS):
+                mujoco.mj_step(model, data)
+            elapsed += time.perf_counter() - t0
+            steps += PUSH_STEPS
+    return elapsed, steps
+
+
+def harness(p: np.ndarray, q: np.ndarray, synergy: list[str], n_threads: int) -> tuple[float, int]:
+    t0 = time.perf_counter()
+    res = evaluate_postures("hammer", p, q, synergy=synergy, n_threads=n_threads)
+    elapsed = time.perf_counter() - t0
+    if not res.success.all():
+        raise RuntimeError(f"known-good postures failed: {res.summary()}")
+    return elapsed, int(res.success.size)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--trials", type=int, default=48)
+    ap.add_argument("--repeats", type=int, default=2, help="best of this many runs per figure")
+    ap.add_argument("--out", type=Path, help="also write the figures as JSON (atomically)")
+    args = ap.parse_args()
+    if args.trials < 1 or args.repeats < 1:
+        raise ValueError("--trials and --repeats must be positive")
+    p, q, syn = _postures(args.trials)
+    load_scene("hammer")  # compile outside the timings
+    evaluate_postures("hammer", p[:2], q[:2], synergy=syn[:2], n_threads=1)  # warm-up
+
+    bare = min(bare_loop(p, q, syn)[0] for _ in range(args.repeats))
+    steps = args.trials * (CLOSE_STEPS + SETTLE_STEPS + len(PUSH_DIRECTIONS) * PUSH_STEPS)
+    t1 = min(harness(p, q, syn, 1)[0] for _ in range(args.repeats))
+    t2 = min(harness(p, q, syn, 2)[0] for _ in range(args.repeats))
+
+    figures = {
+        "trials": args.trials,
+        "steps": steps,
+        "bare_mj_step_s": bare,
+        "bare_steps_per_s": steps / bare,
+        "harness_1thread_s": t1,
+        "harness_2thread_s": t2,
+        "trials_per_s_1thread": args.trials / t1,
+        "trials_per_s_2thread": args.trials / t2,
+        "steps_per_s_1thread": steps / t1,
+        "steps_per_s_2thread": steps / t2,
+        "overhead_1thread": t1 / bare,
+        "speedup_2thread": t1 / t2,
+        "cpus": os.cpu_count(),
+        "machine": platform.processor() or platform.machine(),
+        "mujoco": mujoco.__version__,
+    }
+    print(f"hammer scene, {args.trials} trials x {steps // args.trials} steps (best of {args.repeats})")
+    print(f"{'':28s}{'wall s':>10s}{'trials/s':>10s}{'steps/s':>12s}")
+    print(f"{'bare mj_step loop':28s}{bare:10.2f}{args.trials / bare:10.2f}{steps / bare:12.0f}")
+    print(f"{'evaluate_postures 1 thread':28s}{t1:10.2f}{args.trials / t1:10.2f}{steps / t1:12.0f}")
+    print(f"{'evaluate_postures 2 threads':28s}{t2:10.2f}{args.trials / t2:10.2f}{steps / t2:12.0f}")
+    print(f"overhead (1 thread / bare) = {t1 / bare:.3f}  (required <= 1.25)")
+    print(f"2-thread speed-up          = {t1 / t2:.3f}  (required >= 1.6)")
+    if args.out:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile("w", dir=args.out.parent, delete=False, suffix=".tmp") as f:
+            json.dump(figures, f, indent=2)
+        os.replace(f.name, args.out)
+
+
+if __name__ == "__main__":
+    main()

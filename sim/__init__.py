@@ -1,0 +1,45 @@
+"""graspaff's MuJoCo testbed: the free-floating hand, the object scenes and the grasp test.
+
+The MuJoCo/dm_control parts are imported lazily, so ``import sim.objects`` (or the teacher)
+does not pay for dm_control.
+
+Public API
+----------
+evaluate_postures(object_name, obj_p_hand, obj_q_hand, *, synergy="auto", seed=0, n_threads=None)
+    The SPEC §7 grasp test (``sim.grasp_test``).
+GraspResults
+    Its per-posture results and summary (``sim.results``).
+KNOWN_OBJECTS
+    Names of the objects (``sim.objects.OBJECTS``).
+load_scene, MODELS_DIR
+    The compiled hand + object scene (``sim.scene``).
+SYNERGIES, CLOSING_STRATEGIES
+    Hand synergies and the accepted ``synergy`` values (``sim.hand``).
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+from sim.objects import OBJECTS, get_object
+
+KNOWN_OBJECTS: tuple[str, ...] = tuple(OBJECTS)
+
+_LAZY = {
+    "evaluate_postures": "sim.grasp_test",
+    "GraspResults": "sim.results",
+    "wilson_interval": "sim.results",
+    "load_scene": "sim.scene",
+    "MODELS_DIR": "sim.scene",
+    "SYNERGIES": "sim.hand",
+    "CLOSING_STRATEGIES": "sim.hand",
+}
+
+__all__ = ["KNOWN_OBJECTS", "OBJECTS", "get_object", *_LAZY]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'sim' has no attribute {name!r}")

@@ -1,0 +1,144 @@
+"""Hand control: grasp synergies as servo targets, and the "auto" closing strategy.
+
+Every finger joint of ``models/mjcf/hand/hand.xml`` has a position servo with a force limit
+(``forcerange``), so a servo target that lies *beyond* the contact closes the finger until it
+touches and then squeezes with (at most) the servo's force limit: fingers stop on contact.
+A closing strategy is therefore one target vector held constant while the fingers close; the
+joint damping sets how fast they travel (0.2–0.5 s from open to closed in free space).
+
+Synergies (joint targets in radians; joints not listed are 0):
+
+``open``
+    fingers straight, thumb flat beside the palm and swung away from it toward the wrist side
+    (``thumb_cmc_flex = -0.7``), so that a handle lying across the palm is clear of it. Every
+    posture starts from this pose.
+``precision``
+    fingertip grasp away from the palm: index and middle flexed (MCP 1.42, PIP 1.28, DIP 0.47)
+    against the thumb lifted into opposition (CMC abduction 1.46, CMC flexion 0.93, MCP -0.04,
+    IP 1.02); ring and little half flexed (0.5, 0.5, 0.3) so that their tips rest on a held
+    handle as support. It holds a handle whose axis lies about 4 cm above the palm near
+    x = 0.10 m between the finger pads and the thumb (found by a search over targets and
+    placements on the hammer, ``docs/notes/sim.md``); in free space the tips end 2–5 cm above
+    the palm with the thumb crossed under the index and middle.
+``power``
+    wrap: the four fingers flexed (MCP 1.5, PIP 1.7, DIP 1.2) and the thumb brought over the
+    back of the fingers (CMC abduction 0.9, CMC flexion 0.9, MCP 0.6, IP 0.8).
+
+``auto`` — the grasp test's default — is ONE strategy for both kinds of grasp: every finger
+flexion joint (MCP, PIP, DIP) gets its upper joint limit as target, the finger abductions 0,
+and the thumb the power synergy's opposition targets. So all fingers close as far as they can
+until they touch, then squeeze at their force limits. It is the power wrap pushed to the joint
+limits; on the hammer it held 42 of 48 perturbed precision postures and every
+non-penetrating perturbed power posture (``docs/notes/sim.md``), which no pinch-shaped target
+did (the pinch synergy holds pinches but lets handles slip out of power postures more often).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from types import MappingProxyType
+
+import numpy as np
+
+FINGERS = ("index", "middle", "ring", "little")
+
+JOINTS: tuple[str, ...] = tuple(
+    f"{f}_{j}" for f in FINGERS for j in ("abd", "mcp", "pip", "dip")
+) + ("thumb_cmc_abd", "thumb_cmc_flex", "thumb_mcp", "thumb_ip")
+"""Finger joints (= servo names) of the hand model, in the model's actuator order."""
+
+FLEXION_JOINTS: tuple[str, ...] = tuple(f"{f}_{j}" for f in FINGERS for j in ("mcp", "pip", "dip"))
+THUMB_JOINTS: tuple[str, ...] = JOINTS[-4:]
+
+
+def _targets(**joint_values: float) -> Mapping[str, float]:
+    unknown = set(joint_values) - set(JOINTS)
+    if unknown:
+        raise ValueError(f"synergy: unknown joints {sorted(unknown)}")
+    return MappingProxyType({j: float(joint_values.get(j, 0.0)) for j in JOINTS})
+
+
+_OPEN = _targets(thumb_cmc_abd=0.0, thumb_cmc_flex=-0.7)
+
+_PRECISION = _targets(
+    index_mcp=1.42, index_pip=1.28, index_dip=0.47,
+    middle_mcp=1.42, middle_pip=1.28, middle_dip=0.47,
+    ring_mcp=0.5, ring_pip=0.5, ring_dip=0.3,
+    little_mcp=0.5, little_pip=0.5, little_dip=0.3,
+    thumb_cmc_abd=1.46, thumb_cmc_flex=0.93, thumb_mcp=-0.04, thumb_ip=1.02,
+)  # fmt: skip
+
+_POWER = _targets(
+    index_mcp=1.5, index_pip=1.7, index_dip=1.2,
+    middle_mcp=1.5, middle_pip=1.7, middle_dip=1.2,
+    ring_mcp=1.5, ring_pip=1.7, ring_dip=1.2,
+    little_mcp=1.5, little_pip=1.7, little_dip=1.2,
+    thumb_cmc_abd=0.9, thumb_cmc_flex=0.9, thumb_mcp=0.6, thumb_ip=0.8,
+)  # fmt: skip
+
+SYNERGIES: Mapping[str, Mapping[str, float]] = MappingProxyType(
+    {"open": _OPEN, "precision": _PRECISION, "power": _POWER}
+)
+"""Named synergies: joint name -> servo target (rad)."""
+
+CLOSING_STRATEGIES = ("auto", "precision", "power")
+"""Values accepted by ``evaluate_postures(synergy=...)``."""
+
+
+def synergy_vector(name: str, joints: Sequence[str] = JOINTS) -> np.ndarray:
+    """Servo targets of synergy ``name`` as a vector ordered like ``joints``.
+
+    Parameters
+    ----------
+    name : str
+        ``"open"``, ``"precision"`` or ``"power"``.
+    joints : sequence of str
+        Joint/servo names giving the order (default: :data:`JOINTS`).
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(len(joints),)``.
+    """
+    if name not in SYNERGIES:
+        raise ValueError(f"synergy: unknown synergy {name!r}; known: {sorted(SYNERGIES)}")
+    targets = SYNERGIES[name]
+    missing = [j for j in joints if j not in targets]
+    if missing:
+        raise ValueError(f"joints: not joints of the hand: {missing}")
+    return np.array([targets[j] for j in joints], dtype=np.float64)
+
+
+def closing_targets(name: str, joints: Sequence[str], upper_limits: Sequence[float]) -> np.ndarray:
+    """Servo targets of closing strategy ``name`` (``"auto"``, ``"precision"``, ``"power"``).
+
+    Parameters
+    ----------
+    name : str
+        One of :data:`CLOSING_STRATEGIES`.
+    joints : sequence of str
+        Joint/servo names giving the order.
+    upper_limits : sequence of float
+        Upper joint limit of each of ``joints`` (rad), from the compiled model; ``"auto"``
+        sends every finger flexion joint to it.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(len(joints),)``.
+    """
+    if name not in CLOSING_STRATEGIES:
+        raise ValueError(
+            f"synergy: unknown closing strategy {name!r}; choose from {list(CLOSING_STRATEGIES)}"
+        )
+    if name != "auto":
+        return synergy_vector(name, joints)
+    upper = np.asarray(upper_limits, dtype=np.float64)
+    if upper.shape != (len(joints),):
+        raise ValueError(
+            f"upper_limits must have one value per joint ({len(joints)}), got shape {upper.shape}"
+        )
+    targets = synergy_vector("power", joints)
+    flex = np.isin(np.asarray(joints), FLEXION_JOINTS)
+    targets[flex] = upper[flex]
+    return targets

@@ -1,0 +1,135 @@
+"""Per-posture outcomes of the physical grasp test and their summary (SPEC §7)."""
+
+from __future__ import annotations
+
+import json
+from collections import Counter
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.stats import binomtest
+
+REASONS = ("ok", "penetration", "unstable", "no_contact", "slip", "lost_contact")
+"""Every value ``GraspResults.reason`` can take (see ``docs/notes/sim.md``)."""
+
+
+def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
+    """Wilson score interval of a binomial proportion (``scipy.stats.binomtest``).
+
+    Returns ``(nan, nan)`` for ``n == 0``.
+    """
+    if n < 0 or not 0 <= successes <= max(n, 0):
+        raise ValueError(f"successes, n: need 0 <= successes <= n, got {successes}, {n}")
+    if n == 0:
+        return float("nan"), float("nan")
+    ci = binomtest(int(successes), int(n)).proportion_ci(confidence_level=confidence, method="wilson")
+    return float(ci.low), float(ci.high)
+
+
+@dataclass(frozen=True)
+class GraspResults:
+    """Outcome of ``sim.evaluate_postures`` for N postures (all arrays have length N).
+
+    Attributes
+    ----------
+    object_name : str
+        The object tested.
+    success : numpy.ndarray of bool
+        True when the posture passed all six perturbations.
+    reason : numpy.ndarray of str
+        ``"ok"`` or the first failed check: ``"penetration"`` (initial hand–object
+        penetration > 2 mm), ``"unstable"`` (NaN, a MuJoCo reset or an exploding velocity in
+        any of its simulations), ``"no_contact"`` (fewer than 2 hand bodies touching the
+        object after closing), ``"slip"`` (in some perturbation the object's centre of mass
+        moved >= 2 cm or it turned >= 15° relative to the hand), ``"lost_contact"`` (held
+        within tolerance, but fewer than 2 hand bodies touching at the end of some
+        perturbation).
+    displacement : numpy.ndarray of float
+        Worst (over the six perturbations and over time) displacement of the object's centre
+        of mass relative to the hand, metres; NaN when no perturbation ran.
+    rotation : numpy.ndarray of float
+        Worst rotation of the object relative to the hand, radians (from ``|w|``); NaN when no
+        perturbation ran.
+    n_contact_bodies : numpy.ndarray of int
+        Hand bodies touching the object: the minimum over the six perturbations' final states
+        when they ran, else the count at the stage where the test stopped (initial placement
+        for ``penetration``, after closing for ``no_contact``/``unstable`` in closing).
+    penetration : numpy.ndarray of float
+        Initial hand–object penetration depth, metres (0 when not touching).
+    synergy : numpy.ndarray of str
+        The closing strategy used for each posture (``"auto"``, ``"precision"``, ``"power"``).
+    """
+
+    object_name: str
+    success: np.ndarray
+    reason: np.ndarray
+    displacement: np.ndarray
+    rotation: np.ndarray
+    n_contact_bodies: np.ndarray
+    penetration: np.ndarray
+    synergy: np.ndarray
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return int(self.success.shape[0])
+
+    def summary(self, confidence: float = 0.95) -> dict[str, Any]:
+        """Success count and fraction, its Wilson interval and the count of each reason."""
+        n = len(self)
+        k = int(np.count_nonzero(self.success))
+        low, high = wilson_interval(k, n, confidence)
+        counts = Counter(str(r) for r in self.reason)
+        return {
+            "object": self.object_name,
+            "n": n,
+            "n_success": k,
+            "success_fraction": k / n if n else float("nan"),
+            "confidence": confidence,
+            "wilson_low": low,
+            "wilson_high": high,
+            "reasons": {r: counts.get(r, 0) for r in REASONS},
+        }
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-able dict (NaN kept as ``float('nan')``; use :meth:`to_json` for strict JSON)."""
+        return {
+            "object_name": self.object_name,
+            "success": self.success.tolist(),
+            "reason": [str(r) for r in self.reason],
+            "displacement": self.displacement.tolist(),
+            "rotation": self.rotation.tolist(),
+            "n_contact_bodies": self.n_contact_bodies.tolist(),
+            "penetration": self.penetration.tolist(),
+            "synergy": [str(s) for s in self.synergy],
+            "meta": dict(self.meta),
+            "summary": self.summary(),
+        }
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> GraspResults:
+        """Inverse of :meth:`to_dict` (the summary is recomputed, not read)."""
+        return cls(
+            object_name=str(d["object_name"]),
+            success=np.asarray(d["success"], dtype=bool),
+            reason=np.asarray(d["reason"], dtype=str),
+            displacement=np.asarray(d["displacement"], dtype=np.float64),
+            rotation=np.asarray(d["rotation"], dtype=np.float64),
+            n_contact_bodies=np.asarray(d["n_contact_bodies"], dtype=np.int64),
+            penetration=np.asarray(d["penetration"], dtype=np.float64),
+            synergy=np.asarray(d["synergy"], dtype=str),
+            meta=dict(d.get("meta", {})),
+        )
+
+    def to_json(self) -> str:
+        """Strict JSON text: NaN becomes ``null``."""
+        def clean(x: Any) -> Any:
+            if isinstance(x, float) and not np.isfinite(x):
+                return None
+            if isinstance(x, list):
+                return [clean(v) for v in x]
+            if isinstance(x, dict):
+                return {k: clean(v) for k, v in x.items()}
+            return x
+
+        return json.dumps(clean(self.to_dict()))

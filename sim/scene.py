@@ -1,0 +1,254 @@
+"""Compose the grasp-test scene: the free-floating hand plus one object, with dm_control.mjcf.
+
+The scene is built from the model files, never from copied XML:
+
+* an arena (``models/mjcf/common/options.xml`` + ``defaults.xml``) with a mocap body
+  ``hand_mocap`` at the world origin and a world-fixed site ``perturb_ref``;
+* ``models/mjcf/hand/hand.xml`` attached on a frame with a free joint, welded (stiffly) to the
+  mocap body, so the hand holds its pose against contact forces without an arm;
+* ``models/mjcf/<name>/<name>.xml`` attached on a frame with a free joint at the world origin,
+  plus a weld ``object_hold`` of that frame to the world, which the grasp test switches on
+  while the fingers close and off afterwards (``eq_active``);
+* three ``general`` actuators with a site transmission at the object's centre of mass, along
+  world x, y and z (reference site ``perturb_ref``): ``ctrl`` of those actuators is a force in
+  newtons at the COM. They replace ``xfrc_applied`` for the perturbations, so the per-step
+  control vector of ``mujoco.rollout`` stays small (``xfrc_applied`` would add 6 numbers per
+  body per step).
+
+Compiled scenes are cached per object name.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+from dm_control import mjcf
+
+from sim.objects import get_object
+
+MODELS_DIR: Path = (Path(__file__).resolve().parent.parent / "models" / "mjcf").resolve()
+"""Folder holding one sub-folder per MJCF model (``hand``, ``hammer``, ``common``, ...)."""
+
+HAND_NAME = "hand"
+WELD_SOLREF = (0.004, 1.0)  # two timesteps: as stiff as the 2 ms step integrates stably
+PERTURB_ACTUATORS = ("perturb_x", "perturb_y", "perturb_z")
+
+_ARENA_XML = """
+<mujoco model="grasp_test">
+  <include file="common/defaults.xml"/>
+  <include file="common/options.xml"/>
+  <worldbody>
+    <light name="top" pos="0 0 1.5" dir="0 0 -1" directional="true"/>
+    <site name="perturb_ref" pos="0 0 0" size="0.001" group="5"/>
+    <body name="hand_mocap" mocap="true"/>
+  </worldbody>
+</mujoco>
+"""
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A compiled hand + object scene and the indices the grasp test needs.
+
+    Attributes
+    ----------
+    name : str
+        Object name (a key of ``sim.objects.OBJECTS``).
+    model : mujoco.MjModel
+        The compiled model. Treat as read-only: it is shared through the cache.
+    hand_qpos_adr, obj_qpos_adr : int
+        First ``qpos`` index of the hand's and the object's free joint (7 numbers: pos, quat).
+    hand_dof_adr, obj_dof_adr : int
+        First ``qvel`` index of those free joints (6 numbers).
+    finger_qpos_adr : numpy.ndarray
+        ``qpos`` index of each finger joint, in the order of ``hand_act``.
+    hand_act : numpy.ndarray
+        Actuator ids of the finger servos.
+    hand_actuators : tuple of str
+        Short names (without the ``hand/`` prefix) of those servos, same order.
+    perturb_act : numpy.ndarray
+        Actuator ids of the x, y, z perturbation forces.
+    hand_body_ids : numpy.ndarray
+        Body ids of the hand (the attachment frame and every finger body).
+    obj_body_id : int
+        Body id of the object's attachment frame (carries its free joint).
+    obj_geom_mask : numpy.ndarray
+        Boolean mask over geoms: True for the object's collision geoms.
+    hand_geom_mask : numpy.ndarray
+        Boolean mask over geoms: True for the hand's collision geoms.
+    obj_mass : float
+        Object mass (kg).
+    obj_com : numpy.ndarray
+        Object centre of mass in the object frame (m).
+    eq_hand_weld, eq_object_hold : int
+        Equality ids of the hand's mocap weld and of the object's hold.
+    """
+
+    name: str
+    model: mujoco.MjModel
+    hand_qpos_adr: int
+    obj_qpos_adr: int
+    hand_dof_adr: int
+    obj_dof_adr: int
+    finger_qpos_adr: np.ndarray
+    hand_act: np.ndarray
+    hand_actuators: tuple[str, ...]
+    perturb_act: np.ndarray
+    hand_body_ids: np.ndarray
+    obj_body_id: int
+    obj_geom_mask: np.ndarray
+    hand_geom_mask: np.ndarray
+    obj_mass: float
+    obj_com: np.ndarray
+    eq_hand_weld: int
+    eq_object_hold: int
+
+
+def model_path(name: str) -> Path:
+    """Path of ``models/mjcf/<name>/<name>.xml``; raises ``ValueError`` when it is missing."""
+    path = MODELS_DIR / name / f"{name}.xml"
+    if not path.is_file():
+        raise ValueError(f"name: no MJCF model for {name!r} at {path}")
+    return path
+
+
+def build_mjcf(object_name: str) -> mjcf.RootElement:
+    """Return the (uncompiled) dm_control MJCF tree of the hand + ``object_name`` scene.
+
+    The object's free joint sits at the world origin; the perturbation actuators' site is at
+    the origin of the object frame until :func:`load_scene` moves it to the centre of mass.
+    """
+    get_object(object_name)
+    arena = mjcf.from_xml_string(_ARENA_XML, model_dir=str(MODELS_DIR))
+    hand = mjcf.from_path(str(model_path(HAND_NAME)))
+    obj = mjcf.from_path(str(model_path(object_name)))
+
+    hand_frame = arena.attach(hand)
+    hand_frame.add("freejoint", name="hand_free")
+    mocap = arena.find("body", "hand_mocap")
+    arena.equality.add(
+        "weld",
+        name="hand_weld",
+        body1=mocap,
+        body2=hand_frame,
+        relpose=[0, 0, 0, 1, 0, 0, 0],
+        solref=list(WELD_SOLREF),
+    )
+
+    obj_frame = arena.attach(obj)
+    obj_frame.add("freejoint", name="object_free")
+    # Holds the object in place while the fingers close (as its support would), switched off
+    # through eq_active before the object is left to the hand.
+    arena.equality.add(
+        "weld",
+        name="object_hold",
+        body1=obj_frame,
+        relpose=[0, 0, 0, 1, 0, 0, 0],
+        solref=list(WELD_SOLREF),
+    )
+    obj_body = obj.find("body", object_name)
+    if obj_body is None:
+        raise ValueError(
+            f"object_name: model {model_path(object_name)} has no body named {object_name!r}"
+        )
+    obj_body.add("site", name="com", pos=[0, 0, 0], size=[0.002], group=5)
+    ref = arena.find("site", "perturb_ref")
+    for axis, act_name in enumerate(PERTURB_ACTUATORS):
+        gear = [0.0] * 6
+        gear[axis] = 1.0
+        arena.actuator.add(
+            "general",
+            name=act_name,
+            site=obj.find("site", "com"),
+            refsite=ref,
+            gear=gear,
+            ctrllimited="false",
+        )
+    return arena
+
+
+def _compile(object_name: str) -> mujoco.MjModel:
+    root = build_mjcf(object_name)
+    return mujoco.MjModel.from_xml_string(root.to_xml_string(), assets=root.get_assets())
+
+
+@functools.lru_cache(maxsize=None)
+def load_scene(object_name: str) -> Scene:
+    """Compile (once per process, cached) the hand + ``object_name`` grasp-test scene.
+
+    Parameters
+    ----------
+    object_name : str
+        A key of ``sim.objects.OBJECTS``; unknown names raise ``ValueError`` listing them.
+
+    Returns
+    -------
+    Scene
+    """
+    get_object(object_name)
+    model = _compile(object_name)
+    # dm_control names an attachment frame "<model>/" and its joint "<model>/<joint>/".
+    hand_jnt = model.joint(int(model.body(f"{HAND_NAME}/").jntadr[0]))
+    obj_jnt = model.joint(int(model.body(f"{object_name}/").jntadr[0]))
+    obj_body = model.body(f"{object_name}/{object_name}")
+    # Site "com" sits at the object body's centre of mass (known only after compiling).
+    com_site = model.site(f"{object_name}/com").id
+    model.site_pos[com_site] = model.body_ipos[obj_body.id]
+
+    hand_root = model.jnt_bodyid[hand_jnt.id]
+    hand_bodies = np.array(
+        [b for b in range(model.nbody) if _is_descendant(model, b, hand_root)], dtype=np.int64
+    )
+    obj_root = model.jnt_bodyid[obj_jnt.id]
+    obj_bodies = np.array(
+        [b for b in range(model.nbody) if _is_descendant(model, b, obj_root)], dtype=np.int64
+    )
+    collide = (model.geom_contype != 0) | (model.geom_conaffinity != 0)
+    hand_geoms = np.isin(model.geom_bodyid, hand_bodies) & collide
+    obj_geoms = np.isin(model.geom_bodyid, obj_bodies) & collide
+
+    prefix = f"{HAND_NAME}/"
+    hand_act = [a for a in range(model.nu) if model.actuator(a).name.startswith(prefix)]
+    perturb = [model.actuator(name).id for name in PERTURB_ACTUATORS]
+
+    return Scene(
+        name=object_name,
+        model=model,
+        hand_qpos_adr=int(model.jnt_qposadr[hand_jnt.id]),
+        obj_qpos_adr=int(model.jnt_qposadr[obj_jnt.id]),
+        hand_dof_adr=int(model.jnt_dofadr[hand_jnt.id]),
+        obj_dof_adr=int(model.jnt_dofadr[obj_jnt.id]),
+        finger_qpos_adr=model.jnt_qposadr[model.actuator_trnid[hand_act, 0]].astype(np.int64),
+        hand_act=np.array(hand_act, dtype=np.int64),
+        hand_actuators=tuple(model.actuator(a).name[len(prefix):] for a in hand_act),
+        perturb_act=np.array(perturb, dtype=np.int64),
+        hand_body_ids=hand_bodies,
+        obj_body_id=int(obj_root),
+        obj_geom_mask=obj_geoms,
+        hand_geom_mask=hand_geoms,
+        obj_mass=float(model.body_subtreemass[obj_root]),
+        obj_com=_subtree_com_at_origin(model, int(obj_root)),
+        eq_hand_weld=int(model.equality("hand_weld").id),
+        eq_object_hold=int(model.equality("object_hold").id),
+    )
+
+
+def _subtree_com_at_origin(model: mujoco.MjModel, body: int) -> np.ndarray:
+    """Centre of mass of ``body``'s subtree in its own frame, at the reference pose qpos0."""
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_comPos(model, data)
+    offset = data.subtree_com[body] - data.xpos[body]
+    return data.xmat[body].reshape(3, 3).T @ offset
+
+
+def _is_descendant(model: mujoco.MjModel, body: int, root: int) -> bool:
+    while body != 0:
+        if body == root:
+            return True
+        body = int(model.body_parentid[body])
+    return root == 0
