@@ -198,6 +198,9 @@ def load_scene(object_name: str) -> Scene:
     # Site "com" sits at the object body's centre of mass (known only after compiling).
     com_site = model.site(f"{object_name}/com").id
     model.site_pos[com_site] = model.body_ipos[obj_body.id]
+    # The compiler flagged the site as sitting at the body origin; clear the flag or MuJoCo
+    # keeps using the origin and every push would act there instead of at the COM.
+    model.site_sameframe[com_site] = 0
 
     hand_root = model.jnt_bodyid[hand_jnt.id]
     hand_bodies = np.array(

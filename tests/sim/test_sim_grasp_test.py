@@ -1,8 +1,7 @@
-"""The SPEC §7 grasp test: known-good / known-bad postures, determinism, instability, inputs.
+"""The SPEC §7 grasp test on the hammer: auto closing, determinism, instability, inputs.
 
-Known-good postures live in ``tests/sim/fixtures/known_good/<object>.json`` (format in
-``docs/notes/mjcf_conventions.md``); this file checks the hammer's, with its known-bad shifts
-(``test_sim_known_good.py`` runs the same check for every object).
+The known-good / known-bad checks of every object's fixtures (``fixtures/known_good``) are in
+``test_sim_known_good.py``.
 """
 
 from __future__ import annotations
@@ -18,7 +17,7 @@ from scipy.spatial.transform import Rotation
 from scipy.stats import norm
 
 from sim import evaluate_postures
-from sim.grasp_test import PENETRATION_LIMIT, run_trials
+from sim.grasp_test import run_trials
 from sim.objects import get_object
 from sim.results import REASONS, GraspResults, wilson_interval
 from sim.scene import load_scene
@@ -46,30 +45,6 @@ def _arrays(postures: list[dict]) -> tuple[np.ndarray, np.ndarray, list[str]]:
 @pytest.fixture(scope="module")
 def hammer():
     return _arrays(_load(FIXTURES / "hammer.json")[1])
-
-
-def test_hammer_known_good_pass_far_fail_no_contact_pushed_fail_penetration():
-    name, postures = _load(FIXTURES / "hammer.json")
-    p, q, syn = _arrays(postures)
-    approach = Rotation.from_quat(q, scalar_first=True).as_matrix()[:, :, 2]  # hand +z in obj
-    n = len(p)
-    res = evaluate_postures(
-        name,
-        np.concatenate([p, p - 0.15 * approach, p + 0.03 * approach]),
-        np.concatenate([q, q, q]),
-        synergy=syn * 3,
-        n_threads=2,
-    )
-    for i, post in enumerate(postures):
-        assert res.reason[i] == "ok", (post["note"], res.to_dict()["summary"])
-        assert res.displacement[i] < 0.02 and res.rotation[i] < np.deg2rad(15)
-        assert res.n_contact_bodies[i] >= 2 and res.penetration[i] <= PENETRATION_LIMIT
-    assert list(res.reason[n : 2 * n]) == ["no_contact"] * n
-    assert np.all(res.n_contact_bodies[n : 2 * n] == 0)
-    assert list(res.reason[2 * n :]) == ["penetration"] * n
-    assert np.all(res.penetration[2 * n :] > PENETRATION_LIMIT)
-    assert np.all(np.isnan(res.displacement[n:]))
-    assert res.summary()["n_success"] == n
 
 
 def test_auto_holds_both_hammer_grasp_types(hammer):

@@ -1,0 +1,43 @@
+<!--
+  Spray bottle (graspaff object model). All numbers derive from sim/objects.py (SPRAY_BOTTLE);
+  see README.md.
+
+  Frame: origin at the centre of the base; +z up the bottle's axis; +x toward the front
+  (trigger side); +y = z cross x (the bottle's left seen from the front).
+  Body: cylinder r 0.045 m, z in [0, 0.17]. Shoulder: cone r 0.045 -> 0.016 m, z in
+  [0.17, 0.19]. Neck: cylinder r 0.016 m, z in [0.19, 0.235]. Head: box x in [-0.025, 0.05],
+  y in [-0.016, 0.016], z in [0.235, 0.275]. Trigger: a separate bar 0.012 (x) x 0.014 (y) x
+  0.035 (z) m hanging below the head's front, x in [0.038, 0.05], z in [0.2, 0.235]: the open
+  gap between the neck (x = 0.016) and the trigger is 2.2 cm, so a finger fits in it.
+  Mass 0.50 kg.
+
+  Collision: primitives (cylinders, boxes) and one convex frustum mesh for the shoulder, each
+  convex, so the neck can be wrapped and the trigger is a separate piece in front of it.
+  Visual: a smooth revolved mesh (body with a rounded base edge, shoulder, neck) plus the head
+  and trigger boxes.
+  Mass properties: the <inertial> below is trimesh's exact result for the visual solids at
+  uniform density (a sealed bottle, liquid treated as spread through it) scaled to 0.50 kg
+  (printed by the inertial option of scripts/make_meshes.py; a test checks it).
+-->
+<mujoco model="spray_bottle">
+  <include file="../common/defaults.xml"/>
+
+  <asset>
+    <mesh name="spray_bottle_visual" file="assets/spray_bottle_visual.stl"/>
+    <mesh name="spray_bottle_shoulder" file="assets/spray_bottle_shoulder.stl"/>
+  </asset>
+
+  <worldbody>
+    <body name="spray_bottle">
+      <inertial pos="0.00114167923 0 0.106768998" mass="0.5" fullinertia="0.00256826046 0.00259232752 0.000472960206 0 -8.08194527e-05 0"/>
+      <geom name="body" class="collision" type="cylinder" size="0.045 0.085" pos="0 0 0.085"/>
+      <geom name="shoulder" class="collision" type="mesh" mesh="spray_bottle_shoulder"/>
+      <geom name="neck" class="collision" type="cylinder" size="0.016 0.0225" pos="0 0 0.2125"/>
+      <geom name="head" class="collision" type="box" size="0.0375 0.016 0.02" pos="0.0125 0 0.255"/>
+      <geom name="trigger" class="collision" type="box" size="0.006 0.007 0.0175" pos="0.044 0 0.2175"/>
+      <geom name="bottle_visual" class="visual" type="mesh" mesh="spray_bottle_visual" rgba="0.35 0.6 0.85 1"/>
+      <geom name="head_visual" class="visual" type="box" size="0.0375 0.016 0.02" pos="0.0125 0 0.255" rgba="0.95 0.95 0.95 1"/>
+      <geom name="trigger_visual" class="visual" type="box" size="0.006 0.007 0.0175" pos="0.044 0 0.2175" rgba="0.95 0.95 0.95 1"/>
+    </body>
+  </worldbody>
+</mujoco>
