@@ -653,9 +653,23 @@ class OrientationDensity(ABC):
 
     __setattr__ = _frozen_setattr
 
-    @abstractmethod
+    # Set by each subclass: rows spanning the orthogonal complement of the axis (Watson) or
+    # plane (girdle), and log c(k) - k.
+    _complement: np.ndarray
+    _log_c_scaled: float
+
     def log_pdf(self, q: ArrayLike) -> np.ndarray:
-        """Log-density w.r.t. the uniform probability measure on S^3, shape ``(N,)``."""
+        """Log-density w.r.t. the uniform probability measure on S^3 of each row of ``q``.
+
+        ``q`` is ``(4,)`` or ``(N, 4)`` (validated); returns ``(N,)``. Evaluated as
+        ``-k s - (log c(k) - k)`` where ``s = 1 - (u·q)^2`` (Watson) or ``1 - t`` (girdle) is
+        summed from the components of ``q`` orthogonal to the axis or plane, so it keeps full
+        precision at ``k = 1e7``.
+        """
+        x = as_unit_quaternions(q, name="q")
+        perp = x @ self._complement.T
+        s = np.einsum("ij,ij->i", perp, perp)
+        return -self.kappa * s - self._log_c_scaled
 
     @abstractmethod
     def to_dict(self) -> dict[str, Any]:
@@ -715,17 +729,6 @@ class DimrothWatson(OrientationDensity):
 
     def __repr__(self) -> str:
         return f"DimrothWatson(axis={self.axis.tolist()}, kappa={self.kappa!r})"
-
-    def log_pdf(self, q: ArrayLike) -> np.ndarray:
-        """Log-density of each row of ``q`` (``(4,)`` or ``(N, 4)``, validated) -> ``(N,)``.
-
-        Evaluated as ``-k (1 - (u·q)^2) - (log c_W(k) - k)`` with ``1 - (u·q)^2`` summed from
-        the components orthogonal to ``u``, so it keeps full precision at ``k = 1e7``.
-        """
-        x = as_unit_quaternions(q, name="q")
-        perp = x @ self._complement.T
-        s = np.einsum("ij,ij->i", perp, perp)
-        return -self.kappa * s - self._log_c_scaled
 
     def mean_dispersion(self) -> float:
         """``E[1 - (u·q)^2]`` under this density."""
@@ -831,17 +834,6 @@ class Girdle(OrientationDensity):
 
     def __repr__(self) -> str:
         return f"Girdle(plane={self.plane.tolist()}, kappa={self.kappa!r})"
-
-    def log_pdf(self, q: ArrayLike) -> np.ndarray:
-        """Log-density of each row of ``q`` (``(4,)`` or ``(N, 4)``, validated) -> ``(N,)``.
-
-        Evaluated as ``-k (1 - t) - (log c_G(k) - k)`` with ``1 - t`` summed from the two
-        components orthogonal to the plane.
-        """
-        x = as_unit_quaternions(q, name="q")
-        perp = x @ self._complement.T
-        s = np.einsum("ij,ij->i", perp, perp)
-        return -self.kappa * s - self._log_c_scaled
 
     def mean_dispersion(self) -> float:
         """``E[1 - t]``, ``t = (u1·q)^2 + (u2·q)^2``, under this density."""
