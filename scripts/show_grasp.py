@@ -71,35 +71,6 @@ def load_fixture_posture(object_name: str, grasp: str | None, index: int, path: 
     return chosen[index]
 
 
-def close_hand(object_name: str, obj_p_hand, obj_q_hand, synergy: str):
-    """Model and data of the grasp-test scene after the close phase of one posture."""
-    import mujoco
-    import numpy as np
-    from mujoco import rollout
-
-    import sim.grasp_test as gt
-    from graspaff.rotations import as_positions, as_unit_quaternions
-    from sim.scene import load_scene
-
-    p = as_positions(obj_p_hand, "obj_p_hand")
-    q = as_unit_quaternions(obj_q_hand, "obj_q_hand")
-    scene = load_scene(object_name)
-    model = scene.model
-    data = mujoco.MjData(model)
-    init = gt._initial_states(scene, p, q, data)
-    targets = gt._closing_targets(scene, synergy)
-    held = gt._control_vector(scene, targets, True, p[0], q[0])
-    free = gt._control_vector(scene, targets, False, p[0], q[0])
-    control = np.concatenate([np.repeat(held[None], gt.CLOSE_STEPS, 0), np.repeat(free[None], gt.SETTLE_STEPS, 0)])
-    runner = rollout.Rollout(nthread=0)
-    try:
-        states = gt._rollout(scene, runner, [data], init, control[None], control.shape[0])
-    finally:
-        runner.close()
-    gt._set(scene, data, states[0, -1], p[0], q[0])
-    return scene, data
-
-
 def render(object_name: str, obj_p_hand, obj_q_hand, synergy: str, out: Path, *, width: int = 800,
            height: int = 600, azimuth: float = 135.0, elevation: float = -20.0, distance: float = 0.45,
            collision: bool = False) -> Path:
@@ -107,6 +78,8 @@ def render(object_name: str, obj_p_hand, obj_q_hand, synergy: str, out: Path, *,
     import mujoco
     import numpy as np
     from PIL import Image
+
+    from sim.grasp_test import close_hand
 
     scene, data = close_hand(object_name, obj_p_hand, obj_q_hand, synergy)
     model = scene.model

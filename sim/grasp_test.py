@@ -399,3 +399,31 @@ def _control_vector(
     eq = np.ones(model.neq)
     eq[scene.eq_object_hold] = 1.0 if hold_object else 0.0
     return np.concatenate([ctrl, eq, p, q])
+
+
+def close_hand(
+    object_name: str, obj_p_hand: np.ndarray, obj_q_hand: np.ndarray, synergy: str
+) -> tuple[Scene, mujoco.MjData]:
+    """Scene and data after the close phase (hold + settle) of one posture, as the test runs it.
+
+    For inspection and rendering (``scripts/show_grasp.py``); the grasp test itself batches this
+    phase inside :func:`run_trials`.
+    """
+    p = as_positions(obj_p_hand, "obj_p_hand")
+    q = as_unit_quaternions(obj_q_hand, "obj_q_hand")
+    scene = load_scene(object_name)
+    data = mujoco.MjData(scene.model)
+    init = _initial_states(scene, p, q, data)
+    targets = _closing_targets(scene, synergy)
+    held = _control_vector(scene, targets, True, p[0], q[0])
+    free = _control_vector(scene, targets, False, p[0], q[0])
+    control = np.concatenate(
+        [np.repeat(held[None], CLOSE_STEPS, 0), np.repeat(free[None], SETTLE_STEPS, 0)]
+    )
+    runner = rollout.Rollout(nthread=0)
+    try:
+        states = _rollout(scene, runner, [data], init, control[None], control.shape[0])
+    finally:
+        runner.close()
+    _set(scene, data, states[0, -1], p[0], q[0])
+    return scene, data
