@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import time
 from pathlib import Path
@@ -29,63 +28,9 @@ REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
-from graspaff.rotations import random_quaternions  # noqa: E402
+from graspaff.results import atomic_write_json  # noqa: E402
+from sim.baseline import MARGIN, object_aabb, sample_postures  # noqa: E402
 from sim.objects import OBJECTS, get_object  # noqa: E402
-
-MARGIN = 0.10
-
-
-def geom_aabb(model, data, geom: int) -> tuple[np.ndarray, np.ndarray]:
-    """Exact axis-aligned bounding box (lo, hi) of one geom in the world frame."""
-    import mujoco
-
-    pos, rot = data.geom_xpos[geom], data.geom_xmat[geom].reshape(3, 3)
-    size, kind = model.geom_size[geom], model.geom_type[geom]
-    if kind == mujoco.mjtGeom.mjGEOM_MESH:
-        mesh = model.geom_dataid[geom]
-        start, n = model.mesh_vertadr[mesh], model.mesh_vertnum[mesh]
-        pts = model.mesh_vert[start : start + n] @ rot.T + pos
-        return pts.min(axis=0), pts.max(axis=0)
-    if kind == mujoco.mjtGeom.mjGEOM_BOX:
-        half = np.abs(rot) @ size
-    elif kind == mujoco.mjtGeom.mjGEOM_CYLINDER:
-        axis = rot[:, 2]
-        half = np.abs(axis) * size[1] + size[0] * np.sqrt(np.clip(1.0 - axis**2, 0.0, None))
-    elif kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
-        half = np.abs(rot[:, 2]) * size[1] + size[0]
-    elif kind == mujoco.mjtGeom.mjGEOM_SPHERE:
-        half = np.full(3, size[0])
-    else:
-        raise ValueError(f"geom: bounding box of geom type {int(kind)} is not implemented")
-    return pos - half, pos + half
-
-
-def object_aabb(object_name: str) -> tuple[np.ndarray, np.ndarray]:
-    """Bounding box (lo, hi) of an object's collision geoms in its object frame (metres)."""
-    import mujoco
-
-    from sim.scene import model_path
-
-    get_object(object_name)
-    model = mujoco.MjModel.from_xml_path(str(model_path(object_name)))
-    data = mujoco.MjData(model)
-    mujoco.mj_forward(model, data)
-    geoms = [g for g in range(model.ngeom) if model.geom_contype[g] or model.geom_conaffinity[g]]
-    boxes = [geom_aabb(model, data, g) for g in geoms]
-    return np.min([b[0] for b in boxes], axis=0), np.max([b[1] for b in boxes], axis=0)
-
-
-def sample_postures(object_name: str, n: int, rng: np.random.Generator, margin: float = MARGIN) -> tuple[np.ndarray, np.ndarray]:
-    """``n`` random postures (obj_p_hand (n,3), obj_q_hand (n,4)) around ``object_name``."""
-    if int(n) != n or n < 1:
-        raise ValueError(f"n must be a positive integer, got {n!r}")
-    if not np.isfinite(margin) or margin < 0:
-        raise ValueError(f"margin must be a finite non-negative length, got {margin!r}")
-    lo, hi = object_aabb(object_name)
-    obj_p_hand = rng.uniform(lo - margin, hi + margin, size=(int(n), 3))
-    obj_q_hand = random_quaternions(int(n), rng)
-    return obj_p_hand, obj_q_hand
-
 
 def run(objects: list[str], n: int, seed: int, margin: float = MARGIN, n_threads: int | None = None) -> dict:
     """Sample and test ``n`` postures per object; one ``SeedSequence`` child stream per object."""
@@ -118,13 +63,6 @@ def run(objects: list[str], n: int, seed: int, margin: float = MARGIN, n_threads
     return out
 
 
-def write_json_atomic(obj: dict, path: Path) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + f".tmp{os.getpid()}")
-    tmp.write_text(json.dumps(obj))
-    os.replace(tmp, path)
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=2000, help="postures per object (default 2000)")
@@ -141,7 +79,7 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as err:
         print(f"random_baseline: {err}", file=sys.stderr)
         return 2
-    write_json_atomic(result, args.out)
+    atomic_write_json(args.out, result)
     print(f"wrote {args.out}")
     return 0
 

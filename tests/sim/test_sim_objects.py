@@ -15,6 +15,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from sim import baseline
 from sim.objects import OBJECTS, PLATE, SPOON, SPRAY_BOTTLE
 from sim.scene import MODELS_DIR, load_scene, model_path
 
@@ -30,7 +31,6 @@ def _load_script(name: str):
 
 
 make_meshes = _load_script("make_meshes")
-random_baseline = _load_script("random_baseline")
 
 
 def _object_model(name: str, inertia_from_geoms: bool = False) -> mujoco.MjModel:
@@ -103,7 +103,7 @@ def test_composed_scene_steps_stably(name: str) -> None:
 
 @pytest.mark.parametrize("name", sorted(OBJECTS))
 def test_collision_extent_matches_spec(name: str) -> None:
-    lo, hi = random_baseline.object_aabb(name)
+    lo, hi = baseline.object_aabb(name)
     exp_lo, exp_hi = _expected_aabb(name)
     # 1 mm: the plate's rim is an inscribed 16-gon, exact on the axes the box is measured on.
     np.testing.assert_allclose(lo, exp_lo, atol=1e-3)
@@ -226,12 +226,12 @@ def test_meshes_regenerate_identically() -> None:
 
 def test_random_baseline_postures_fill_the_grown_box_uniformly() -> None:
     n = 4000
-    p, q = random_baseline.sample_postures("plate", n, np.random.default_rng(3))
-    p2, q2 = random_baseline.sample_postures("plate", n, np.random.default_rng(3))
+    p, q = baseline.sample_postures("plate", n, np.random.default_rng(3))
+    p2, q2 = baseline.sample_postures("plate", n, np.random.default_rng(3))
     np.testing.assert_array_equal(p, p2)
     np.testing.assert_array_equal(q, q2)
-    lo, hi = random_baseline.object_aabb("plate")
-    lo, hi = lo - random_baseline.MARGIN, hi + random_baseline.MARGIN
+    lo, hi = baseline.object_aabb("plate")
+    lo, hi = lo - baseline.MARGIN, hi + baseline.MARGIN
     assert np.all((p >= lo) & (p <= hi))
     # Uniform in the box: mean at its centre, variance (width^2 / 12), 5 standard errors.
     width = hi - lo
