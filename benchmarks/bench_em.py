@@ -8,7 +8,9 @@ sample x component x iteration x restart per second; each timing is the best of
 ``--repeats`` runs. Then one full model selection (``select_model`` at
 ``--max-components``, every combination with ``n_init`` x ``max_iter``, in-process).
 
-Run: ``python benchmarks/bench_em.py`` (the issue's sizes) or ``--quick``.
+Run: ``python benchmarks/bench_em.py`` (the issue's sizes) or ``--quick``. On a shared
+machine use ``--threads 1 --clock cpu``: process CPU time is what each library itself
+spends, so the ratio does not depend on how much of a core other jobs leave it.
 """
 
 from __future__ import annotations
@@ -26,12 +28,15 @@ from sklearn.mixture import GaussianMixture
 from graspaff import AffordanceMixture, combinations, select_model, two_rings
 
 
-def _best_time(fn, repeats: int) -> float:
+CLOCKS = {"wall": time.perf_counter, "cpu": time.process_time}
+
+
+def _best_time(fn, repeats: int, clock=time.perf_counter) -> float:
     times = []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = clock()
         fn()
-        times.append(time.perf_counter() - t0)
+        times.append(clock() - t0)
     return min(times)
 
 
@@ -51,6 +56,9 @@ def main() -> None:
     parser.add_argument("--max-components", type=int, default=None, help="0 skips selection")
     parser.add_argument("--threads", type=int, default=None,
                         help="BLAS threads for both libraries (default: BLAS's own choice)")
+    parser.add_argument("--clock", choices=sorted(CLOCKS), default="wall",
+                        help="wall time, or process CPU time (meaningful with --threads 1: "
+                             "spinning BLAS threads count as CPU time too)")
     args = parser.parse_args()
     if args.threads is not None:
         from threadpoolctl import threadpool_limits
@@ -65,32 +73,33 @@ def run(args: argparse.Namespace) -> None:
     """Time both libraries and print the table."""
     comps = args.components or ([2, 5] if args.quick else [2, 5, 10])
     max_comp = args.max_components if args.max_components is not None else (3 if args.quick else 10)
+    clock = CLOCKS[args.clock]
     p, q = _data(args.n, 0)
     X = np.hstack([p, q])
     print(f"python {platform.python_version()}, numpy {np.__version__}, {os.cpu_count()} CPUs; "
           f"N={args.n}, restarts={args.n_init}, iterations={args.max_iter}, tol=0, "
-          f"best of {args.repeats}, BLAS threads {args.threads or 'default'}")
+          f"best of {args.repeats}, BLAS threads {args.threads or 'default'}, {args.clock} clock")
     print(f"{'M':>3s} {'graspaff s':>11s} {'sklearn s':>10s} {'graspaff /s':>12s} "
           f"{'sklearn /s':>11s} {'ratio':>6s}")
     for M in comps:
         work = args.n * M * args.max_iter * args.n_init
         ours = AffordanceMixture(M // 2, M - M // 2, n_init=args.n_init, max_iter=args.max_iter,
                                  tol=0.0, random_state=0)
-        t_ours = _best_time(lambda: ours.fit(p, q), args.repeats)
+        t_ours = _best_time(lambda: ours.fit(p, q), args.repeats, clock)
         ref = GaussianMixture(M, covariance_type="full", n_init=args.n_init, max_iter=args.max_iter,
                               tol=0.0, init_params="random", random_state=0)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ConvergenceWarning)
-            t_ref = _best_time(lambda: ref.fit(X), args.repeats)
+            t_ref = _best_time(lambda: ref.fit(X), args.repeats, clock)
         print(f"{M:3d} {t_ours:11.3f} {t_ref:10.3f} {work / t_ours:12.3g} {work / t_ref:11.3g} "
               f"{t_ref / t_ours:6.1f}")
     if max_comp > 0:
         val_a, val_b = _data(args.n // 4, 1), _data(args.n // 4, 2)
         n_combos = len(combinations(max_comp))
-        t0 = time.perf_counter()
+        t0 = clock()
         model, _ = select_model((p, q), val_a, val_b, max_comp, random_state=0,
                                 n_init=args.n_init, max_iter=args.max_iter)
-        dt = time.perf_counter() - t0
+        dt = clock() - t0
         print(f"model selection, max_components={max_comp}: {n_combos} combinations x "
               f"{args.n_init} attempts x {args.max_iter} steps on {args.n} samples: {dt:.1f} s "
               f"(chose {model.n_watson} Watson + {model.n_girdle} girdle)")

@@ -37,13 +37,13 @@ from graspaff.orientation import (
 )
 from graspaff.position import (
     UPDATE_ORDERS,
+    Z_DIM,
     gaussian_quadratic,
     moment_features,
     moment_map,
     offset_gaussian_log_pdf,
-    pack_quadratic,
+    precision_and_log_det,
     qq_from_z,
-    unpack_moments,
     update_offset_gaussian,
 )
 from graspaff.rotations import as_positions, as_unit_quaternions, quat_to_matrix
@@ -94,6 +94,8 @@ class _Attempts:
     log_weights: np.ndarray
     means: np.ndarray
     covariances: np.ndarray
+    precisions: np.ndarray  # inverses of the covariances
+    log_dets: np.ndarray  # log det of the covariances
     offsets: np.ndarray
     projectors: np.ndarray  # u u^T (Watson) or u1 u1^T + u2 u2^T (girdle), (K, M, 4, 4)
     eigvecs: np.ndarray  # (K, M, 4, 4) columns = scatter eigenvectors, descending
@@ -327,12 +329,14 @@ class AffordanceMixture:
         proj = u1[..., :, None] * u1[..., None, :]
         proj[:, nw:] += u2[:, nw:, :, None] * u2[:, nw:, None, :]
         kappas = np.full((K, M), INITIAL_KAPPA)
+        covs = np.broadcast_to((var_y * M ** (-2.0 / 3.0) + self._reg) * np.eye(3), (K, M, 3, 3))
+        precs, log_dets = precision_and_log_det(covs)
         return _Attempts(
             log_weights=np.broadcast_to(log_w, (K, M)).copy(),
             means=means,
-            covariances=np.broadcast_to(
-                (var_y * M ** (-2.0 / 3.0) + self._reg) * np.eye(3), (K, M, 3, 3)
-            ).copy(),
+            covariances=covs.copy(),
+            precisions=precs,
+            log_dets=log_dets,
             offsets=np.broadcast_to(s0, (K, M, 3)).copy(),
             projectors=proj,
             eigvecs=eigvecs,
@@ -348,16 +352,16 @@ class AffordanceMixture:
         return out
 
     def _coefficients(self, st: _Attempts) -> np.ndarray:
-        """(K, M, 91) weights with ``log(w_j g_j(z)) = weights . unique(z z^T)``."""
-        G = gaussian_quadratic(st.means, st.covariances, st.offsets)
+        """(K, M, N_FEATURES) weights with ``log(w_j g_j) = weights . moment_features``."""
+        G = gaussian_quadratic(st.means, st.precisions, st.log_dets, st.offsets)
         K, M = st.kappas.shape
         lin = st.kappas[..., None] * (
-            st.projectors.reshape(K, M, 16) @ qq_from_z().reshape(16, 13)
+            st.projectors.reshape(K, M, 16) @ qq_from_z().reshape(16, Z_DIM)
         )
         G[..., :, 12] += 0.5 * lin
         G[..., 12, :] += 0.5 * lin
         G[..., 12, 12] += st.log_weights - st.log_norms
-        return pack_quadratic(G)
+        return (G.reshape(K * M, Z_DIM * Z_DIM) @ moment_map().T).reshape(K, M, -1)
 
     def _m_step(self, st: _Attempts, S: np.ndarray, S_all: np.ndarray, N: int) -> _Attempts:
         nw = int(self.n_watson)
@@ -373,8 +377,10 @@ class AffordanceMixture:
             learn_offset=self.offset == "learned",
             update=self.update,
             reg_covar=self._reg,
+            precisions=st.precisions,
         )
-        T = (S_safe[..., :, 12] @ qq_from_z().reshape(16, 13).T).reshape(n.shape + (4, 4))
+        precs, log_dets = precision_and_log_det(covs)
+        T = (S_safe[..., :, 12] @ qq_from_z().reshape(16, Z_DIM).T).reshape(n.shape + (4, 4))
         T /= n_safe[..., None, None]
         lam, vecs = scatter_eigh(T)
         kappas = np.empty_like(n)
@@ -388,20 +394,27 @@ class AffordanceMixture:
         w = np.maximum(n, WEIGHT_FLOOR * N)
         log_w = np.log(w / w.sum(axis=1, keepdims=True))
         log_norms = self._log_norms(kappas)
-        if not empty.any():
-            return _Attempts(log_w, means, covs, offs, proj, vecs, kappas, log_norms)
-        e3 = empty[..., None]
-        e4 = empty[..., None, None]
-        return _Attempts(
+        new = _Attempts(
             log_weights=log_w,
-            means=np.where(e3, st.means, means),
-            covariances=np.where(e4, st.covariances, covs),
-            offsets=np.where(e3, st.offsets, offs),
-            projectors=np.where(e4, st.projectors, proj),
-            eigvecs=np.where(e4, st.eigvecs, vecs),
-            kappas=np.where(empty, st.kappas, kappas),
-            log_norms=np.where(empty, st.log_norms, log_norms),
+            means=means,
+            covariances=covs,
+            precisions=precs,
+            log_dets=log_dets,
+            offsets=offs,
+            projectors=proj,
+            eigvecs=vecs,
+            kappas=kappas,
+            log_norms=log_norms,
         )
+        if not empty.any():
+            return new
+        # Empty components keep their previous parameters; only the (floored) weight is new.
+        # In place, since usually only a few components are empty (``offs`` may be the very
+        # array ``st.offsets``; writing its own values back is harmless).
+        for name in _Attempts.__dataclass_fields__:
+            if name != "log_weights":
+                getattr(new, name)[empty] = getattr(st, name)[empty]
+        return new
 
     def _fit_attempts(
         self,
@@ -419,24 +432,32 @@ class AffordanceMixture:
         to_moments = moment_map()
         phi = moment_features(ps, q)  # (N, F)
         phi_t = np.ascontiguousarray(phi.T)
-        S_all = unpack_moments(phi.sum(axis=0) @ to_moments)
+        S_all = (phi.sum(axis=0) @ to_moments).reshape(Z_DIM, Z_DIM)
         st = self._initial_state(ps, q, R, seeds)
 
         buf = np.empty((K * M, N))
         resp3 = buf.reshape(K, M, N)
+        mx = np.empty((K, N))
+        tot = np.empty((K, N))
 
         def e_step(coef: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            """Responsibilities into ``buf``; returns per-attempt log-likelihood and moments."""
-            np.matmul(coef.reshape(K * M, -1) @ to_moments.T, phi_t, out=buf)
-            mx = resp3.max(axis=1)
+            """Responsibilities into ``buf``; returns per-attempt log-likelihood and the
+            responsibility-weighted feature sums ``(K * M, F)``."""
+            np.matmul(coef.reshape(K * M, -1), phi_t, out=buf)
+            np.max(resp3, axis=1, out=mx)
             np.subtract(resp3, mx[:, None, :], out=resp3)
             np.maximum(buf, _LOG_CLIP, out=buf)
             np.exp(buf, out=buf)
-            tot = resp3.sum(axis=1)
-            np.divide(resp3, tot[:, None, :], out=resp3)
+            np.sum(resp3, axis=1, out=tot)
             loglik = (mx + np.log(tot)).sum(axis=1)
-            moments = (buf @ phi).reshape(K, M, -1) @ to_moments
-            return loglik, moments
+            # Multiplying by the reciprocal is one division per sample instead of per entry.
+            np.reciprocal(tot, out=tot)
+            np.multiply(resp3, tot[:, None, :], out=resp3)
+            # (F, N) x (N, K*M) runs faster in BLAS than (K*M, N) x (N, F).
+            return loglik, (phi_t @ buf.T).T
+
+        def expected_ll(coef: np.ndarray, stats: np.ndarray) -> np.ndarray:
+            return np.einsum("kmf,kmf->k", coef, stats.reshape(K, M, -1))
 
         ell_hist = np.zeros((K, T))
         ell_before = np.zeros((K, T))
@@ -446,29 +467,30 @@ class AffordanceMixture:
         coef = self._coefficients(st)
         prev_ll = np.full(K, -np.inf)
         for t in range(T):
-            loglik, moments = e_step(coef)
+            loglik, stats = e_step(coef)
             ll_hist[:, t] = loglik
-            ell_before[:, t] = np.einsum("kmf,kmf->k", coef, moments)
-            new = self._m_step(st, unpack_moments(moments), S_all, N)
+            ell_before[:, t] = expected_ll(coef, stats)
+            S = (stats @ to_moments).reshape(K, M, Z_DIM, Z_DIM)  # sum_i a_ij z_i z_i^T
+            new = self._m_step(st, S, S_all, N)
             if not active.all():
                 new = _select(active, new, st)
             st = new
             coef = self._coefficients(st)
-            ell_hist[:, t] = np.einsum("kmf,kmf->k", coef, moments)
+            ell_hist[:, t] = expected_ll(coef, stats)
             n_iter += active
             if self.tol > 0:
                 active &= ~(np.abs(loglik - prev_ll) / N < self.tol)
                 prev_ll = loglik
                 if not active.any():
                     break
-        _, moments = e_step(coef)
-        ell = np.einsum("kmf,kmf->k", coef, moments)
+        _, stats = e_step(coef)
+        ell = expected_ll(coef, stats)
         log_jac = 3.0 * np.log(self._scale)
         val_icl = None
         if validation is not None:
             vp, vq = validation
             phi_v = moment_features((vp - self._center) / self._scale, vq)
-            L = (coef.reshape(K * M, -1) @ to_moments.T @ phi_v.T).reshape(K, M, -1)
+            L = (coef.reshape(K * M, -1) @ phi_v.T).reshape(K, M, -1)
             cll = L.max(axis=1).sum(axis=1) - len(vp) * log_jac
             val_icl = -2.0 * cll + self.zeta * self.n_parameters() * np.log(len(vp))
         return _AttemptResults(

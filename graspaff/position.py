@@ -15,8 +15,8 @@ Two representations live here:
   per fit, and every M-step needs only ``sum_i a_ij z_i z_i^T`` -- again one matrix product.
   The feature table is stored in a compact basis (:data:`N_FEATURES` = 71 columns: the 35
   quartic monomials of ``q``, ``q q^T`` times ``x`` and ``x x^T``) that spans the same
-  functions as the 91 unique entries of ``z z^T`` on rotations, with a fixed linear map
-  between the two.
+  functions as the entries of ``z z^T`` on rotations, with a fixed linear map
+  (:func:`moment_map`) between the two.
 
 The offset/mean/covariance M-step is :func:`update_offset_gaussian`, with the paper's
 parallel order and the joint ``(mu, s)`` solve (see its docstring for the unidentifiable
@@ -39,10 +39,6 @@ UPDATE_ORDERS: tuple[str, ...] = ("joint", "parallel")
 
 #: Size of ``z = (vec R, x, 1)``.
 Z_DIM = 13
-_IU = np.triu_indices(Z_DIM)
-#: Number of unique entries of ``z z^T``.
-N_MOMENTS = len(_IU[0])
-_OFFDIAG_FACTOR = np.where(_IU[0] == _IU[1], 1.0, 2.0)
 _QUARTIC = list(combinations_with_replacement(range(4), 4))
 _QQ = list(combinations_with_replacement(range(4), 2))
 _XX = list(combinations_with_replacement(range(3), 2))
@@ -98,8 +94,8 @@ def _basis_maps() -> tuple[np.ndarray, np.ndarray]:
     """Fixed linear maps of the moment machinery, found numerically so they stay consistent
     with :func:`graspaff.rotations.quat_to_matrix` by construction.
 
-    Returns ``(to_moments, qq_from_z)``: ``moments = features @ to_moments`` gives the 91
-    unique entries of ``z z^T``; ``q q^T = qq_from_z @ z`` (shape (4, 4, 13)).
+    Returns ``(to_moments, qq_from_z)``: ``features @ to_moments`` gives ``vec(z z^T)``
+    (169 columns, row-major); ``q q^T = qq_from_z @ z`` (shape (4, 4, 13)).
     """
     rng = np.random.default_rng(0)
     n = 400
@@ -107,7 +103,7 @@ def _basis_maps() -> tuple[np.ndarray, np.ndarray]:
     q /= np.linalg.norm(q, axis=1, keepdims=True)
     x = rng.normal(size=(n, 3))
     z = _z_vectors(x, quat_to_matrix(q))
-    moments = z[:, _IU[0]] * z[:, _IU[1]]
+    moments = (z[:, :, None] * z[:, None, :]).reshape(n, Z_DIM * Z_DIM)
     feats = _compact_features(x, q)
     to_moments, *_ = np.linalg.lstsq(feats, moments, rcond=None)
     zr = np.concatenate([z[:, :9], z[:, 12:]], axis=1)
@@ -127,35 +123,25 @@ def _basis_maps() -> tuple[np.ndarray, np.ndarray]:
 def moment_features(obj_p_hand: np.ndarray, obj_q_hand: np.ndarray) -> np.ndarray:
     """Per-sample feature table ``(N, N_FEATURES)`` of the batched EM.
 
-    ``features @ moment_map()`` equals the unique entries of ``z_i z_i^T`` with
-    ``z_i = (vec R_i, x_i, 1)``; positions should be centred and scaled to O(1) first so
-    that the quadratic forms built on it do not cancel catastrophically.
+    ``features @ moment_map()`` equals ``vec(z_i z_i^T)`` with ``z_i = (vec R_i, x_i, 1)``;
+    positions should be centred and scaled to O(1) first so that the quadratic forms built
+    on it do not cancel catastrophically.
     """
     return _compact_features(np.asarray(obj_p_hand, float), np.asarray(obj_q_hand, float))
 
 
 def moment_map() -> np.ndarray:
-    """``(N_FEATURES, N_MOMENTS)`` map from :func:`moment_features` to unique ``z z^T``."""
+    """``(N_FEATURES, 169)`` map from :func:`moment_features` to row-major ``vec(z z^T)``.
+
+    So ``sum_i a_i z_i z_i^T = (a @ features @ moment_map()).reshape(13, 13)``, and a
+    quadratic form ``z^T G z`` equals ``features @ (moment_map() @ vec(G))``.
+    """
     return _basis_maps()[0]
 
 
 def qq_from_z() -> np.ndarray:
     """``(4, 4, 13)`` linear map with ``q q^T = qq_from_z() @ z`` for ``z = (vec R, x, 1)``."""
     return _basis_maps()[1]
-
-
-def unpack_moments(packed: np.ndarray) -> np.ndarray:
-    """Unique entries ``(..., 91)`` -> symmetric ``(..., 13, 13)``."""
-    full = np.empty(packed.shape[:-1] + (Z_DIM, Z_DIM))
-    full[..., _IU[0], _IU[1]] = packed
-    full[..., _IU[1], _IU[0]] = packed
-    return full
-
-
-def pack_quadratic(G: np.ndarray) -> np.ndarray:
-    """Symmetric ``(..., 13, 13)`` coefficients -> ``(..., 91)`` weights with
-    ``z^T G z = weights . unique(z z^T)``."""
-    return G[..., _IU[0], _IU[1]] * _OFFDIAG_FACTOR
 
 
 def residual_map(means: np.ndarray, hand_s: np.ndarray) -> np.ndarray:
@@ -169,17 +155,36 @@ def residual_map(means: np.ndarray, hand_s: np.ndarray) -> np.ndarray:
     return C
 
 
+def precision_and_log_det(covariances: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Inverse and log-determinant of symmetric positive definite ``(..., 3, 3)`` matrices.
+
+    Closed form (cofactors), because on a few hundred 3x3 matrices the batched LAPACK calls
+    cost more in per-matrix overhead than the arithmetic; accurate to ~cond * eps, like LU.
+    Raises ``numpy.linalg.LinAlgError`` (as a Cholesky factorisation would) if a
+    determinant is not positive.
+    """
+    V = covariances
+    nxt, prv = np.array([1, 2, 0]), np.array([2, 0, 1])
+    r1, r2, c1, c2 = nxt[:, None], prv[:, None], nxt[None, :], prv[None, :]
+    cof = V[..., r1, c1] * V[..., r2, c2] - V[..., r1, c2] * V[..., r2, c1]
+    det = (V[..., 0, :] * cof[..., 0, :]).sum(-1)
+    if not np.all(det > 0.0):
+        raise np.linalg.LinAlgError("covariance matrix is not positive definite")
+    # Symmetric input: the adjugate (transposed cofactor matrix) equals the cofactor matrix.
+    return cof / det[..., None, None], np.log(det)
+
+
 def gaussian_quadratic(
-    means: np.ndarray, covariances: np.ndarray, hand_s: np.ndarray
+    means: np.ndarray, precisions: np.ndarray, log_dets: np.ndarray, hand_s: np.ndarray
 ) -> np.ndarray:
-    """Batched ``G`` with ``log p_j(x, R) = z^T G z`` (normaliser folded into ``G[12, 12]``)."""
+    """Batched ``G`` with ``log p_j(x, R) = z^T G z`` (normaliser folded into ``G[12, 12]``).
+
+    ``precisions`` and ``log_dets`` are ``V^-1`` and ``log det V`` of the covariances (see
+    :func:`precision_and_log_det`).
+    """
     C = residual_map(means, hand_s)
-    L = np.linalg.cholesky(covariances)
-    # Whitened residual map: delta^T V^-1 delta = |L^-1 C z|^2.
-    W = np.linalg.inv(L) @ C
-    G = -0.5 * np.swapaxes(W, -1, -2) @ W
-    log_det = 2.0 * np.log(np.diagonal(L, axis1=-2, axis2=-1)).sum(-1)
-    G[..., 12, 12] -= 0.5 * log_det + 1.5 * np.log(2.0 * np.pi)
+    G = -0.5 * (np.swapaxes(C, -1, -2) @ (precisions @ C))
+    G[..., 12, 12] -= 0.5 * log_dets + 1.5 * np.log(2.0 * np.pi)
     return G
 
 
@@ -206,6 +211,7 @@ def update_offset_gaussian(
     learn_offset: bool,
     update: UpdateOrder = "joint",
     reg_covar: float = 0.0,
+    precisions: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """One M-step of the position part of every component, batched over leading axes.
 
@@ -220,6 +226,7 @@ def update_offset_gaussian(
         ``"parallel"``: the paper's order, ``s`` from the old ``mu`` and ``V``, ``mu`` from
         the old ``s``, ``V`` from the old ``(mu, s)``.
     reg_covar : added to the diagonal of every new covariance.
+    precisions : (..., 3, 3) inverses of ``covariances`` if the caller has them already.
 
     Returns
     -------
@@ -239,31 +246,32 @@ def update_offset_gaussian(
     """
     n, sum_R, sum_x, sum_RR, sum_Rx = _blocks(S)
     if learn_offset:
-        A = np.linalg.inv(covariances)
+        A = precision_and_log_det(covariances)[0] if precisions is None else precisions
         nn = n[..., None, None]
         R_bar = sum_R / nn
         x_bar = sum_x / n[..., None]
-        # sum_i a R^T A R, [b, d] = sum_ac A_ac sum_RR[a, b, c, d], as one batched matmul.
+        # sum_i a R^T A R, [b, d] = sum_ac A_ac sum_RR[a, b, c, d], and sum_i a R^T A x,
+        # [b] = sum_ac A_ac sum_Rx[a, b, c], as batched matrix-vector products.
         lead = sum_RR.shape[:-4]
-        RtAR = (
-            np.moveaxis(sum_RR, (-4, -2), (-2, -1)).reshape(lead + (9, 9)) @ A.reshape(lead + (9, 1))
-        ).reshape(lead + (3, 3))
-        RtAx = np.einsum("...ac,...abc->...b", A, sum_Rx)
+        A_vec = A.reshape(lead + (9, 1))
+        RtAR = (np.moveaxis(sum_RR, (-4, -2), (-2, -1)).reshape(lead + (9, 9)) @ A_vec).reshape(
+            lead + (3, 3)
+        )
+        RtAx = (np.swapaxes(sum_Rx, -3, -2).reshape(lead + (3, 9)) @ A_vec)[..., 0]
         RbtA = np.swapaxes(R_bar, -1, -2) @ A
         H = RtAR - nn * (RbtA @ R_bar)
-        g = RtAx - n[..., None] * np.einsum("...ij,...j->...i", RbtA, x_bar)
+        g = RtAx - n[..., None] * _matvec(RbtA, x_bar)
         lam, U = np.linalg.eigh(0.5 * (H + np.swapaxes(H, -1, -2)))
         scale = IDENTIFIABILITY_RCOND * n * np.trace(A, axis1=-2, axis2=-1) / 3.0
         keep = lam > scale[..., None]
         inv_lam = np.where(keep, 1.0 / np.where(keep, lam, 1.0), 0.0)
         if update == "joint":
-            grad = np.einsum("...ij,...j->...i", H, hand_s) + g
+            grad = _matvec(H, hand_s) + g
             step = -_matvec(U, inv_lam * _matvec(np.swapaxes(U, -1, -2), grad))
         else:
             # Paper: s = (sum a R^T A R)^-1 sum a R^T A (mu - x), projected on the
             # identifiable subspace.
-            A_mu = np.einsum("...ij,...j->...i", A, means)
-            rhs = np.einsum("...ab,...a->...b", sum_R, A_mu) - RtAx
+            rhs = _matvec(np.swapaxes(sum_R, -1, -2), _matvec(A, means)) - RtAx
             s_par = np.linalg.solve(RtAR, rhs[..., None])[..., 0]
             step = _matvec(U, keep * _matvec(np.swapaxes(U, -1, -2), s_par - hand_s))
         new_s = hand_s + step

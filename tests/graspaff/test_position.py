@@ -1,0 +1,28 @@
+"""The closed-form 3x3 precision and log-determinant against LAPACK."""
+
+import numpy as np
+import pytest
+
+from graspaff.position import precision_and_log_det
+
+
+def test_precision_and_log_det_match_numpy_on_random_spd_batches():
+    rng = np.random.default_rng(7)
+    a = rng.normal(size=(60, 5, 3, 3))
+    # Scales from 1 mm^2 to 1 m^2 and condition numbers up to ~1e6, as EM covariances have.
+    scale = 10.0 ** rng.uniform(-6, 0, size=(60, 5, 1, 1))
+    cov = scale * (a @ np.swapaxes(a, -1, -2) + 1e-6 * np.eye(3))
+    prec, log_det = precision_and_log_det(cov)
+    sign, ref_log_det = np.linalg.slogdet(cov)
+    assert np.all(sign > 0)
+    np.testing.assert_allclose(log_det, ref_log_det, rtol=1e-10, atol=1e-9)
+    ref_prec = np.linalg.inv(cov)
+    err = np.abs(prec - ref_prec).max(axis=(-1, -2)) / np.abs(ref_prec).max(axis=(-1, -2))
+    assert err.max() < 1e-7
+    np.testing.assert_allclose(prec @ cov, np.broadcast_to(np.eye(3), cov.shape), atol=1e-6)
+
+
+def test_precision_and_log_det_rejects_a_non_positive_definite_matrix():
+    cov = np.stack([np.eye(3), np.diag([1.0, 1.0, -1.0])])
+    with pytest.raises(np.linalg.LinAlgError, match="not positive definite"):
+        precision_and_log_det(cov)
