@@ -1,0 +1,78 @@
+"""``graspaff demonstrate``: generate a demonstration data set (and optionally its tracker log).
+
+The console script (``graspaff.cli``) adds this sub-command with
+:func:`add_demonstrate_parser` and dispatches to :func:`run_demonstrate`::
+
+    graspaff demonstrate --object hammer --out runs/hammer.npz [--seed 0] [--n-per-type 1000]
+        [--no-noise] [--validate-in-sim] [--log runs/hammer.log] [--log-orientation euler]
+        [--log-units in] [--artefact]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from sim.objects import OBJECTS
+
+__all__ = ["add_demonstrate_parser", "run_demonstrate"]
+
+
+def add_demonstrate_parser(subparsers) -> argparse.ArgumentParser:
+    """Add the ``demonstrate`` sub-command to an ``argparse`` sub-parsers object."""
+    p = subparsers.add_parser(
+        "demonstrate",
+        help="generate synthetic teacher demonstrations of an object",
+        description="Generate synthetic demonstrations (NPZ data set, optional tracker log).",
+    )
+    p.add_argument("--object", required=True, choices=sorted(OBJECTS), help="object name")
+    p.add_argument("--out", required=True, help="output data set (.npz)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument(
+        "--n-per-type",
+        type=int,
+        default=None,
+        help="frames per grasp type (default: the SPEC counts of the object)",
+    )
+    p.add_argument("--no-noise", action="store_true", help="switch the tracker noise off")
+    p.add_argument(
+        "--validate-in-sim",
+        action="store_true",
+        help="keep only postures that pass the physical grasp test",
+    )
+    p.add_argument("--artefact", action="store_true", help="switch the cable artefact on")
+    p.add_argument("--log", default=None, help="also write the session's tracker log here")
+    p.add_argument("--log-units", choices=("cm", "in"), default="cm")
+    p.add_argument("--log-orientation", choices=("quaternion", "euler"), default="quaternion")
+    p.add_argument("--threads", type=int, default=None, help="grasp-test threads")
+    p.set_defaults(func=run_demonstrate)
+    return p
+
+
+def run_demonstrate(args: argparse.Namespace) -> int:
+    """Run the sub-command; prints a JSON summary and returns the exit status (0 = success)."""
+    from sim.teacher.generate import demonstrate_with_recording
+    from sim.teacher.tracker import CableArtefact, write_log
+
+    if args.n_per_type is not None and args.n_per_type < 1:
+        print("error: --n-per-type must be >= 1", file=sys.stderr)
+        return 2
+    demo, recording = demonstrate_with_recording(
+        args.object,
+        args.n_per_type,
+        seed=args.seed,
+        noise=not args.no_noise,
+        validate_in_sim=args.validate_in_sim,
+        artefact=CableArtefact() if args.artefact else None,
+        n_threads=args.threads,
+    )
+    path = demo.save(args.out)
+    summary = {"out": str(path), "object": demo.object_name, "n": len(demo), "counts": demo.counts()}
+    if args.validate_in_sim:
+        summary["sim_success_rate"] = dict(zip(demo.grasp_names, demo.sim_success_rate.tolist()))
+    if args.log:
+        write_log(args.log, recording, units=args.log_units, orientation=args.log_orientation)
+        summary["log"] = args.log
+    print(json.dumps(summary))
+    return 0
