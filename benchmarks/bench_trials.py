@@ -20,17 +20,16 @@ import argparse
 import json
 import os
 import platform
-import tempfile
+import sys
 import time
 from pathlib import Path
-
-import sys
 
 import mujoco
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # run from a checkout
 
+from graspaff.results import atomic_write_json  # noqa: E402
 from sim import evaluate_postures  # noqa: E402
 from sim.grasp_test import (  # noqa: E402
     CLOSE_STEPS,
@@ -154,10 +153,7 @@ def main() -> None:
     print(f"overhead (1 thread / bare) = {t1 / bare:.3f}  (required <= 1.25)")
     print(f"2-thread speed-up          = {t1 / t2:.3f}  (required >= 1.6)")
     if args.out:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        with tempfile.NamedTemporaryFile("w", dir=args.out.parent, delete=False, suffix=".tmp") as f:
-            json.dump(figures, f, indent=2)
-        os.replace(f.name, args.out)
+        atomic_write_json(args.out, figures)
 
 
 if __name__ == "__main__":

@@ -3,20 +3,29 @@
 Commands
 --------
 demo
+    The main job: hammer demonstrations -> reduced protocol (both algorithms) -> sampled-back
+    physics -> report, in a few minutes on two cores.
+demonstrate, fit, evaluate, experiment, report
+    The pipeline's stages, one file format between each (see ``graspaff <command> --help``).
+tworings
     Fit the affordance model (learned and fixed offset) on the synthetic two-ring set and
-    print the learned components next to the truth.
+    print the learned components next to the truth (no simulator needed).
+
+Only this front end (and ``graspaff.experiment`` behind it) imports the MuJoCo testbed ``sim``,
+and only inside the commands that need it; the model code never does.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 from typing import Sequence
 
 import numpy as np
 
 
-def _demo(args: argparse.Namespace) -> int:
+def _tworings(args: argparse.Namespace) -> int:
     from graspaff.mixture import AffordanceMixture
     from graspaff.synthetic import two_rings
 
@@ -57,24 +66,51 @@ def _demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _demo(args: argparse.Namespace) -> int:
+    from graspaff.experiment import run_demo
+
+    run_demo(args.out, workers=args.workers, progress=not args.quiet)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with one subparser per command."""
+    from graspaff.commands import add_subcommands
+
     parser = argparse.ArgumentParser(prog="graspaff", description="Learned grasp affordances.")
     sub = parser.add_subparsers(dest="command", required=True)
-    demo = sub.add_parser("demo", help="fit the model on the synthetic two-ring set")
-    demo.add_argument("--n-per-ring", type=int, default=1000, help="samples per grasp type")
-    demo.add_argument("--n-init", type=int, default=60, help="EM attempts")
-    demo.add_argument("--max-iter", type=int, default=20, help="EM steps per attempt")
-    demo.add_argument("--seed", type=int, default=0)
-    demo.add_argument("--save", metavar="PREFIX", help="write the models to PREFIX_<offset>.json")
+
+    demo = sub.add_parser(
+        "demo",
+        help="hammer demonstrations -> reduced protocol -> physics -> report (the main job)",
+    )
+    demo.add_argument("--out", type=Path, default=Path("runs/demo"),
+                      help="output folder; re-running resumes (default: runs/demo)")
+    demo.add_argument("--workers", type=int, default=None,
+                      help="worker processes (default: all cores)")
+    demo.add_argument("--quiet", action="store_true", help="no progress output")
     demo.set_defaults(func=_demo)
+
+    add_subcommands(sub)
+
+    rings = sub.add_parser("tworings", help="fit the model on the synthetic two-ring set")
+    rings.add_argument("--n-per-ring", type=int, default=1000, help="samples per grasp type (default: 1000)")
+    rings.add_argument("--n-init", type=int, default=60, help="EM attempts (default: 60)")
+    rings.add_argument("--max-iter", type=int, default=20, help="EM steps per attempt (default: 20)")
+    rings.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
+    rings.add_argument("--save", metavar="PREFIX", help="write the models to PREFIX_<offset>.json")
+    rings.set_defaults(func=_tworings)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the exit status."""
-    args = build_parser().parse_args(argv)
-    return args.func(args)
+    """Run the command line; returns the exit status (2 for bad arguments)."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except ValueError as exc:
+        parser.exit(2, f"graspaff {args.command}: error: {exc}\n")
 
 
 if __name__ == "__main__":

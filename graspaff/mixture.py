@@ -16,10 +16,8 @@ from __future__ import annotations
 import inspect
 import json
 import os
-import tempfile
 from dataclasses import dataclass
 from numbers import Integral, Real
-from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
@@ -46,6 +44,7 @@ from graspaff.position import (
     qq_from_z,
     update_offset_gaussian,
 )
+from graspaff.results import atomic_write_text
 from graspaff.rotations import as_positions, as_unit_quaternions, quat_to_matrix
 
 OFFSET_MODES: tuple[str, ...] = ("learned", "fixed")
@@ -665,15 +664,7 @@ class AffordanceMixture:
 
     def save(self, path: str | os.PathLike) -> None:
         """Write :meth:`to_dict` as JSON, atomically (temporary file + ``os.replace``)."""
-        path = Path(path)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-        try:
-            with os.fdopen(fd, "w") as fh:
-                json.dump(self.to_dict(), fh, indent=1)
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        atomic_write_text(path, json.dumps(self.to_dict(), indent=1))
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "AffordanceMixture":

@@ -8,23 +8,11 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.stats import binomtest
+
+from graspaff.metrics import wilson_interval
 
 REASONS = ("ok", "penetration", "unstable", "no_contact", "slip", "lost_contact")
 """Every value ``GraspResults.reason`` can take (see ``docs/notes/sim.md``)."""
-
-
-def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
-    """Wilson score interval of a binomial proportion (``scipy.stats.binomtest``).
-
-    Returns ``(nan, nan)`` for ``n == 0``.
-    """
-    if n < 0 or not 0 <= successes <= max(n, 0):
-        raise ValueError(f"successes, n: need 0 <= successes <= n, got {successes}, {n}")
-    if n == 0:
-        return float("nan"), float("nan")
-    ci = binomtest(int(successes), int(n)).proportion_ci(confidence_level=confidence, method="wilson")
-    return float(ci.low), float(ci.high)
 
 
 @dataclass(frozen=True)

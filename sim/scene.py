@@ -21,12 +21,17 @@ Compiled scenes are cached per object name.
 from __future__ import annotations
 
 import functools
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
 import mujoco
 import numpy as np
-from dm_control import mjcf
+
+with warnings.catch_warnings():
+    # dm_control probes GLFW for a display at import; the testbed never opens a window.
+    warnings.filterwarnings("ignore", message=".*DISPLAY environment variable is missing")
+    from dm_control import mjcf
 
 from sim.objects import get_object
 

@@ -33,14 +33,13 @@ from __future__ import annotations
 import io
 import json
 import os
-import tempfile
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from graspaff.results import to_jsonable
+from graspaff.results import atomic_write_bytes, to_jsonable
 from graspaff.rotations import as_positions, as_unit_quaternions
 
 __all__ = ["FORMAT", "Demonstrations"]
@@ -185,26 +184,16 @@ class Demonstrations:
         path = Path(path)
         if path.suffix != ".npz":
             path = path.with_name(path.name + ".npz")
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                with zipfile.ZipFile(fh, mode="w") as zf:
-                    for key, arr in self._arrays().items():
-                        buf = io.BytesIO()
-                        np.lib.format.write_array(buf, arr, allow_pickle=False)
-                        info = zipfile.ZipInfo(f"{key}.npy", date_time=_ZIP_DATE)
-                        info.compress_type = zipfile.ZIP_DEFLATED
-                        info.external_attr = 0o644 << 16
-                        zf.writestr(info, buf.getvalue())
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.chmod(tmp, 0o644)  # mkstemp's 0600 would make a data set private to its writer
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
+        archive = io.BytesIO()
+        with zipfile.ZipFile(archive, mode="w") as zf:
+            for key, arr in self._arrays().items():
+                buf = io.BytesIO()
+                np.lib.format.write_array(buf, arr, allow_pickle=False)
+                info = zipfile.ZipInfo(f"{key}.npy", date_time=_ZIP_DATE)
+                info.compress_type = zipfile.ZIP_DEFLATED
+                info.external_attr = 0o644 << 16
+                zf.writestr(info, buf.getvalue())
+        atomic_write_bytes(path, archive.getvalue())
         return path
 
     @classmethod

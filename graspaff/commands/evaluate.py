@@ -1,0 +1,62 @@
+"""``graspaff evaluate MODEL.json --object NAME``: sampled-back physics of a saved model."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from graspaff.commands._args import Formatter
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    p = subparsers.add_parser(
+        "evaluate",
+        help="sample postures from a saved model and run the physical grasp test",
+        description="Sample postures from MODEL and run each through the grasp test of SPEC §7 "
+        "(close, six perturbations). Prints the success fraction with its Wilson 95% interval, "
+        "per component, and the failure reasons.",
+        formatter_class=Formatter,
+    )
+    p.add_argument("model", type=Path, help="model JSON (graspaff fit / experiment)")
+    p.add_argument("--object", required=True, help="object the model was learned for")
+    p.add_argument("--samples", type=int, default=500, help="postures to sample")
+    p.add_argument("--synergy", default="auto", help="closing strategy: auto, precision or power")
+    p.add_argument("--seed", type=int, default=0, help="seed of the samples")
+    p.add_argument("--threads", type=int, default=None, help="simulation threads (default: all cores)")
+    p.add_argument("--out", type=Path, default=None, help="also write the summary as JSON here")
+    p.set_defaults(func=run)
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    from graspaff.experiment import sample_back
+    from graspaff.mixture import AffordanceMixture
+    from graspaff.results import atomic_write_json, to_jsonable
+    from sim.objects import get_object
+
+    get_object(args.object)
+    if not args.model.is_file():
+        raise ValueError(f"model: no such file {args.model}")
+    if args.samples < 1:
+        raise ValueError(f"samples: must be >= 1, got {args.samples}")
+    model = AffordanceMixture.load(args.model)
+    seeds = np.random.SeedSequence(args.seed).generate_state(2)
+    summary, _, _ = sample_back(model, args.object, args.samples, int(seeds[0]), int(seeds[1]),
+                                synergy=args.synergy, n_threads=args.threads)
+    lo, hi = summary["ci"]
+    print(f"{args.object}: {summary['successes']}/{summary['n']} succeed = {summary['success']:.3f} "
+          f"[{lo:.3f}, {hi:.3f}] (Wilson 95%)")
+    for c in summary["per_group"]:
+        j = c["component"]
+        rate = "—" if c["success"] is None else f"{c['success']:.3f}"
+        print(f"  component {j} ({model.kinds_[j]}, weight {model.weights_[j]:.3f}): "
+              f"{c['successes']}/{c['n']} = {rate}")
+    print("failure reasons: " + (", ".join(f"{k} {v}" for k, v in summary["reasons"].items()) or "none"))
+    if args.out is not None:
+        atomic_write_json(args.out, to_jsonable({"model": str(args.model), "object": args.object,
+                                                 "synergy": args.synergy, "seed": args.seed, **summary}))
+        print(json.dumps({"written": str(args.out)}))
+    return 0

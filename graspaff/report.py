@@ -1,0 +1,436 @@
+"""Markdown report with PNG figures of an experiment folder (``graspaff report DIR --out R``).
+
+Contents (``R/report.md``, figures beside it):
+
+* parameters, code version(s) and run time;
+* TPR, PRC, test CLL (and the physically judged TPR/PRC) per object and algorithm: mean, standard
+  deviation, two-sample t-test (:func:`graspaff.metrics.compare_algorithms`), bar chart
+  ``metrics.png`` with standard-deviation error bars;
+* how often each combination (n_watson, n_girdle) was chosen;
+* the physics table and bar chart ``physics.png``: ceiling (teacher postures closed with "auto";
+  own synergy beside it), the models' sampled-back success, floor (random postures), with
+  Wilson 95% intervals; teacher success per grasp type; failure reasons;
+* for one representative run per object and algorithm (the run whose test CLL is closest to
+  the median): per-component details and success, and ``model_<object>_<algorithm>.png`` —
+  hand positions of the training draw as point clouds coloured by component, the grasp-centroid
+  Gaussians as 2-sigma ellipsoids, offsets drawn from a dozen hand positions of each cloud to
+  their grasp reference points ``x_i + R_i s_j`` (which gather at the centroid mean), and girdle
+  components' rotation axes (object frame) through their centroid means.
+
+Figures use matplotlib's object API with the Agg canvas (no display, no global backend switch).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from collections import Counter, defaultdict
+from pathlib import Path
+from typing import Any, Iterable
+
+import numpy as np
+
+from graspaff.metrics import compare_algorithms, summarize, wilson_interval
+from graspaff.results import atomic_write_text, read_json, read_jsonl
+from graspaff.rotations import quat_to_matrix
+
+ALGORITHMS = ("learned", "fixed")
+
+#: (record field, label, format) of the learning measures.
+MEASURES = (
+    ("tpr", "TPR", ".3f"),
+    ("prc", "PRC", ".3f"),
+    ("test_cll", "test CLL", ".1f"),
+    ("physical_tpr", "TPR (physical)", ".3f"),
+    ("physical_prc", "PRC (physical)", ".3f"),
+    ("sim_success", "sim success", ".3f"),
+    ("n_components", "components", ".2f"),
+)
+
+_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown",
+            "tab:pink", "tab:gray", "tab:olive", "tab:cyan")
+
+
+def fmt(value: float | None, spec: str) -> str:
+    """Format a number; ``None``/nan as an em dash (infinities print as ``inf``)."""
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "—"
+    return format(value, spec)
+
+
+def fmt_p(p: float | None) -> str:
+    """p-value: 4 decimals, scientific below 1e-4."""
+    if p is None or not math.isfinite(p):
+        return "—"
+    return f"{p:.4f}" if p >= 1e-4 else f"{p:.1e}"
+
+
+def fmt_ci(ci) -> str:
+    """``[low, high]`` with 3 decimals; missing or nan as an em dash."""
+    if not ci or ci[0] is None or not math.isfinite(ci[0]):
+        return "—"
+    return f"[{ci[0]:.3f}, {ci[1]:.3f}]"
+
+
+def ordered_objects(records: Iterable[dict]) -> list[str]:
+    """Objects in first-seen order."""
+    seen: dict[str, None] = {}
+    for r in records:
+        seen.setdefault(r["object"], None)
+    return list(seen)
+
+
+def aggregate(records: list[dict]) -> dict[str, dict[str, Any]]:
+    """Per object and measure: summary of both algorithms and their t-test.
+
+    Returns ``{object: {field: {"learned": summary, "fixed": summary, "ttest": {...}}}}``.
+    """
+    by = defaultdict(lambda: defaultdict(list))
+    for r in records:
+        by[(r["object"], r["algorithm"])]["_"].append(r)
+    out: dict[str, dict[str, Any]] = {}
+    for obj in ordered_objects(records):
+        out[obj] = {}
+        for field, _, _ in MEASURES:
+            vals = {a: [r.get(field) for r in by[(obj, a)]["_"]] for a in ALGORITHMS}
+            out[obj][field] = {
+                **{a: summarize(vals[a]) for a in ALGORITHMS},
+                "ttest": compare_algorithms(vals["learned"], vals["fixed"]),
+            }
+    return out
+
+
+def representative(records: list[dict], obj: str, alg: str) -> dict | None:
+    """The run of ``(obj, alg)`` whose test CLL is closest to the median (lowest run on ties)."""
+    rs = sorted((r for r in records if r["object"] == obj and r["algorithm"] == alg), key=lambda r: r["run"])
+    rs = [r for r in rs if r.get("test_cll") is not None]
+    if not rs:
+        return None
+    med = float(np.median([r["test_cll"] for r in rs]))
+    return min(rs, key=lambda r: (abs(r["test_cll"] - med), r["run"]))
+
+
+def pooled_success(records: list[dict]) -> dict[str, Any]:
+    """Sampled-back success pooled over runs, with its Wilson interval."""
+    n = sum(int(r.get("sim_n") or 0) for r in records if r.get("sim_success") is not None)
+    k = sum(round(r["sim_success"] * r["sim_n"]) for r in records if r.get("sim_success") is not None)
+    return {"n": n, "successes": k, "success": k / n if n else None, "ci": wilson_interval(k, n)}
+
+
+# --------------------------------------------------------------------------- figures
+
+
+def _canvas_figure(**kw):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(**kw)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def plot_metrics(stats: dict, path: Path) -> Path:
+    """Bar charts of TPR, PRC and test CLL per object, both algorithms, std error bars."""
+    objs = list(stats)
+    fig = _canvas_figure(figsize=(4 + 1.6 * len(objs), 3.6), layout="constrained")
+    axes = fig.subplots(1, 3)
+    x = np.arange(len(objs))
+    for ax, (field, label, _) in zip(axes, MEASURES[:3]):
+        for i, alg in enumerate(ALGORITHMS):
+            means = [stats[o][field][alg]["mean"] for o in objs]
+            stds = [stats[o][field][alg]["std"] for o in objs]
+            ax.bar(x + (i - 0.5) * 0.38, means, 0.38, yerr=stds, capsize=3, label=f"{alg} offset",
+                   color=_COLOURS[i])
+        ax.set_xticks(x, objs, rotation=20)
+        ax.set_title(label)
+        if field in ("tpr", "prc"):
+            ax.set_ylim(0, 1.05)
+    axes[0].legend(fontsize=8)
+    fig.savefig(path, dpi=110)
+    return path
+
+
+def plot_physics(rows: dict[str, dict[str, dict]], path: Path) -> Path:
+    """Bars of sampled-back success per object: ceiling, both models (pooled), floor; Wilson 95% bars.
+
+    ``rows[object][label] = {"success": float | None, "ci": (low, high)}``.
+    """
+    objs = list(rows)
+    labels = ("ceiling (auto)", "learned offset", "fixed offset", "floor (random)")
+    colours = ("tab:green", _COLOURS[0], _COLOURS[1], "tab:gray")
+    fig = _canvas_figure(figsize=(3 + 1.8 * len(objs), 3.4), layout="constrained")
+    ax = fig.add_subplot()
+    x = np.arange(len(objs))
+    width = 0.2
+    for i, (label, colour) in enumerate(zip(labels, colours)):
+        vals, err = [], [[], []]
+        for o in objs:
+            e = rows[o].get(label) or {}
+            v = e.get("success")
+            ci = e.get("ci") or (None, None)
+            ok = v is not None and ci[0] is not None and math.isfinite(ci[0])
+            vals.append(v if v is not None else 0.0)
+            err[0].append(v - ci[0] if ok else 0.0)
+            err[1].append(ci[1] - v if ok else 0.0)
+        ax.bar(x + (i - 1.5) * width, vals, width, yerr=err, capsize=2, label=label, color=colour)
+    ax.set_xticks(x, objs)
+    ax.set_ylim(0, 1.05)
+    ax.set_ylabel("grasp success")
+    ax.legend(fontsize=7, ncols=2)
+    fig.savefig(path, dpi=110)
+    return path
+
+
+def _ellipsoid(mean: np.ndarray, cov: np.ndarray, scale: float = 2.0, n: int = 16):
+    vals, vecs = np.linalg.eigh(cov)
+    radii = scale * np.sqrt(np.clip(vals, 0.0, None))
+    u, v = np.meshgrid(np.linspace(0, 2 * np.pi, n), np.linspace(0, np.pi, n // 2 + 1))
+    sphere = np.stack([np.cos(u) * np.sin(v), np.sin(u) * np.sin(v), np.cos(v)], axis=-1)
+    pts = mean + (sphere * radii) @ vecs.T
+    return pts[..., 0], pts[..., 1], pts[..., 2]
+
+
+def plot_model(model, obj_p_hand: np.ndarray, obj_q_hand: np.ndarray, path: Path, title: str) -> Path:
+    """Hand clouds, centroid ellipsoids, offsets and girdle axes of one model (object frame)."""
+    labels = np.asarray(model.predict(obj_p_hand, obj_q_hand))
+    fig = _canvas_figure(figsize=(6.4, 5.6), layout="constrained")
+    ax = fig.add_subplot(projection="3d")
+    span = np.ptp(obj_p_hand, axis=0).max() if len(obj_p_hand) else 0.1
+    for j, kind in enumerate(model.kinds_):
+        c = _COLOURS[j % len(_COLOURS)]
+        pts = obj_p_hand[labels == j]
+        mu = np.asarray(model.means_[j])
+        if len(pts):
+            ax.scatter(pts[:, 0], pts[:, 1], pts[:, 2], s=6, color=c, alpha=0.5)
+            # offsets: from a few hand positions x_i to their reference points x_i + R_i s_j
+            pick = np.flatnonzero(labels == j)[:: max(1, len(pts) // 12)][:12]
+            refs = obj_p_hand[pick] + quat_to_matrix(obj_q_hand[pick]) @ np.asarray(model.offsets_[j])
+            for x, y in zip(obj_p_hand[pick], refs):
+                ax.plot(*np.stack([x, y]).T, color=c, lw=0.8, alpha=0.8)
+        ax.plot_wireframe(*_ellipsoid(mu, np.asarray(model.covariances_[j])), color=c, lw=0.5, alpha=0.8)
+        ax.scatter(*mu, color=c, s=40, marker="x",
+                   label=f"{j}: {kind} w={float(model.weights_[j]):.2f}")
+        if kind == "girdle":
+            a = np.asarray(model.orientations_[j].obj_axis) * 0.35 * span
+            ax.plot(*np.stack([mu - a, mu + a]).T, color=c, lw=1.5, ls="--")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    extent = np.vstack([obj_p_hand, np.asarray(model.means_)])
+    lo, hi = extent.min(axis=0), extent.max(axis=0)
+    mid, half = (lo + hi) / 2, max((hi - lo).max() / 2, 1e-3)
+    ax.set_xlim(mid[0] - half, mid[0] + half)
+    ax.set_ylim(mid[1] - half, mid[1] + half)
+    ax.set_zlim(mid[2] - half, mid[2] + half)
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=7, loc="upper left")
+    fig.savefig(path, dpi=110)
+    return path
+
+
+def _model_figure(results_dir: Path, rec: dict, path: Path) -> str | None:
+    """Draw the representative model of ``rec``; returns why not when its files are missing."""
+    from graspaff.mixture import AffordanceMixture
+    from graspaff.experiment import demonstrations_path, draw_indices, load_demonstrations
+
+    model_file = results_dir / rec["model_path"]
+    demos_file = demonstrations_path(results_dir, rec["object"])
+    if not model_file.exists() or not demos_file.exists():
+        return f"model or demonstrations file missing ({model_file.name})"
+    model = AffordanceMixture.from_dict(read_json(model_file))
+    demos = load_demonstrations(demos_file)
+    idx = draw_indices(demos.labels.shape[0], rec["params"]["draw"], rec["stage_seeds"]["draw"])["train"]
+    title = f"{rec['object']}, {rec['algorithm']} offset, run {rec['run']}"
+    plot_model(model, demos.obj_p_hand[idx], demos.obj_q_hand[idx], path, title)
+    return None
+
+
+# --------------------------------------------------------------------------- the report
+
+
+def _md_table(header: list[str], rows: list[list[str]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join(" --- " for _ in header) + "|"]
+    lines += ["| " + " | ".join(row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+def _baselines(results_dir: Path) -> dict[str, dict]:
+    out = {}
+    folder = results_dir / "baselines"
+    if folder.is_dir():
+        for p in sorted(folder.glob("*.json")):
+            b = read_json(p)
+            out[b["object"]] = b
+    return out
+
+
+def _reasons(counts: dict) -> str:
+    return ", ".join(f"{k} {v}" for k, v in sorted(counts.items(), key=lambda kv: -kv[1])) or "none"
+
+
+def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) -> Path:
+    """Write ``report.md`` and its figures for the experiment in ``results_dir``.
+
+    Raises
+    ------
+    ValueError
+        When ``results_dir`` holds no results.
+    """
+    t0 = time.perf_counter()
+    src, dst = Path(results_dir), Path(report_dir)
+    records = read_jsonl(src / "results.jsonl")
+    if not records:
+        raise ValueError(f"results_dir: no results in {src / 'results.jsonl'}")
+    dst.mkdir(parents=True, exist_ok=True)
+    records.sort(key=lambda r: (r["object"], r["run"], r["algorithm"]))
+    objs = ordered_objects(records)
+    stats = aggregate(records)
+    baselines = _baselines(src)
+    invocations = read_jsonl(src / "invocations.jsonl")
+    config = read_json(src / "config.json") if (src / "config.json").exists() else {}
+
+    md: list[str] = ["# graspaff experiment report", ""]
+    versions = sorted({r["code_version"] for r in records})
+    n_runs = {o: len({r["run"] for r in records if r["object"] == o}) for o in objs}
+    md += [
+        f"Results folder: `{src}`  ",
+        f"Code version: {', '.join(f'`{v}`' for v in versions)}  ",
+        f"Runs per object: {', '.join(f'{o} {n}' for o, n in n_runs.items())}  ",
+        f"Wall time of the invocations: {sum(i['wall_s'] for i in invocations):.1f} s "
+        f"({len(invocations)} invocation(s)); task time summed over workers: "
+        f"{sum(r['timing']['total_s'] for r in records):.1f} s (model selection "
+        f"{sum(r['timing']['select_s'] for r in records):.1f} s, sampled-back physics "
+        f"{sum(r['timing']['sim_s'] for r in records):.1f} s)",
+        "",
+        "Parameters: "
+        + ", ".join(f"`{k}={'default' if v is None else v}`"
+                    for k, v in sorted((config.get("fingerprint") or records[0]["params"]).items()))
+        + " (`max_components=default`: B of the object; `n_per_type=default`: the SPEC §5 counts)",
+        "",
+        "Log-likelihoods are w.r.t. Lebesgue measure on positions (m³) times the uniform probability "
+        "measure on S³ for orientations; test CLL is the sum over the test draw.",
+        "",
+        "## Cluster recovery and fit",
+        "",
+        "Mean ± standard deviation over runs; p: two-sample t-test (scipy.stats.ttest_ind) between "
+        "the algorithms.",
+        "",
+    ]
+    rows = []
+    for o in objs:
+        for field, label, spec in MEASURES:
+            s = stats[o][field]
+            if s["learned"]["n"] == 0 and s["fixed"]["n"] == 0:
+                continue
+            rows.append([o, label] + [f"{fmt(s[a]['mean'], spec)} ± {fmt(s[a]['std'], spec)}" for a in ALGORITHMS]
+                        + [fmt(s["ttest"]["statistic"], ".2f"), fmt_p(s["ttest"]["pvalue"])])
+    md += [_md_table(["object", "measure", "learned offset", "fixed offset", "t", "p"], rows), ""]
+    plot_metrics(stats, dst / "metrics.png")
+    md += ["![TPR, PRC and test CLL per object](metrics.png)", ""]
+
+    md += ["### Chosen combinations", "", "How often each (n_watson, n_girdle) was selected.", ""]
+    rows = []
+    for o in objs:
+        for a in ALGORITHMS:
+            c = Counter((r["n_watson"], r["n_girdle"]) for r in records if r["object"] == o and r["algorithm"] == a)
+            rows.append([o, a, ", ".join(f"({w}, {g}) ×{n}" for (w, g), n in sorted(c.items()))])
+    md += [_md_table(["object", "algorithm", "(n_watson, n_girdle) × runs"], rows), ""]
+
+    md += ["## Physical grasp success", "",
+           "Ceiling: teacher postures closed with the generic \"auto\" strategy (own synergy beside it, "
+           "for reference). Model: postures sampled from the chosen models, closed with \"auto\": "
+           "mean ± std over runs, and pooled over runs with its Wilson 95% interval. Floor: random postures.",
+           ""]
+    rows = []
+    for o in objs:
+        b = baselines.get(o)
+        for a in ALGORITHMS:
+            rs = [r for r in records if r["object"] == o and r["algorithm"] == a]
+            s = summarize([r.get("sim_success") for r in rs])
+            pooled = pooled_success(rs)
+            rows.append([
+                o, a,
+                f"{fmt(b['ceiling_auto']['success'], '.3f')} {fmt_ci(b['ceiling_auto']['ci'])}" if b else "—",
+                f"{fmt(b['ceiling_own']['success'], '.3f')}" if b else "—",
+                f"{fmt(s['mean'], '.3f')} ± {fmt(s['std'], '.3f')}",
+                f"{fmt(pooled['success'], '.3f')} {fmt_ci(pooled['ci'])}",
+                f"{fmt(b['floor']['success'], '.3f')} {fmt_ci(b['floor']['ci'])}" if b else "—",
+            ])
+    md += [_md_table(["object", "algorithm", "ceiling (auto)", "teacher own synergy", "model (runs)",
+                      "model (pooled)", "floor (random)"], rows), ""]
+    bars: dict[str, dict[str, dict]] = {}
+    for o in objs:
+        b = baselines.get(o)
+        bars[o] = {f"{a} offset": pooled_success([r for r in records if r["object"] == o and r["algorithm"] == a])
+                   for a in ALGORITHMS}
+        if b:
+            bars[o]["ceiling (auto)"] = b["ceiling_auto"]
+            bars[o]["floor (random)"] = b["floor"]
+    plot_physics(bars, dst / "physics.png")
+    md += ["![Sampled-back grasp success: ceiling, models, floor](physics.png)", ""]
+
+    if baselines:
+        md += ["### Teacher success per grasp type", "",
+               "The ceiling split by ground-truth grasp type: \"auto\" closing, and the type's own synergy.", ""]
+        rows = []
+        for o in objs:
+            b = baselines.get(o)
+            if not b or "per_group" not in b["ceiling_auto"]:
+                continue
+            for name, auto, own in zip(b["grasp_names"], b["ceiling_auto"]["per_group"], b["ceiling_own"]["per_group"]):
+                rows.append([o, name, str(auto["n"]), f"{fmt(auto['success'], '.3f')} {fmt_ci(auto['ci'])}",
+                             f"{fmt(own['success'], '.3f')} {fmt_ci(own['ci'])}"])
+        md += [_md_table(["object", "grasp type", "postures", "auto", "own synergy"], rows), ""]
+
+    md += ["### Failure reasons", "", "Counts of failed postures, summed over runs.", ""]
+    rows = []
+    for o in objs:
+        for a in ALGORITHMS:
+            total: Counter = Counter()
+            for r in records:
+                if r["object"] == o and r["algorithm"] == a:
+                    total.update(r.get("sim_reasons") or {})
+            rows.append([o, f"model, {a}", _reasons(total)])
+        b = baselines.get(o)
+        if b:
+            rows.append([o, "ceiling (auto)", _reasons(b["ceiling_auto"]["reasons"])])
+            rows.append([o, "floor", _reasons(b["floor"]["reasons"])])
+    md += [_md_table(["object", "postures", "failure reasons"], rows), ""]
+
+    md += ["## Representative runs", "",
+           "Per object and algorithm, the run whose test CLL is closest to the median. Status: matching "
+           "rule of SPEC §4 on the test draw; physical: after the simulation judgement (`sim_fail`: its "
+           "sampled postures mostly fail).", ""]
+    for o in objs:
+        for a in ALGORITHMS:
+            rec = representative(records, o, a)
+            if rec is None:
+                continue
+            names = rec.get("grasp_names") or []
+            md += [f"### {o}, {a} offset (run {rec['run']})", "",
+                   f"TPR {fmt(rec['tpr'], '.3f')}, PRC {fmt(rec['prc'], '.3f')}, test CLL "
+                   f"{fmt(rec['test_cll'], '.1f')}, sampled-back success {fmt(rec.get('sim_success'), '.3f')} "
+                   f"{fmt_ci(rec.get('sim_success_ci'))}", ""]
+            per = {c["component"]: c for c in rec.get("sim_per_component") or []}
+            rows = []
+            for c in rec["match"]["components"]:
+                j = c["component"]
+                mt = c["majority_type"]
+                sc = per.get(j, {})
+                rows.append([
+                    str(j), c["kind"], fmt(rec["weights"][j], ".3f"), str(c["n_assigned"]),
+                    names[mt] if mt is not None and mt < len(names) else "—",
+                    fmt(c["purity"], ".2f"), c["status"], c["physical_status"],
+                    str(sc.get("n", 0)), f"{fmt(sc.get('success'), '.3f')} {fmt_ci(sc.get('ci'))}",
+                ])
+            md += [_md_table(["component", "family", "weight", "test samples", "majority grasp", "purity",
+                              "status", "physical", "sampled", "success [95% CI]"], rows), ""]
+            fig_name = f"model_{o}_{a}.png"
+            why = _model_figure(src, rec, dst / fig_name)
+            md += [f"![{o} {a}]({fig_name})" if why is None else f"(no figure: {why})", ""]
+
+    md += [f"Report written in {time.perf_counter() - t0:.1f} s.", ""]
+    path = dst / "report.md"
+    atomic_write_text(path, "\n".join(md))
+    return path

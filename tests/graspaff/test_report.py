@@ -1,0 +1,107 @@
+"""The Markdown/PNG report on a synthetic results folder (no physics needed)."""
+
+import json
+import re
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from graspaff.metrics import match_components, physical_judgement, wilson_interval
+from graspaff.mixture import AffordanceMixture
+from graspaff.report import aggregate, plot_model, representative, write_report
+from graspaff.results import ResultsStore, atomic_write_json
+from graspaff.synthetic import two_rings
+
+
+def _record(obj, run, alg, rng, data):
+    model = AffordanceMixture(0, 2 if alg == "learned" else 3, offset=alg, n_init=2, max_iter=5,
+                              random_state=run).fit(data.obj_p_hand, data.obj_q_hand)
+    match = match_components(data.labels, model.predict(data.obj_p_hand, data.obj_q_hand),
+                             model.kinds_, ["girdle", "girdle"])
+    sp, sq, slab = model.sample(40, random_state=run)
+    ok = rng.random(40) < (0.8 if alg == "learned" else 0.4)
+    physical_judgement(match, slab, ok)
+    k = int(ok.sum())
+    return {
+        "object": obj, "run": run, "algorithm": alg, "seed": 0, "code_version": "test",
+        "params": {"draw": [10, 5, 5, 5], "attempts": 2}, "stage_seeds": {"draw": 1},
+        "model_path": f"models/{obj}/run{run:03d}_{alg}.json",
+        "n_components": model.n_components, "n_watson": 0, "n_girdle": model.n_components,
+        "kinds": model.kinds_, "weights": model.weights_.tolist(), "grasp_names": ["power", "precision"],
+        "tpr": match.tpr, "prc": match.prc, "test_cll": float(model.cll(data.obj_p_hand, data.obj_q_hand)),
+        "physical_tpr": match.physical_tpr, "physical_prc": match.physical_prc,
+        "sim_success": k / 40, "sim_success_ci": wilson_interval(k, 40), "sim_n": 40,
+        "sim_reasons": {"slip": 40 - k},
+        "sim_per_component": [{"component": j, "n": int((slab == j).sum()), "successes": int(ok[slab == j].sum()),
+                               "success": None, "ci": [None, None]} for j in range(model.n_components)],
+        "match": match.to_dict(),
+        "timing": {"select_s": 1.0, "score_s": 0.1, "sim_s": 2.0, "total_s": 3.1},
+    }
+
+
+@pytest.fixture(scope="module")
+def results_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("exp")
+    data = two_rings(n_per_ring=60, random_state=0)
+    rng = np.random.default_rng(1)
+    store = ResultsStore(out / "results.jsonl")
+    for obj in ("hammer", "plate"):
+        for run in range(3):
+            for alg in ("learned", "fixed"):
+                store.append(_record(obj, run, alg, rng, data))
+    atomic_write_json(out / "baselines" / "hammer.json", {
+        "object": "hammer", "samples": 40,
+        "ceiling_auto": {"success": 0.875, "ci": [0.7, 0.95], "reasons": {"slip": 5}},
+        "ceiling_own": {"success": 0.925, "ci": [0.8, 0.97], "reasons": {}},
+        "floor": {"success": 0.025, "ci": [0.0, 0.1], "reasons": {"no_contact": 39}},
+    })
+    (out / "invocations.jsonl").write_text(json.dumps({"wall_s": 12.5, "tasks": 12}) + "\n")
+    return out
+
+
+@pytest.mark.filterwarnings("ignore:Precision loss occurred")
+def test_report_tables_hold_the_numbers(results_dir, tmp_path):
+    path = write_report(results_dir, tmp_path / "rep")
+    text = path.read_text()
+    assert (tmp_path / "rep" / "metrics.png").stat().st_size > 1000
+    assert (tmp_path / "rep" / "physics.png").stat().st_size > 1000
+    records = ResultsStore(results_dir / "results.jsonl").records()
+    for obj in ("hammer", "plate"):
+        for field in ("tpr", "prc", "test_cll", "sim_success"):
+            a = [r[field] for r in records if r["object"] == obj and r["algorithm"] == "learned"]
+            b = [r[field] for r in records if r["object"] == obj and r["algorithm"] == "fixed"]
+            spec = ".1f" if field == "test_cll" else ".3f"
+            cell_a = f"{np.mean(a):{spec}} ± {np.std(a, ddof=1):{spec}}"
+            cell_b = f"{np.mean(b):{spec}} ± {np.std(b, ddof=1):{spec}}"
+            row = [ln for ln in text.splitlines() if ln.startswith(f"| {obj} |") and cell_a in ln and cell_b in ln]
+            assert row, f"no row with {cell_a} / {cell_b} for {obj} {field}"
+            if np.ptp(a) > 0 or np.ptp(b) > 0:
+                p = stats.ttest_ind(a, b).pvalue
+                assert (f"{p:.4f}" if p >= 1e-4 else f"{p:.1e}") in row[0]
+    # physics table: ceiling, own synergy and floor of the hammer
+    assert re.search(r"\| hammer \| learned \| 0\.875 \[0\.700, 0\.950\] \| 0\.925 \|.*\| 0\.025 ", text)
+    assert "no_contact 39" in text and "12.5 s" in text
+    assert "(no figure: model or demonstrations file missing" in text
+
+
+def test_aggregate_and_representative(results_dir):
+    records = ResultsStore(results_dir / "results.jsonl").records()
+    s = aggregate(records)
+    vals = [r["tpr"] for r in records if r["object"] == "plate" and r["algorithm"] == "fixed"]
+    assert s["plate"]["tpr"]["fixed"]["mean"] == pytest.approx(np.mean(vals))
+    rep = representative(records, "hammer", "learned")
+    cll = sorted(r["test_cll"] for r in records if r["object"] == "hammer" and r["algorithm"] == "learned")
+    assert rep["test_cll"] == cll[1]  # the median of three
+
+
+def test_empty_results_dir_is_an_error(tmp_path):
+    with pytest.raises(ValueError, match="results_dir"):
+        write_report(tmp_path, tmp_path / "rep")
+
+
+def test_model_figure(tmp_path):
+    data = two_rings(n_per_ring=100, random_state=3)
+    model = AffordanceMixture(1, 2, n_init=3, max_iter=10, random_state=0).fit(data.obj_p_hand, data.obj_q_hand)
+    path = plot_model(model, data.obj_p_hand, data.obj_q_hand, tmp_path / "m.png", "two rings")
+    assert path.stat().st_size > 5000

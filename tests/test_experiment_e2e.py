@@ -1,0 +1,178 @@
+"""The experiment end to end at tiny sizes: CLI -> results -> report, resume, bad arguments."""
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import graspaff
+from graspaff.cli import main as cli
+from graspaff.results import read_jsonl
+
+#: Two objects, two runs, tiny sizes (hidden test flags --n-per-type / --draw).
+TINY = ["--objects", "hammer,spoon", "--runs", "2", "--attempts", "2", "--steps", "3",
+        "--max-components", "2", "--samples-back", "6", "--n-per-type", "30", "--draw", "24,8,8,12",
+        "--seed", "7", "--quiet"]
+
+
+def comparable(records):
+    """Records without wall times, keyed and sorted."""
+    out = {}
+    for r in records:
+        r = dict(r)
+        r.pop("timing")
+        out[(r["object"], r["run"], r["algorithm"])] = r
+    return out
+
+
+@pytest.fixture(scope="module")
+def full_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("full")
+    assert cli(["experiment", *TINY, "--workers", "2", "--out", str(out)]) == 0
+    return out
+
+
+def test_results_lines(full_run):
+    records = read_jsonl(full_run / "results.jsonl")
+    keys = {(r["object"], r["run"], r["algorithm"]) for r in records}
+    assert keys == {(o, r, a) for o in ("hammer", "spoon") for r in (0, 1) for a in ("learned", "fixed")}
+    for r in records:
+        for field in ("tpr", "prc", "test_cll", "n_watson", "n_girdle", "sim_success", "sim_success_ci",
+                      "model_path", "seed", "code_version", "params"):
+            assert field in r
+        assert 0 <= r["tpr"] <= 1 and 0 <= r["prc"] <= 1 and np.isfinite(r["test_cll"])
+        assert 1 <= r["n_watson"] + r["n_girdle"] <= 2
+        assert r["sim_n"] == 6 and sum(c["n"] for c in r["sim_per_component"]) == 6
+        assert r["params"]["attempts"] == 2 and r["params"]["draw"] == [24, 8, 8, 12] and r["seed"] == 7
+        assert (full_run / r["model_path"]).is_file()
+        assert len(r["selection_table"]) == 5  # (1,0) (0,1) (2,0) (1,1) (0,2)
+        lo, hi = r["sim_success_ci"]
+        assert lo <= r["sim_success"] <= hi
+    for obj in ("hammer", "spoon"):
+        b = json.loads((full_run / "baselines" / f"{obj}.json").read_text())
+        assert b["ceiling_auto"]["n"] == b["ceiling_own"]["n"] == b["floor"]["n"] == 6
+
+
+def test_report_holds_the_results(full_run, tmp_path):
+    assert cli(["report", str(full_run), "--out", str(tmp_path / "rep")]) == 0
+    text = (tmp_path / "rep" / "report.md").read_text()
+    assert (tmp_path / "rep" / "metrics.png").is_file() and (tmp_path / "rep" / "physics.png").is_file()
+    for obj in ("hammer", "spoon"):
+        for alg in ("learned", "fixed"):
+            assert (tmp_path / "rep" / f"model_{obj}_{alg}.png").stat().st_size > 5000
+    records = read_jsonl(full_run / "results.jsonl")
+    for obj in ("hammer", "spoon"):
+        for field, spec in (("tpr", ".3f"), ("prc", ".3f"), ("test_cll", ".1f"), ("sim_success", ".3f")):
+            cells = []
+            for alg in ("learned", "fixed"):
+                v = [r[field] for r in records if r["object"] == obj and r["algorithm"] == alg]
+                cells.append(f"{np.mean(v):{spec}} ± {np.std(v, ddof=1):{spec}}")
+            assert any(ln.startswith(f"| {obj} |") and all(c in ln for c in cells) for ln in text.splitlines()), \
+                (obj, field, cells)
+        b = json.loads((full_run / "baselines" / f"{obj}.json").read_text())
+        assert re.search(rf"\| {obj} \| learned \| {b['ceiling_auto']['success']:.3f} ", text)
+
+
+def test_resume_after_interruption_matches(full_run, tmp_path):
+    out = tmp_path / "resumed"
+    # stop after the two demonstration sets and three more tasks, as if killed; serial executor
+    assert cli(["experiment", *TINY, "--executor", "serial", "--stop-after", "5", "--out", str(out)]) == 0
+    partial = read_jsonl(out / "results.jsonl")
+    assert 1 <= len(partial) < 8
+    assert cli(["experiment", *TINY, "--executor", "serial", "--out", str(out)]) == 0
+    resumed = read_jsonl(out / "results.jsonl")
+    assert len(resumed) == 8
+    # same numbers as the uninterrupted run with two local workers, and nothing recomputed
+    assert comparable(resumed) == comparable(read_jsonl(full_run / "results.jsonl"))
+    assert comparable(resumed[: len(partial)]) == comparable(partial)
+    for r in resumed:
+        assert (out / r["model_path"]).read_bytes() == (full_run / r["model_path"]).read_bytes()
+
+
+def test_killed_run_loses_nothing_finished(full_run, tmp_path):
+    out = tmp_path / "killed"
+    env = dict(os.environ, PYTHONPATH=str(Path(graspaff.__file__).resolve().parents[1]))
+    proc = subprocess.Popen([sys.executable, "-m", "graspaff", "experiment", *TINY, "--executor", "serial",
+                             "--out", str(out)], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    results = out / "results.jsonl"
+    deadline = time.monotonic() + 120
+    while proc.poll() is None and time.monotonic() < deadline:
+        if results.exists() and results.read_text().count("\n") >= 2:
+            proc.send_signal(signal.SIGKILL)
+            break
+        time.sleep(0.02)
+    proc.wait(timeout=60)
+    killed = read_jsonl(results)  # every line complete: the reader would warn on a torn one
+    assert 2 <= len(killed) < 8, "the run was not killed mid-way"
+    assert all(json.loads(ln) for ln in results.read_text().splitlines())
+    assert cli(["experiment", *TINY, "--executor", "serial", "--out", str(out)]) == 0
+    resumed = read_jsonl(results)
+    assert comparable(resumed[: len(killed)]) == comparable(killed)
+    assert comparable(resumed) == comparable(read_jsonl(full_run / "results.jsonl"))
+
+
+@pytest.mark.parametrize(
+    "extra, match",
+    [
+        (["--objects", "hammer,teapot"], r"objects?.*teapot"),
+        (["--runs", "0"], r"runs: must be an integer >= 1"),
+        (["--n-per-type", "5", "--draw", "24,8,8,12"], r"draw: object 'hammer' has 10 demonstrations"),
+        (["--executor", "dask"], r"executor"),
+        (["--samples-back", "-1"], r"samples_back"),
+    ],
+)
+def test_bad_arguments_fail_before_work(tmp_path, capsys, extra, match):
+    out = tmp_path / "never"
+    argv = ["experiment", *TINY, "--out", str(out)]
+    for i in range(0, len(extra), 2):  # the later value of a repeated flag wins in argparse
+        argv += extra[i:i + 2]
+    with pytest.raises(SystemExit) as exc:
+        cli(argv)
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert err.startswith("graspaff experiment: error: ") and re.search(match, err), err
+    assert not out.exists()
+
+
+def test_changed_configuration_is_refused(full_run, capsys):
+    argv = ["experiment", *TINY, "--out", str(full_run)]
+    argv[argv.index("--attempts") + 1] = "3"
+    with pytest.raises(SystemExit):
+        cli(argv)
+    assert re.search("different configuration.*attempts", capsys.readouterr().err)
+
+
+def test_fit_and_evaluate_commands(full_run, tmp_path, capsys):
+    demos = full_run / "demonstrations" / "hammer.npz"
+    model = tmp_path / "hammer.json"
+    assert cli(["fit", str(demos), "--out", str(model), "--attempts", "2", "--steps", "3",
+                "--max-components", "2", "--draw", "24,8,8", "--seed", "1"]) == 0
+    table = json.loads(model.with_suffix(".table.json").read_text())
+    assert [(r["n_watson"], r["n_girdle"]) for r in table] == [(1, 0), (0, 1), (2, 0), (1, 1), (0, 2)]
+    chosen = min(table, key=lambda r: r["icl_val_b"])
+    fitted = json.loads(model.read_text())
+    assert fitted["params"]["n_watson"] == chosen["n_watson"] and fitted["params"]["n_girdle"] == chosen["n_girdle"]
+    one = tmp_path / "one.json"
+    assert cli(["fit", str(demos), "--out", str(one), "--offset", "fixed", "--n-watson", "0", "--n-girdle", "2",
+                "--attempts", "2", "--steps", "3", "--draw", "24,8,8"]) == 0
+    one_fit = json.loads(one.read_text())
+    assert one_fit["fitted"]["kinds"] == ["girdle", "girdle"] and one_fit["params"]["offset"] == "fixed"
+    with pytest.raises(SystemExit):
+        cli(["fit", str(demos), "--out", str(one), "--n-watson", "1"])
+    assert "n_watson, n_girdle: give both" in capsys.readouterr().err
+    out = tmp_path / "eval.json"
+    assert cli(["evaluate", str(model), "--object", "hammer", "--samples", "5", "--threads", "1",
+                "--out", str(out)]) == 0
+    res = json.loads(out.read_text())
+    assert res["n"] == 5 and sum(c["n"] for c in res["per_group"]) == 5
+    assert f"{res['successes']}/5 succeed" in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        cli(["evaluate", str(model), "--object", "teapot"])
+    assert "teapot" in capsys.readouterr().err
