@@ -7,7 +7,8 @@ Protocol for one posture (``obj_p_hand``, ``obj_q_hand``: the hand frame in the 
    the ``open`` synergy; global gravity is 0 (object gravity off, the hand hangs on its weld).
 1. ``penetration`` if the deepest hand–object contact after ``mj_forward`` is deeper than
    :data:`PENETRATION_LIMIT` (2 mm). Such postures are not simulated.
-2. Close: the finger servos get the closing strategy's targets (``sim.hand``) for
+2. Close: the finger servos get the closing strategy's targets (``sim.hand``; ``"auto"``
+   changes them once, after a 0.15 s touch probe, see :func:`_close`) for
    :data:`CLOSE_STEPS` steps (0.8 s) while the weld ``object_hold`` keeps the object in place,
    as its support would (a free-floating object is otherwise knocked away by whichever finger
    touches first); force limits make the fingers stop on contact and squeeze.
@@ -23,8 +24,12 @@ Protocol for one posture (``obj_p_hand``, ``obj_q_hand``: the hand frame in the 
    bodies touch it; else ``slip`` or ``lost_contact``.
 
 A trial whose simulation produces a non-finite number, a MuJoCo reset (the simulation time
-jumps back, which is how MuJoCo reacts to a diverging solver) or a speed above
-:data:`MAX_SPEED` fails ``unstable``; the others in the batch are unaffected.
+jumps back, which is how MuJoCo reacts to a diverging solver) or a material point faster than
+:data:`MAX_SPEED` (m/s) fails ``unstable``; the others in the batch are unaffected. Speeds are
+compared as point speeds, not raw ``qvel``: an angular rate is multiplied by the distance of the
+farthest geometry from its axis (:func:`dof_lever_arms`), so that a 45 g spoon spinning at
+80 rad/s about its own handle (points at most 2.3 cm from the axis: under 2 m/s) is not taken
+for a diverging simulation while a body whose points fly at 50 m/s still is.
 
 Every trajectory starts from a complete state (the full physics state, zero solver warm start)
 and runs alone on one ``MjData``, so a posture's result does not depend on its position in a
@@ -43,7 +48,14 @@ from numpy.typing import ArrayLike
 from scipy.spatial.transform import Rotation
 
 from graspaff.rotations import as_positions, as_unit_quaternions
-from sim.hand import CLOSING_STRATEGIES, closing_targets, synergy_vector
+from sim.hand import (
+    AUTO_PROBE_TIME,
+    CLOSING_STRATEGIES,
+    auto_probe_targets,
+    auto_second_stage,
+    closing_targets,
+    synergy_vector,
+)
 from sim.objects import get_object
 from sim.results import GraspResults
 from sim.scene import Scene, load_scene
@@ -55,7 +67,7 @@ PUSH_STEPS = 500
 MAX_DISPLACEMENT = 0.02
 MAX_ROTATION = float(np.deg2rad(15.0))
 MIN_CONTACT_BODIES = 2
-MAX_SPEED = 50.0  # m/s or rad/s in any dof: far beyond any grasping motion
+MAX_SPEED = 50.0  # m/s of any material point: far beyond any grasping motion (a flung spoon: 3 m/s)
 GRAVITY = 9.81
 CHUNK_POSTURES = 32  # bounds rollout memory: 32 x 6 x 500 steps x 67 doubles ~ 51 MB
 
@@ -185,13 +197,12 @@ def run_trials(
         penetration[i], n_contact[i] = _contact_report(scene, datas[0], init[i], obj_p_hand[i], obj_q_hand[i])
     reason[penetration > PENETRATION_LIMIT] = "penetration"
 
-    targets = {s: _closing_targets(scene, s) for s in set(synergy.tolist())}
     runner = rollout.Rollout(nthread=n_threads if n_threads > 1 else 0)
     try:
         live = order[reason[order] == "ok"]
         for start in range(0, live.size, chunk_postures):
             idx = live[start : start + chunk_postures]
-            _run_chunk(scene, runner, datas, idx, init, obj_p_hand, obj_q_hand, synergy, targets,
+            _run_chunk(scene, runner, datas, idx, init, obj_p_hand, obj_q_hand, synergy,
                        reason, displacement, rotation, n_contact)  # fmt: skip
     finally:
         runner.close()
@@ -270,6 +281,25 @@ def _contact_report(
     return float(max(0.0, -dist[hand_obj].min())), int(bodies.size)
 
 
+def _touching_bodies(
+    scene: Scene, data: mujoco.MjData, state: np.ndarray, p: np.ndarray, q: np.ndarray
+) -> set[str]:
+    """Names (without the hand's attachment prefix) of the hand bodies touching the object."""
+    _set(scene, data, state, p, q)
+    ncon = data.ncon
+    g1 = data.contact.geom1[:ncon]
+    g2 = data.contact.geom2[:ncon]
+    hand_geom = np.concatenate(
+        [
+            g1[scene.hand_geom_mask[g1] & scene.obj_geom_mask[g2]],
+            g2[scene.hand_geom_mask[g2] & scene.obj_geom_mask[g1]],
+        ]
+    )
+    bodies = np.unique(scene.model.geom_bodyid[hand_geom])
+    names = (mujoco.mj_id2name(scene.model, mujoco.mjtObj.mjOBJ_BODY, b) for b in bodies)
+    return {name.rsplit("/", 1)[-1] for name in names}
+
+
 def _rollout(
     scene: Scene,
     runner: rollout.Rollout,
@@ -291,8 +321,57 @@ def _rollout(
     return state
 
 
+def dof_lever_arms(model: mujoco.MjModel) -> np.ndarray:
+    """Per dof, the factor that turns its velocity into a bound on a material point's speed (m).
+
+    1 for a translation. For a rotation (hinge, ball, the angular part of a free joint), the
+    largest distance from the dof's axis of any corner of the bounding boxes of the geoms that
+    the dof moves (its body's subtree), in the model's reference configuration ``qpos0``
+    (fingers straight: their farthest reach). ``|qvel[i]| * arm[i]`` is then the speed the
+    farthest point of that geometry would have from this dof alone.
+
+    Parameters
+    ----------
+    model : mujoco.MjModel
+
+    Returns
+    -------
+    numpy.ndarray, shape (nv,)
+    """
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float)
+    aabb = model.geom_aabb.reshape(model.ngeom, 2, 3)
+    local = aabb[:, None, 0, :] + signs[None] * aabb[:, None, 1, :]  # (ngeom, 8, 3), geom frame
+    corners = data.geom_xpos[:, None, :] + np.einsum("gij,gkj->gki", data.geom_xmat.reshape(-1, 3, 3), local)
+    # subtree membership of every geom: walk each geom's body up to the world
+    in_subtree = np.zeros((model.nbody, model.ngeom), dtype=bool)
+    for g in range(model.ngeom):
+        b = model.geom_bodyid[g]
+        while b > 0:
+            in_subtree[b, g] = True
+            b = model.body_parentid[b]
+    arms = np.ones(model.nv)
+    for dof in range(model.nv):
+        jnt = model.dof_jntid[dof]
+        kind = model.jnt_type[jnt]
+        first = model.jnt_dofadr[jnt]
+        if kind == mujoco.mjtJoint.mjJNT_SLIDE or (kind == mujoco.mjtJoint.mjJNT_FREE and dof - first < 3):
+            continue
+        body = model.jnt_bodyid[jnt]
+        if kind == mujoco.mjtJoint.mjJNT_HINGE:
+            anchor, axis = data.xanchor[jnt], data.xaxis[jnt]
+        else:  # free-joint and ball angular velocities are in the body frame, about its origin
+            k = dof - first - (3 if kind == mujoco.mjtJoint.mjJNT_FREE else 0)
+            anchor, axis = data.xanchor[jnt], data.xmat[body].reshape(3, 3)[:, k]
+        pts = corners[in_subtree[body]].reshape(-1, 3) - anchor
+        arms[dof] = np.linalg.norm(pts - np.outer(pts @ axis, axis), axis=1).max(initial=0.0)
+    return arms
+
+
 def _unstable(scene: Scene, states: np.ndarray, t0: np.ndarray) -> np.ndarray:
-    """Per-trajectory flag: non-finite values, a MuJoCo reset (time not advancing) or speeds."""
+    """Per-trajectory flag: non-finite values, a MuJoCo reset (time not advancing) or a material
+    point faster than :data:`MAX_SPEED` (``|qvel|`` times :func:`dof_lever_arms`)."""
     model = scene.model
     nstep = states.shape[1]
     expected = t0[:, None] + model.opt.timestep * np.arange(1, nstep + 1)[None, :]
@@ -300,7 +379,7 @@ def _unstable(scene: Scene, states: np.ndarray, t0: np.ndarray) -> np.ndarray:
     finite = np.isfinite(states).all(axis=(1, 2))
     qvel = states[:, :, 1 + model.nq : 1 + model.nq + model.nv]
     with np.errstate(invalid="ignore"):
-        slow = np.abs(qvel).max(axis=(1, 2)) < MAX_SPEED
+        slow = (np.abs(qvel) * dof_lever_arms(model)).max(axis=(1, 2)) < MAX_SPEED
     return ~(time_ok & finite & slow)
 
 
@@ -314,24 +393,69 @@ def _com_pose_in_hand(scene: Scene, qpos: np.ndarray) -> tuple[np.ndarray, Rotat
     return hand_R.inv().apply(com - flat[:, a : a + 3]), hand_R.inv() * obj_R
 
 
-def _run_chunk(scene, runner, datas, idx, init, p, q, synergy, targets,
+def _close(
+    scene: Scene,
+    runner: rollout.Rollout,
+    datas: list[mujoco.MjData],
+    init: np.ndarray,
+    p: np.ndarray,
+    q: np.ndarray,
+    synergy: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Close (hold + settle) the postures with initial states ``init``; per-row ``synergy``.
+
+    Returns (final servo targets (n, n_hand_servos), post-settle states, unstable flags).
+    Named synergies run one rollout with constant targets. ``"auto"`` runs its probe stage
+    (:data:`sim.hand.AUTO_PROBE_TIME`, :func:`sim.hand.auto_probe_targets`), reads which
+    hand bodies touch the object, lets :func:`sim.hand.auto_second_stage` choose the targets
+    for the rest, and continues from the probe's end state.
+    """
+    n = len(synergy)
+    final = np.stack([_closing_targets(scene, s) for s in synergy])
+    after = np.zeros_like(init)
+    bad = np.zeros(n, dtype=bool)
+    probe = int(round(AUTO_PROBE_TIME / scene.model.opt.timestep))
+    auto = synergy == "auto"
+    start = init.copy()
+    if auto.any():
+        k = np.flatnonzero(auto)
+        model = scene.model
+        upper = model.jnt_range[model.actuator_trnid[scene.hand_act, 0], 1]
+        probe_targets = auto_probe_targets(scene.hand_actuators, upper)
+        ctrl = np.stack([_control_vector(scene, probe_targets, True, p[j], q[j]) for j in k])
+        states = _rollout(scene, runner, datas, init[k], ctrl[:, None], probe)
+        bad[k] = _unstable(scene, states, init[k, 0])
+        for j, state in zip(k, states[:, -1]):
+            if bad[j]:
+                continue
+            start[j] = state
+            touching = _touching_bodies(scene, datas[0], state, p[j], q[j])
+            final[j] = _closing_targets(scene, auto_second_stage(touching))
+        del states
+    stages = ((np.flatnonzero(~auto), CLOSE_STEPS), (np.flatnonzero(auto & ~bad), CLOSE_STEPS - probe))
+    for group, held_steps in stages:
+        if group.size == 0:
+            continue
+        held = np.stack([_control_vector(scene, final[j], True, p[j], q[j]) for j in group])
+        free = np.stack([_control_vector(scene, final[j], False, p[j], q[j]) for j in group])
+        control = np.concatenate(
+            [np.repeat(held[:, None], held_steps, axis=1), np.repeat(free[:, None], SETTLE_STEPS, axis=1)],
+            axis=1,
+        )
+        states = _rollout(scene, runner, datas, start[group], control, held_steps + SETTLE_STEPS)
+        del control
+        bad[group] |= _unstable(scene, states, start[group, 0])
+        after[group] = states[:, -1]
+        del states
+    return final, after, bad
+
+
+def _run_chunk(scene, runner, datas, idx, init, p, q, synergy,
                reason, displacement, rotation, n_contact) -> None:  # fmt: skip
     """Close then perturb the postures ``idx``; writes their outcome into the output arrays."""
     model = scene.model
-    held_ctrl = np.stack([_control_vector(scene, targets[synergy[i]], True, p[i], q[i]) for i in idx])
-    free_ctrl = np.stack([_control_vector(scene, targets[synergy[i]], False, p[i], q[i]) for i in idx])
-    control = np.concatenate(
-        [
-            np.repeat(held_ctrl[:, None], CLOSE_STEPS, axis=1),
-            np.repeat(free_ctrl[:, None], SETTLE_STEPS, axis=1),
-        ],
-        axis=1,
-    )
-    close = _rollout(scene, runner, datas, init[idx], control, CLOSE_STEPS + SETTLE_STEPS)
-    del control
-    bad = _unstable(scene, close, init[idx, 0])
-    after = close[:, -1].copy()
-    del close
+    final, after, bad = _close(scene, runner, datas, init[idx], p[idx], q[idx], synergy[idx])
+    free_ctrl = np.stack([_control_vector(scene, final[k], False, p[i], q[i]) for k, i in enumerate(idx)])
     held = []
     for k, i in enumerate(idx):
         if bad[k]:
@@ -414,16 +538,10 @@ def close_hand(
     scene = load_scene(object_name)
     data = mujoco.MjData(scene.model)
     init = _initial_states(scene, p, q, data)
-    targets = _closing_targets(scene, synergy)
-    held = _control_vector(scene, targets, True, p[0], q[0])
-    free = _control_vector(scene, targets, False, p[0], q[0])
-    control = np.concatenate(
-        [np.repeat(held[None], CLOSE_STEPS, 0), np.repeat(free[None], SETTLE_STEPS, 0)]
-    )
     runner = rollout.Rollout(nthread=0)
     try:
-        states = _rollout(scene, runner, [data], init, control[None], control.shape[0])
+        _, after, _ = _close(scene, runner, [data], init, p, q, _check_synergy(synergy, 1))
     finally:
         runner.close()
-    _set(scene, data, states[0, -1], p[0], q[0])
+    _set(scene, data, after[0], p[0], q[0])
     return scene, data

@@ -24,18 +24,32 @@ Synergies (joint targets in radians; joints not listed are 0):
     wrap: the four fingers flexed (MCP 1.5, PIP 1.7, DIP 1.2) and the thumb brought over the
     back of the fingers (CMC abduction 0.9, CMC flexion 0.9, MCP 0.6, IP 0.8).
 
-``auto`` — the grasp test's default — is ONE strategy for both kinds of grasp: every finger
-flexion joint (MCP, PIP, DIP) gets its upper joint limit as target, the finger abductions 0,
-and the thumb the power synergy's opposition targets. So all fingers close as far as they can
-until they touch, then squeeze at their force limits. It is the power wrap pushed to the joint
-limits; on the hammer it held 42 of 48 perturbed precision postures and every
-non-penetrating perturbed power posture (``docs/notes/sim.md``), which no pinch-shaped target
-did (the pinch synergy holds pinches but lets handles slip out of power postures more often).
+``auto`` — the grasp test's default — is ONE strategy for every object and grasp type, in two
+stages decided by touch alone (it is not told the grasp type or the object):
+
+1. *Probe* (the first :data:`AUTO_PROBE_TIME` = 0.15 s of the close):
+   :func:`auto_probe_targets` — the wrap targets (every finger MCP and PIP to its upper joint
+   limit, abductions 0, the thumb at the power synergy's opposition targets) except that the
+   fingertip (DIP) joints only go to :data:`AUTO_PROBE_DIP` (0.47 rad, the precision
+   synergy's index DIP), so that the fingertips are not yet curled in when they meet an
+   object far from the palm. Measured per object and grasp type in ``docs/notes/sim.md``.
+2. *Decide and finish*: at the end of the probe, the set of hand bodies touching the object is
+   read (what touch sensors on each segment would report). :func:`auto_second_stage` picks
+   ``"precision"`` — switch the servos to the precision synergy's targets for the rest of
+   the grasp — when the object is touched only by pads and the thumb's tip: (a) neither the
+   palm nor a proximal or middle finger segment touches, and (b) the thumb's distal (tip)
+   segment touches. The object then lies between the thumb tip and the fingertips, away
+   from the palm. Otherwise the wrap continues: palm or inner finger segments touching (a
+   wrap), the thumb not touching yet, or the thumb pressing with its metacarpal/proximal
+   segment but not its tip (the thumb lying along the object, as in a wrap of a handle or a
+   bottle's head); in this case the servos get the *wrap* targets
+   (:func:`closing_targets` ``"auto"``: all finger flexion joints, DIP included, to their
+   upper limits) for the rest of the grasp.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Collection, Mapping, Sequence
 from types import MappingProxyType
 
 import numpy as np
@@ -141,4 +155,61 @@ def closing_targets(name: str, joints: Sequence[str], upper_limits: Sequence[flo
     targets = synergy_vector("power", joints)
     flex = np.isin(np.asarray(joints), FLEXION_JOINTS)
     targets[flex] = upper[flex]
+    return targets
+
+
+AUTO_PROBE_TIME = 0.15
+"""Duration (s) of the first ("probe") stage of ``auto``, after which the touch decision is made."""
+
+PAD_BODIES: frozenset[str] = frozenset(f"{f}_distal" for f in FINGERS) | {
+    "thumb_metacarpal", "thumb_proximal", "thumb_distal"
+}  # fmt: skip
+"""Hand bodies whose contacts alone may make ``auto`` switch to the pinch (precision) targets."""
+
+AUTO_PROBE_DIP = 0.47
+"""Finger DIP target (rad) during the probe stage of ``auto``."""
+
+_INNER_BODIES = frozenset({"palm"} | {f"{f}_{s}" for f in FINGERS for s in ("proximal", "middle")})
+
+
+def auto_second_stage(touching: Collection[str]) -> str:
+    """The closing strategy ``auto`` continues with after its probe stage.
+
+    Parameters
+    ----------
+    touching : collection of str
+        Names of the hand bodies (without the attachment prefix, e.g. ``"index_distal"``,
+        ``"palm"``) in contact with the object at the end of the probe stage.
+
+    Returns
+    -------
+    str
+        ``"precision"`` when all touching bodies are in :data:`PAD_BODIES` and one of them is
+        ``thumb_distal`` (a pinch between the thumb tip and the finger pads, away from the
+        palm); ``"auto"`` (the wrap targets) otherwise.
+    """
+    bodies = set(touching)
+    unknown = bodies - PAD_BODIES - _INNER_BODIES
+    if unknown:
+        raise ValueError(f"touching: not hand bodies: {sorted(unknown)}")
+    return "precision" if "thumb_distal" in bodies and bodies <= PAD_BODIES else "auto"
+
+
+def auto_probe_targets(joints: Sequence[str], upper_limits: Sequence[float]) -> np.ndarray:
+    """Servo targets of the probe stage of ``auto``: the wrap, DIP joints at :data:`AUTO_PROBE_DIP`.
+
+    Parameters
+    ----------
+    joints : sequence of str
+        Joint/servo names giving the order.
+    upper_limits : sequence of float
+        Upper joint limit of each of ``joints`` (rad), from the compiled model.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(len(joints),)``.
+    """
+    targets = closing_targets("auto", joints, upper_limits)
+    targets[np.char.endswith(np.asarray(joints, dtype=str), "_dip")] = AUTO_PROBE_DIP
     return targets

@@ -17,8 +17,9 @@ from scipy.spatial.transform import Rotation
 from scipy.stats import norm
 
 from sim import evaluate_postures
-from sim.grasp_test import run_trials
-from sim.objects import get_object
+import sim.grasp_test as grasp_test
+from sim.grasp_test import MAX_SPEED, dof_lever_arms, run_trials
+from sim.objects import SPOON, get_object
 from sim.results import REASONS, GraspResults, wilson_interval
 from sim.scene import load_scene
 
@@ -84,18 +85,29 @@ def test_results_do_not_depend_on_threads_batch_position_seed_or_quaternion_sign
 
 
 def test_unstable_trial_is_reported_and_the_batch_goes_on(hammer):
-    """A near-massless object (1 mg) under stiff finger contacts explodes: 'unstable', no raise."""
+    """Contacts 1e12 stiff with no damping make the solver diverge: 'unstable', no raise."""
+    p, q, _ = hammer
+    scene = load_scene("hammer")
+    model = copy.deepcopy(scene.model)
+    model.geom_solref[scene.obj_geom_mask] = (-1e12, 0.0)  # direct stiffness, damping 0
+    broken = dataclasses.replace(scene, model=model)
+    far = p[1] + [0.5, 0.5, 0.5]
+    res = run_trials(broken, np.stack([p[1], far]), q[[1, 1]], np.array(["power", "power"]))
+    assert list(res.reason) == ["unstable", "no_contact"]
+    assert not res.success.any() and np.isnan(res.displacement).all()
+
+
+def test_a_flung_featherweight_is_lost_not_unstable(hammer):
+    """A 1 mg hammer is flicked away by the closing fingers (ring DIP at 62 rad/s, the hammer at
+    5 m/s; finite, time continuous): a physical outcome, graded 'no_contact'."""
     p, q, _ = hammer
     scene = load_scene("hammer")
     model = copy.deepcopy(scene.model)
     body = model.body("hammer/hammer").id
     model.body_mass[body] = 1e-6
     model.body_inertia[body] *= 1e-6 / 0.6
-    broken = dataclasses.replace(scene, model=model)
-    far = p[1] + [0.5, 0.5, 0.5]
-    res = run_trials(broken, np.stack([p[1], far]), q[[1, 1]], np.array(["power", "power"]))
-    assert list(res.reason) == ["unstable", "no_contact"]
-    assert not res.success.any() and np.isnan(res.displacement).all()
+    res = run_trials(dataclasses.replace(scene, model=model), p[1:2], q[1:2], np.array(["power"]))
+    assert list(res.reason) == ["no_contact"]
 
 
 def test_instability_during_the_perturbations_is_reported(hammer):
@@ -109,6 +121,85 @@ def test_instability_during_the_perturbations_is_reported(hammer):
     assert list(res.reason) == ["unstable", "unstable"]
     assert np.isnan(res.displacement).all()
 
+
+
+def test_lever_arms_match_the_spoon_geometry():
+    """The spoon's angular dofs scale by its farthest geometry from each axis (sim/objects.py)."""
+    scene = load_scene("spoon")
+    arms = dof_lever_arms(scene.model)
+    d = SPOON.dims
+    a = scene.obj_dof_adr
+    np.testing.assert_array_equal(arms[a : a + 3], 1.0)
+    length = d["handle_length"] + d["bowl_length"]
+    np.testing.assert_allclose(arms[a + 3 : a + 5], np.hypot(length, d["bowl_width"] / 2), atol=1e-3)
+    # about the handle axis: the bowl's rim corner and its outer bottom, 2.3 cm away
+    assert arms[a + 5] == pytest.approx(np.hypot(d["bowl_width"] / 2, d["bowl_depth"] + d["bowl_thickness"]), abs=1e-3)
+    fingers = arms[scene.hand_dof_adr + 6 : a]
+    assert ((fingers > 0.015) & (fingers < 0.15)).all()
+
+
+def _spoon_states(qvel_at: int, value: float, nstep: int = 3) -> tuple[np.ndarray, np.ndarray]:
+    """Full-physics states of the spoon scene at rest except one dof, time advancing by steps."""
+    model = load_scene("spoon").model
+    n = 1 + model.nq + model.nv
+    states = np.zeros((1, nstep, n))
+    states[0, :, 1 : 1 + model.nq] = model.qpos0
+    states[0, :, 0] = model.opt.timestep * np.arange(1, nstep + 1)
+    states[0, 1, 1 + model.nq + qvel_at] = value
+    return states, np.zeros(1)
+
+
+def test_speed_criterion_is_a_point_speed():
+    """80 rad/s about the spoon's handle (< 2 m/s at its geometry) is motion; 50 m/s is not."""
+    scene = load_scene("spoon")
+    a = scene.obj_dof_adr
+    arms = dof_lever_arms(scene.model)
+    for dof, rate, expect in [
+        (a + 5, 80.0, False),  # spin about the handle: 1.9 m/s at the bowl's rim
+        (a + 3, 80.0, False),  # tumbling end over end: 15 m/s at the bowl's tip
+        (a + 3, 1.01 * MAX_SPEED / arms[a + 3], True),
+        (a + 5, 1.01 * MAX_SPEED / arms[a + 5], True),
+        (a, 1.01 * MAX_SPEED, True),  # translation in m/s
+        (a, 0.99 * MAX_SPEED, False),
+    ]:
+        states, t0 = _spoon_states(dof, rate)
+        assert bool(grasp_test._unstable(scene, states, t0)[0]) is expect, (dof, rate)
+
+
+# A teacher "side" pinch (sim.teacher, seed 0, noise off) that the former per-dof rule
+# |qvel| > 50 flagged: released from the hold, the handle snaps round its own axis between
+# the pads (up to 87 rad/s at the 2 ms step, 28-41 rad/s at 0.25-0.5 ms) and the spoon pitches
+# about its width (3 m/s at the bowl); the simulation stays finite, continuous and converged.
+SPOON_SIDE_SNAP = (
+    [0.04206726328286253, -0.0952310889307792, 0.11844393614168368],
+    [0.2691227147393653, 0.10519832541964858, 0.6153415926851281, 0.7333900742796741],
+)
+
+
+def test_spoon_snapping_round_its_handle_is_graded_not_unstable():
+    scene = load_scene("spoon")
+    p = np.array([SPOON_SIDE_SNAP[0]])
+    q = np.array([SPOON_SIDE_SNAP[1]])
+    data = [grasp_test.mujoco.MjData(scene.model)]
+    init = grasp_test._initial_states(scene, p, q, data[0])
+    targets = grasp_test._closing_targets(scene, "precision")
+    held = grasp_test._control_vector(scene, targets, True, p[0], q[0])
+    free = grasp_test._control_vector(scene, targets, False, p[0], q[0])
+    control = np.concatenate(
+        [np.repeat(held[None], grasp_test.CLOSE_STEPS, 0), np.repeat(free[None], grasp_test.SETTLE_STEPS, 0)]
+    )[None]
+    runner = grasp_test.rollout.Rollout(nthread=0)
+    try:
+        states = grasp_test._rollout(scene, runner, data, init, control, control.shape[1])
+    finally:
+        runner.close()
+    model = scene.model
+    qvel = states[0, :, 1 + model.nq :][:, : model.nv]
+    assert np.abs(qvel[:, scene.obj_dof_adr + 5]).max() > 50.0  # the old rule fires here
+    assert np.isfinite(states).all()
+    res = run_trials(scene, p, q, np.array(["precision"]))
+    assert res.reason[0] == "ok"
+    assert res.displacement[0] < grasp_test.MAX_DISPLACEMENT
 
 def test_bad_inputs_name_the_argument_and_indices(hammer):
     p, q, _ = hammer
@@ -165,3 +256,31 @@ def test_results_summary_and_json_round_trip():
     for field in ("success", "reason", "n_contact_bodies", "penetration", "synergy"):
         np.testing.assert_array_equal(getattr(back, field), getattr(res, field))
     np.testing.assert_array_equal(back.displacement, res.displacement)  # NaN -> null -> NaN
+
+
+def test_auto_comes_close_to_the_own_synergy_on_teacher_postures():
+    """Teacher postures closed with "auto" vs their type's own synergy (same postures).
+
+    Pinch types where the one-stage wrap ("every flexion joint to its limit") failed — plate
+    rim (0 of 40) and the bottle's neck (35 %) — next to power types that must keep wrapping.
+    """
+    from sim.teacher import demonstrate
+
+    cases = {"plate": ("rim", "palm"), "spray_bottle": ("neck_precision", "trigger_power", "top_left")}
+    auto_ok, own_ok, pinch_auto_ok, n_pinch = 0, 0, 0, 0
+    for obj, types in cases.items():
+        d = demonstrate(obj, n_per_type=120, noise=False, seed=1)
+        sel = np.concatenate(
+            [np.flatnonzero(d.labels == d.grasp_names.index(t))[::40] for t in types]
+        )
+        own = [d.synergies[d.labels[i]] for i in sel]
+        a = evaluate_postures(obj, d.obj_p_hand[sel], d.obj_q_hand[sel], synergy="auto", n_threads=2)
+        b = evaluate_postures(obj, d.obj_p_hand[sel], d.obj_q_hand[sel], synergy=own, n_threads=2)
+        auto_ok += int(a.success.sum())
+        own_ok += int(b.success.sum())
+        pinch = np.array(own) == "precision"
+        pinch_auto_ok += int(a.success[pinch].sum())
+        n_pinch += int(pinch.sum())
+    assert own_ok >= 13  # of 15: the teacher is calibrated to >= 90 %
+    assert auto_ok >= own_ok - 2
+    assert pinch_auto_ok >= n_pinch - 2

@@ -6,7 +6,14 @@ import mujoco
 import numpy as np
 import pytest
 
-from sim.hand import CLOSING_STRATEGIES, JOINTS, SYNERGIES, closing_targets, synergy_vector
+from sim.hand import (
+    CLOSING_STRATEGIES,
+    JOINTS,
+    SYNERGIES,
+    auto_second_stage,
+    closing_targets,
+    synergy_vector,
+)
 from sim.objects import HAMMER
 from sim.scene import MODELS_DIR, load_scene, model_path
 
@@ -164,3 +171,27 @@ def test_unknown_model_names_are_rejected():
         load_scene("anvil")
     with pytest.raises(ValueError, match="name: no MJCF model"):
         model_path("anvil")
+
+
+@pytest.mark.parametrize(
+    ("touching", "expected"),
+    [
+        ({"index_distal", "middle_distal", "thumb_distal"}, "precision"),  # tip pinch
+        ({"thumb_distal"}, "precision"),
+        ({"index_distal"}, "auto"),  # thumb not there yet
+        ({"index_distal", "thumb_distal", "thumb_proximal"}, "precision"),  # thumb tip and pad
+        (set(), "auto"),  # nothing touched yet: keep wrapping
+        ({"index_distal", "palm"}, "auto"),
+        ({"index_distal", "middle_middle", "thumb_distal"}, "auto"),
+        ({"ring_proximal", "thumb_distal"}, "auto"),
+        ({"index_distal", "little_distal", "thumb_proximal"}, "auto"),  # thumb along the object
+        ({"index_distal", "thumb_metacarpal"}, "auto"),
+    ],
+)
+def test_auto_second_stage_switches_to_the_pinch_only_on_pad_contacts(touching, expected):
+    assert auto_second_stage(touching) == expected
+
+
+def test_auto_second_stage_rejects_unknown_bodies():
+    with pytest.raises(ValueError, match="touching"):
+        auto_second_stage({"index_distal", "wrist"})
