@@ -11,7 +11,7 @@ exact samplers, batched scatter-matrix fits) that the batched EM calls on arrays
 small immutable classes :class:`DimrothWatson` and :class:`Girdle` built on it.
 
 Numerical branches (each chosen where the closed form loses digits; see
-``docs/notes/orientation.md``):
+``docs/orientation.md``):
 
 * ``log c_W``: power series of Kummer's function for ``k < 1``; ``k + log(i0e(k/2) - i1e(k/2))``
   for ``1 <= k < 100``; the large-argument expansion
@@ -69,7 +69,7 @@ WATSON_UNIFORM_DISPERSION = 0.75
 GIRDLE_UNIFORM_DISPERSION = 0.5
 """``E[1 - t]`` under the uniform distribution (``k = 0``)."""
 
-# Branch points (see docs/notes/orientation.md). Below _SERIES_K the Taylor series of the
+# Branch points (see docs/orientation.md). Below _SERIES_K the Taylor series of the
 # normalisers converge to full precision (last Watson term < 1e-17, last girdle term
 # 1/21! < 1e-19 at k = 1). At and above _ASYM_K the 14-term large-k expansion of
 # M(1/2, 2, k) is accurate to ~1e-17 relative (its terms shrink like s!/k^s) while the

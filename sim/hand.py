@@ -18,7 +18,7 @@ Synergies (joint targets in radians; joints not listed are 0):
     IP 1.02); ring and little half flexed (0.5, 0.5, 0.3) so that their tips rest on a held
     handle as support. It holds a handle whose axis lies about 4 cm above the palm near
     x = 0.10 m between the finger pads and the thumb (found by a search over targets and
-    placements on the hammer, ``docs/notes/sim.md``); in free space the tips end 2–5 cm above
+    placements on the hammer, ``docs/sim.md``); in free space the tips end 2–5 cm above
     the palm with the thumb crossed under the index and middle.
 ``power``
     wrap: the four fingers flexed (MCP 1.5, PIP 1.7, DIP 1.2) and the thumb brought over the
@@ -32,7 +32,7 @@ stages decided by touch alone (it is not told the grasp type or the object):
    limit, abductions 0, the thumb at the power synergy's opposition targets) except that the
    fingertip (DIP) joints only go to :data:`AUTO_PROBE_DIP` (0.47 rad, the precision
    synergy's index DIP), so that the fingertips are not yet curled in when they meet an
-   object far from the palm. Measured per object and grasp type in ``docs/notes/sim.md``.
+   object far from the palm. Measured per object and grasp type in ``docs/sim.md``.
 2. *Decide and finish*: at the end of the probe, the set of hand bodies touching the object is
    read (what touch sensors on each segment would report). :func:`auto_second_stage` picks
    ``"precision"`` — switch the servos to the precision synergy's targets for the rest of

@@ -12,7 +12,7 @@ import numpy as np
 from graspaff.metrics import wilson_interval
 
 REASONS = ("ok", "penetration", "unstable", "no_contact", "slip", "lost_contact")
-"""Every value ``GraspResults.reason`` can take (see ``docs/notes/sim.md``)."""
+"""Every value ``GraspResults.reason`` can take (see ``docs/sim.md``)."""
 
 
 @dataclass(frozen=True)

@@ -3,7 +3,7 @@
 ``demonstrate(object_name, n_per_type=None, *, seed=0, noise=True, validate_in_sim=False)``
 returns a :class:`Demonstrations` data set (postures in the object frame, ground-truth grasp
 type, reference point and hand offset per sample, the fixed-offset calibration); see
-``docs/notes/teacher.md`` for the model, the file formats and the physics calibration.
+``docs/teacher.md`` for the model, the file formats and the physics calibration.
 """
 
 from sim.teacher.calibration import (

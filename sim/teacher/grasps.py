@@ -23,12 +23,12 @@ So, per frame::
 
 and ``obj_ref = obj_p_hand + obj_R_hand hand_s`` holds exactly (SPEC §3's ``y = R s + x``).
 
-Geometry: the hand frame (``docs/notes/mjcf_conventions.md``) has its origin at the wrist end
+Geometry: the hand frame (``docs/mjcf_conventions.md``) has its origin at the wrist end
 of the palm on the palmar skin, +z out of the palm, +x toward the middle knuckle, +y toward
 the little finger (thumb on -y).  The numbers below are placements of hand-frame landmarks
 (the palm's power-wrap line, the precision pinch point of ``sim.hand``) on object features
 whose dimensions come from ``sim.objects``; they were tuned against the physical grasp test
-(``sim.teacher.calibration.tune_family``; table in ``docs/notes/teacher.md``).
+(``sim.teacher.calibration.tune_family``; table in ``docs/teacher.md``).
 """
 
 from __future__ import annotations

@@ -13,7 +13,7 @@ device's published accuracy, applied to each sensor separately:
 The object-frame posture is then computed from the two readings the way the original study
 did: ``obj_T_hand = (tx_T_objsensor objsensor_T_obj)^-1 tx_T_handsensor handsensor_T_hand``.
 
-Log format (ASCII, one record per line, see ``docs/notes/teacher.md``)::
+Log format (ASCII, one record per line, see ``docs/teacher.md``)::
 
     # graspaff tracker log 1
     # units: cm

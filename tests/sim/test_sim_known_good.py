@@ -2,7 +2,7 @@
 they fail for the right reason (issue 3, "Known-good, known-bad").
 
 Fixtures: ``tests/sim/fixtures/known_good/<object>.json`` (format in
-``docs/notes/mjcf_conventions.md``), at least one hand-placed posture per grasp type of
+``docs/mjcf_conventions.md``), at least one hand-placed posture per grasp type of
 ``sim/objects.py``. Each object's postures and their two shifted copies run in one batch.
 """
 

@@ -95,7 +95,7 @@ def test_girdle_orientations_lie_on_one_great_circle():
 # Types whose family is built on the known-good posture itself. The other families were
 # tuned to hold more often under the teacher's variability than a family built on the
 # fixture would, or keep the hand orientation shared by a precision/power pair (the case
-# the learned offset exists for); docs/notes/teacher.md, "Known-good fixtures", lists them.
+# the learned offset exists for); docs/teacher.md, "Known-good fixtures", lists them.
 ANCHORED = {
     ("spray_bottle", "neck_precision"),
     ("spray_bottle", "base_front"),
