@@ -97,7 +97,7 @@ SPRAY_BOTTLE = ObjectSpec(
             "body_height": 0.17,  # body spans z in [0, body_height]
             "shoulder_height": 0.02,  # cone from body_radius to neck_radius
             "neck_radius": 0.016,
-            "neck_height": 0.045,  # neck spans z in [body+shoulder, +neck_height]
+            "neck_height": 0.07,  # neck spans z in [body+shoulder, +neck_height]
             "head_length": 0.075,  # along x, from x = -0.025 to +0.05
             "head_back": 0.025,
             "head_width": 0.032,

@@ -300,7 +300,7 @@ def _spray_bottle() -> list[dict]:
     neck_c = np.array([0.0, 0.0, neck_lo + 0.5 * d["neck_height"]])
     head_c = np.array([0.5 * d["head_length"] - d["head_back"], 0.0, head_lo + 0.5 * d["head_height"]])
     base_c = np.array([0.0, 0.0, 0.3 * d["body_height"]])
-    rn, rb, hw = d["neck_radius"], d["body_radius"], 0.5 * d["head_width"]
+    rb, hw = d["body_radius"], 0.5 * d["head_width"]
     axis = dict(axis=_Z, axis_point=np.zeros(3), ref_dir=_Z)
     # Flat-faced contact (the head's side on the palm): the wrist wobbles about the approach
     # axis and the head's long axis, not into the face.
@@ -309,11 +309,12 @@ def _spray_bottle() -> list[dict]:
         dict(
             name="trigger_power",
             synergy="power",
-            # Palm behind the neck facing +x, thumb up (hand -y = +z), fingers round the
-            # neck's right side to the front where the index meets the trigger.
-            obj_R_hand0=_tuned(_frame(x_axis=-_Y, z_axis=_X), (-0.38, 18.9, 0.47)),
+            # Palm beside the neck on the bottle's right facing +y, thumb up on the head's back,
+            # fingers forward round the front: the index hooks over the trigger's front face,
+            # ring and little round the neck below it (the known-good posture).
+            obj_R_hand0=_frame(x_axis=(0.96853, -0.24724, -0.02866), z_axis=(0.24286, 0.96396, -0.10865)),
             ref0=neck_c,
-            hand_s0=np.array([PALM_WRAP_X, 0.0, rn + 0.012]) + (0.018, 0.0072, 0.0155),
+            hand_s0=np.array([0.06278, -0.00385, 0.02688]),
             band=(-0.004, 0.004),
             **axis,
         ),
@@ -321,9 +322,10 @@ def _spray_bottle() -> list[dict]:
             name="neck_precision",
             synergy="precision",
             # Fingertips round the neck from behind, palm facing +x: the known-good posture
-            # with the palm 1 mm further off the neck (as for the spoon's tip grasp).
+            # with the palm 1 mm further off the neck (as for the spoon's tip grasp). The tips
+            # pinch the neck's lower part, 2.25 cm above the shoulder, below the trigger.
             obj_R_hand0=_frame(x_axis=(-0.08096, -0.99338, 0.08145), z_axis=(0.96515, -0.09854, -0.24245)),
-            ref0=neck_c,
+            ref0=np.array([0.0, 0.0, neck_lo + 0.0225]),
             hand_s0=np.array([0.08429, -0.02602, 0.03786]),
             band=(-0.004, 0.004),
             **axis,

@@ -4,6 +4,7 @@ they fail for the right reason (issue 3, "Known-good, known-bad").
 Fixtures: ``tests/sim/fixtures/known_good/<object>.json`` (format in
 ``docs/mjcf_conventions.md``), at least one hand-placed posture per grasp type of
 ``sim/objects.py``. Each object's postures and their two shifted copies run in one batch.
+The spray bottle's trigger grasp must also put the index finger on the trigger.
 """
 
 from __future__ import annotations
@@ -11,11 +12,12 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from sim.grasp_test import evaluate_postures
+from sim.grasp_test import close_hand, evaluate_postures
 from sim.objects import OBJECTS
 
 FIXTURES = Path(__file__).resolve().parent / "fixtures" / "known_good"
@@ -59,3 +61,31 @@ def test_known_good_pass_and_shifted_copies_fail(name: str) -> None:
     assert list(good) == ["ok"] * n, dict(zip(labels, good))
     assert list(away) == ["no_contact"] * n, dict(zip(labels, away))
     assert list(into) == ["penetration"] * n, dict(zip(labels, into))
+
+
+def _hand_contacts(name: str, posture: dict) -> set[tuple[str, str]]:
+    """(object geom, hand body) pairs in contact after the close phase of a fixture posture."""
+    scene, data = close_hand(name, np.array(posture["obj_p_hand"]), np.array(posture["obj_q_hand"]), posture["synergy"])
+    model = scene.model
+
+    def names(geom: int) -> tuple[str, str]:
+        body = model.geom_bodyid[geom]
+        return (mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, geom), mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, body))
+
+    pairs = set()
+    for contact in data.contact[: data.ncon]:
+        (g1, b1), (g2, b2) = names(contact.geom1), names(contact.geom2)
+        if b1.startswith(f"{name}/") and b2.startswith("hand/"):
+            pairs.add((g1, b2))
+        elif b2.startswith(f"{name}/") and b1.startswith("hand/"):
+            pairs.add((g2, b1))
+    return pairs
+
+
+def test_spray_bottle_trigger_power_has_the_index_on_the_trigger() -> None:
+    (posture,) = [p for p in _load("spray_bottle") if p["grasp_type"] == "trigger_power"]
+    pairs = _hand_contacts("spray_bottle", posture)
+    on_trigger = {body for geom, body in pairs if geom == "spray_bottle/trigger"}
+    on_neck = {body for geom, body in pairs if geom == "spray_bottle/neck"}
+    assert on_trigger & {"hand/index_middle", "hand/index_distal"}, pairs
+    assert on_neck & {"hand/ring_distal", "hand/ring_middle", "hand/little_distal", "hand/little_middle"}, pairs
