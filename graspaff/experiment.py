@@ -39,7 +39,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from graspaff.executors import check_executor_spec, make_executor
-from graspaff.metrics import match_components, physical_judgement, wilson_interval
+from graspaff.metrics import match_components, physical_judgement
 from graspaff.progress import Progress
 from graspaff.results import (
     ResultsStore,
@@ -206,30 +206,24 @@ def load_demonstrations(path: str | os.PathLike):
     return Demonstrations.load(path)
 
 
-def _per_component(labels: np.ndarray, success: np.ndarray, n_components: int) -> list[dict]:
-    out = []
-    for j in range(n_components):
-        sel = labels == j
-        n, k = int(sel.sum()), int(success[sel].sum())
-        out.append({"component": j, "n": n, "successes": k, "success": k / n if n else None,
-                    "ci": wilson_interval(k, n)})
-    return out
+def _fields(s: dict[str, Any]) -> dict[str, Any]:
+    """The results-file form of a ``GraspResults.summary()``."""
+    n = s["n"]
+    return {"n": n, "successes": s["n_success"], "success": s["success_fraction"] if n else None,
+            "ci": (s["wilson_low"], s["wilson_high"])}
 
 
 def _sim_summary(res, labels: np.ndarray | None = None, n_groups: int = 0) -> dict[str, Any]:
     """Success, Wilson interval, failure reasons (and per group) of a ``sim.GraspResults``."""
-    success = np.asarray(res.success, dtype=bool)
-    reasons = np.asarray(res.reason).astype(str)
-    n, k = int(success.size), int(success.sum())
+    s = res.summary()
     out: dict[str, Any] = {
-        "n": n,
-        "successes": k,
-        "success": k / n if n else None,
-        "ci": wilson_interval(k, n),
-        "reasons": {r: int(c) for r, c in zip(*np.unique(reasons[~success], return_counts=True))},
+        **_fields(s),
+        "reasons": {r: c for r, c in s["reasons"].items() if r != "ok" and c},
     }
     if labels is not None:
-        out["per_group"] = _per_component(labels, success, n_groups)
+        out["per_group"] = [
+            {"component": j, **_fields(res.summary(mask=labels == j))} for j in range(n_groups)
+        ]
     return out
 
 

@@ -62,12 +62,19 @@ class GraspResults:
     def __len__(self) -> int:
         return int(self.success.shape[0])
 
-    def summary(self, confidence: float = 0.95) -> dict[str, Any]:
-        """Success count and fraction, its Wilson interval and the count of each reason."""
-        n = len(self)
-        k = int(np.count_nonzero(self.success))
+    def summary(self, confidence: float = 0.95, mask: np.ndarray | None = None) -> dict[str, Any]:
+        """Success count and fraction, its Wilson interval and the count of each reason.
+
+        ``mask`` (boolean, one per posture) summarises only those postures, e.g. one grasp
+        type or one mixture component.
+        """
+        keep = np.ones(len(self), dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
+        if keep.shape != (len(self),):
+            raise ValueError(f"mask: need a boolean array of length {len(self)}, got shape {keep.shape}")
+        n = int(np.count_nonzero(keep))
+        k = int(np.count_nonzero(self.success[keep]))
         low, high = wilson_interval(k, n, confidence)
-        counts = Counter(str(r) for r in self.reason)
+        counts = Counter(str(r) for r in self.reason[keep])
         return {
             "object": self.object_name,
             "n": n,

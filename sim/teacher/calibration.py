@@ -136,7 +136,6 @@ def physics_calibration(
         ``wilson_high``, ``reasons``; plus ``overall`` in the same form.
     """
     from sim.grasp_test import evaluate_postures
-    from sim.results import wilson_interval
     from sim.teacher.generate import demonstrate
 
     spec = get_object(object_name)
@@ -160,21 +159,7 @@ def physics_calibration(
     )
 
     def summarise(mask: np.ndarray, syn: str) -> dict:
-        ok = res.success[mask]
-        n, k = int(ok.size), int(np.count_nonzero(ok))
-        lo, hi = wilson_interval(k, n)
-        reasons = {}
-        for r in res.reason[mask]:
-            reasons[str(r)] = reasons.get(str(r), 0) + 1
-        return {
-            "synergy": syn,
-            "n": n,
-            "n_success": k,
-            "success_fraction": k / n if n else float("nan"),
-            "wilson_low": lo,
-            "wilson_high": hi,
-            "reasons": dict(sorted(reasons.items())),
-        }
+        return {"synergy": syn, **res.summary(mask=mask)}
 
     labels = demo.labels[pick]
     types = {

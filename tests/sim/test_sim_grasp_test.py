@@ -252,6 +252,12 @@ def test_results_summary_and_json_round_trip():
     assert s["n"] == 3 and s["n_success"] == 1 and s["success_fraction"] == pytest.approx(1 / 3)
     assert s["reasons"] == {r: int(r in ("ok", "slip", "penetration")) for r in REASONS}
     assert s["wilson_low"] < 1 / 3 < s["wilson_high"]
+    part = res.summary(mask=np.array([True, True, False]))
+    assert part["n"] == 2 and part["n_success"] == 1 and part["success_fraction"] == 0.5
+    assert part["reasons"] == {r: int(r in ("ok", "slip")) for r in REASONS}
+    assert (part["wilson_low"], part["wilson_high"]) == wilson_interval(1, 2)
+    with pytest.raises(ValueError, match="mask"):
+        res.summary(mask=np.array([True, False]))
     back = GraspResults.from_dict(json.loads(res.to_json()))
     for field in ("success", "reason", "n_contact_bodies", "penetration", "synergy"):
         np.testing.assert_array_equal(getattr(back, field), getattr(res, field))
