@@ -32,14 +32,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # run from a ch
 from graspaff.results import atomic_write_json  # noqa: E402
 from sim import evaluate_postures  # noqa: E402
 from sim.grasp_test import (  # noqa: E402
-    CLOSE_STEPS,
-    GRAVITY,
-    PUSH_DIRECTIONS,
-    PUSH_STEPS,
-    SETTLE_STEPS,
+    DEFAULT_PROTOCOL,
     _closing_targets,
-    _control_vector,
+    _hold_control,
     _initial_states,
+    _release_control,
+    _Steps,
+    push_control,
 )
 from sim.scene import load_scene  # noqa: E402
 
@@ -62,6 +61,8 @@ def bare_loop(p: np.ndarray, q: np.ndarray, synergy: list[str]) -> tuple[float, 
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS.value
     init = _initial_states(scene, p, q, data)
     after = np.empty(mujoco.mj_stateSize(model, spec))
+    protocol = DEFAULT_PROTOCOL
+    n = _Steps.of(protocol, model.opt.timestep)
     steps = 0
     elapsed = 0.0
 
@@ -71,34 +72,39 @@ def bare_loop(p: np.ndarray, q: np.ndarray, synergy: list[str]) -> tuple[float, 
         data.mocap_pos[0] = control[-7:-4]
         data.mocap_quat[0] = control[-4:]
 
+    def run(controls: np.ndarray) -> float:
+        """Seconds of mj_step for one step per control row."""
+        total = 0.0
+        for control in controls:
+            apply(control)
+            t0 = time.perf_counter()
+            mujoco.mj_step(model, data)
+            total += time.perf_counter() - t0
+        return total
+
     for i in range(p.shape[0]):
         targets = _closing_targets(scene, synergy[i])
-        held = _control_vector(scene, targets, True, p[i], q[i])
-        free = _control_vector(scene, targets, False, p[i], q[i])
+        held = _hold_control(scene, targets, 1.0, p[i], q[i], protocol.release)
         mujoco.mj_resetData(model, data)
         mujoco.mj_setState(model, data, init[i], spec)
         apply(held)
         t0 = time.perf_counter()
-        for _ in range(CLOSE_STEPS):
+        for _ in range(n.close):
             mujoco.mj_step(model, data)
         elapsed += time.perf_counter() - t0
-        apply(free)
-        t0 = time.perf_counter()
-        for _ in range(SETTLE_STEPS):
-            mujoco.mj_step(model, data)
-        elapsed += time.perf_counter() - t0
+        release = _release_control(scene, targets, p[i], q[i], n, protocol.release)
+        elapsed += run(release)
         mujoco.mj_getState(model, data, after, spec)
-        steps += CLOSE_STEPS + SETTLE_STEPS
-        for direction in PUSH_DIRECTIONS:
+        steps += n.close + release.shape[0]
+        for control in push_control(scene, targets, p[i], q[i], protocol.push_load):
             mujoco.mj_resetData(model, data)
             mujoco.mj_setState(model, data, after, spec)
-            apply(free)
-            data.ctrl[scene.perturb_act] = scene.obj_mass * GRAVITY * direction
+            apply(control)
             t0 = time.perf_counter()
-            for _ in range(PUSH_STEPS):
+            for _ in range(n.push):
                 mujoco.mj_step(model, data)
             elapsed += time.perf_counter() - t0
-            steps += PUSH_STEPS
+            steps += n.push
     return elapsed, steps
 
 
@@ -123,8 +129,7 @@ def main() -> None:
     load_scene("hammer")  # compile outside the timings
     evaluate_postures("hammer", p[:2], q[:2], synergy=syn[:2], n_threads=1)  # warm-up
 
-    bare = min(bare_loop(p, q, syn)[0] for _ in range(args.repeats))
-    steps = args.trials * (CLOSE_STEPS + SETTLE_STEPS + len(PUSH_DIRECTIONS) * PUSH_STEPS)
+    bare, steps = min(bare_loop(p, q, syn) for _ in range(args.repeats))
     t1 = min(harness(p, q, syn, 1)[0] for _ in range(args.repeats))
     t2 = min(harness(p, q, syn, 2)[0] for _ in range(args.repeats))
 

@@ -5,10 +5,13 @@ does not pay for dm_control.
 
 Public API
 ----------
-evaluate_postures(object_name, obj_p_hand, obj_q_hand, *, synergy="auto", seed=0, n_threads=None)
+evaluate_postures(object_name, obj_p_hand, obj_q_hand, *, synergy="auto", seed=0, n_threads=None,
+                  protocol=DEFAULT_PROTOCOL, record=False)
     The SPEC §7 grasp test (``sim.grasp_test``).
-GraspResults
-    Its per-posture results and summary (``sim.results``).
+GraspProtocol, DEFAULT_PROTOCOL, PLACEMENT_PROTOCOL, contact_class
+    Its durations, limits and loads as a value; the grasp class of a contact set.
+GraspResults, TrialRecord
+    Its per-posture results and summary, and the recorded motion (``sim.results``).
 KNOWN_OBJECTS
     Names of the objects (``sim.objects.OBJECTS``).
 load_scene, MODELS_DIR
@@ -28,7 +31,12 @@ KNOWN_OBJECTS: tuple[str, ...] = tuple(OBJECTS)
 
 _LAZY = {
     "evaluate_postures": "sim.grasp_test",
+    "GraspProtocol": "sim.grasp_test",
+    "DEFAULT_PROTOCOL": "sim.grasp_test",
+    "PLACEMENT_PROTOCOL": "sim.grasp_test",
+    "contact_class": "sim.grasp_test",
     "GraspResults": "sim.results",
+    "TrialRecord": "sim.results",
     "wilson_interval": "sim.results",
     "load_scene": "sim.scene",
     "MODELS_DIR": "sim.scene",

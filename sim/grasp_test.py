@@ -1,35 +1,54 @@
 """The physical grasp test of SPEC §7, batched with ``mujoco.rollout``.
 
-Protocol for one posture (``obj_p_hand``, ``obj_q_hand``: the hand frame in the object frame):
+Protocol for one posture (``obj_p_hand``, ``obj_q_hand``: the hand frame in the object frame),
+with the durations, limits and loads of a :class:`GraspProtocol` (defaults: the module
+constants below):
 
-0. The object sits at rest at the world origin (world frame = object frame at the start) on
-   a free joint; the hand's free joint and its mocap body are put at the posture; fingers at
-   the ``open`` synergy; global gravity is 0 (object gravity off, the hand hangs on its weld).
-1. ``penetration`` if the deepest hand–object contact after ``mj_forward`` is deeper than
-   :data:`PENETRATION_LIMIT` (2 mm). Such postures are not simulated.
-2. Close: the finger servos get the closing strategy's targets (``sim.hand``; ``"auto"``
-   changes them once, after a 0.15 s touch probe, see :func:`_close`) for
-   :data:`CLOSE_STEPS` steps (0.8 s) while the weld ``object_hold`` keeps the object in place,
-   as its support would (a free-floating object is otherwise knocked away by whichever finger
-   touches first); force limits make the fingers stop on contact and squeeze.
-3. Settle: the hold is switched off (``eq_active``) and the hand alone holds the object for
-   :data:`SETTLE_STEPS` steps (0.2 s). ``no_contact`` if then fewer than
-   :data:`MIN_CONTACT_BODIES` hand bodies touch the object.
-4. Perturb: six rollouts from the post-settle state, each pushing the object's centre of mass
-   with its weight ``m g`` along world +x, -x, +y, -y, +z, -z for :data:`PUSH_STEPS` steps
-   (1 s) while the servos keep their closing targets.
-5. ``ok`` when in all six the object's centre of mass stays within :data:`MAX_DISPLACEMENT`
-   (2 cm) and its orientation within :data:`MAX_ROTATION` (15°, angle ``2 acos|w|``) of its
-   post-settle pose relative to the hand, at every step, and at the end at least two hand
-   bodies touch it; else ``slip`` or ``lost_contact``.
+0. *Placement* (t = 0): the object sits at rest at the world origin (world frame = object
+   frame) on a free joint; the hand's free joint and its mocap body are put at the posture;
+   fingers at the ``open`` synergy; global gravity 0 (object gravity off, the hand hangs on its
+   weld). The object's pose relative to the hand now is the *reference* of every motion
+   measure.
+1. ``penetration`` if the deepest hand–object contact is deeper than
+   :data:`PENETRATION_LIMIT` (2 mm). With ``approach=True`` such a posture is first backed off
+   along the hand's −z in steps of ``approach_step`` until it penetrates no more (at most
+   ``approach_max``), and that placement is tested (``GraspResults.approach_offset``).
+2. *Close* (:data:`CLOSE_TIME`): the finger servos get the closing strategy's targets
+   (``sim.hand``; ``"auto"`` changes them once, after its 0.15 s touch probe) while the hold
+   (six spring-dampers, ``sim.scene``) keeps the object at its placed pose, as the other hand
+   of a person would; force limits make the fingers stop on contact.
+3. *Grip* (:data:`GRIP_TIME`, still held): the squeeze is set to a human range. From the
+   end-of-close state the total normal force ``N_close`` the fingers press with and each
+   servo's torque are read; every servo target becomes ``q + s tau / kp`` with
+   ``s = min(1, N_grip / N_close)``, so the fingers keep their contacts, press ``s`` times
+   as hard and act as springs of stiffness ``kp`` about that squeeze.
+   ``N_grip = grip_margin * push_load * m g / friction + grip_floor``: what the test load
+   needs through the object's documented friction, times a safety margin, plus a floor
+   (:data:`GRIP_MARGIN`, :data:`GRIP_FLOOR`).
+4. *Release* (:data:`RELEASE_TIME`): the hold's strength is ramped linearly from 1 to 0, so a
+   balanced grasp takes the object over without a jolt (``release="drop"``: switched off at
+   once, as the former weld was). *Settle* (:data:`SETTLE_TIME`): the hand alone holds it.
+   ``no_contact`` if then fewer than :data:`MIN_CONTACT_BODIES` hand bodies touch it.
+5. *Push*: six rollouts from the post-settle state, each pushing the object's centre of mass
+   with ``push_load * m g`` (:data:`PUSH_LOAD`) along world +x, −x, +y, −y, +z, −z for
+   :data:`PUSH_TIME` while the servos keep their grip targets.
+6. ``ok`` when, at every step from the start of the release through the end of each push,
+   the object's centre of mass stays within :data:`MAX_DISPLACEMENT` (2 cm, inclusive) and its
+   orientation within :data:`MAX_ROTATION` (15°, inclusive; angle ``2 acos|w|``) of its pose
+   relative to the hand at placement, and at the end of every push at least
+   :data:`MIN_CONTACT_BODIES` hand bodies touch it; else ``slip`` (motion) or
+   ``lost_contact`` (contacts).
+
+Per trial the results also hold the motion of the release + settle and of each push
+separately, the total normal force after the settle (``grip_force``), the final contact set
+(after the settle) as digits and pads and its class (:func:`contact_class`), and with
+``record=True`` the object's pose in the hand frame over time at :data:`RECORD_RATE`.
 
 A trial whose simulation produces a non-finite number, a MuJoCo reset (the simulation time
 jumps back, which is how MuJoCo reacts to a diverging solver) or a material point faster than
 :data:`MAX_SPEED` (m/s) fails ``unstable``; the others in the batch are unaffected. Speeds are
 compared as point speeds, not raw ``qvel``: an angular rate is multiplied by the distance of the
-farthest geometry from its axis (:func:`dof_lever_arms`), so that a 45 g spoon spinning at
-80 rad/s about its own handle (points at most 2.3 cm from the axis: under 2 m/s) is not taken
-for a diverging simulation while a body whose points fly at 50 m/s still is.
+farthest geometry from its axis (:func:`dof_lever_arms`).
 
 Every trajectory starts from a complete state (the full physics state, zero solver warm start)
 and runs alone on one ``MjData``, so a posture's result does not depend on its position in a
@@ -38,14 +57,16 @@ batch, on the chunking or on the number of threads (tests check bitwise equality
 
 from __future__ import annotations
 
+import dataclasses
+import math
 import os
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 from mujoco import rollout
 from numpy.typing import ArrayLike
-from scipy.spatial.transform import Rotation
 
 from graspaff.rotations import as_positions, as_unit_quaternions
 from sim.hand import (
@@ -57,23 +78,36 @@ from sim.hand import (
     synergy_vector,
 )
 from sim.objects import get_object
-from sim.results import GraspResults
+from sim.results import CONTACT_PARTS, GraspResults, TrialRecord
 from sim.scene import Scene, load_scene
 
 PENETRATION_LIMIT = 0.002
-CLOSE_STEPS = 400  # 0.8 s closing with the object held in place
-SETTLE_STEPS = 100  # 0.2 s with the object released, held by the hand alone
-PUSH_STEPS = 500
 MAX_DISPLACEMENT = 0.02
 MAX_ROTATION = float(np.deg2rad(15.0))
+PUSH_LOAD = 1.0  # push force in units of the object's weight m g
 MIN_CONTACT_BODIES = 2
+GRIP_MARGIN = 3.0  # safety factor of the grip over what the push needs through friction
+GRIP_FLOOR = 5.0  # N: the least a person squeezes even a featherweight object with
+CLOSE_TIME = 0.8
+GRIP_TIME = 0.2  # of the placement protocol; the former protocol has no grip phase
+RELEASE_TIME = 0.2  # of the placement protocol's ramp
+SETTLE_TIME = 0.2
+PUSH_TIME = 1.0
+RECORD_RATE = 50.0  # Hz of the recorded hand_p_obj / hand_q_obj
+APPROACH_STEP = 0.001
+APPROACH_MAX = 0.05
 MAX_SPEED = 50.0  # m/s of any material point: far beyond any grasping motion (a flung spoon: 3 m/s)
 GRAVITY = 9.81
-CHUNK_POSTURES = 32  # bounds rollout memory: 32 x 6 x 500 steps x 67 doubles ~ 51 MB
+CHUNK_POSTURES = 32  # bounds rollout memory: 32 x 6 x 500 steps x 80 doubles ~ 61 MB
 
 PUSH_DIRECTIONS = np.array(
     [[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=np.float64
 )
+PUSH_PHASES = ("push_+x", "push_-x", "push_+y", "push_-y", "push_+z", "push_-z")
+PHASES = ("close", "grip", "release", "settle", *PUSH_PHASES)
+"""Phase labels of the recorded samples, in protocol order."""
+RELEASE_MODES = ("ramp", "drop")
+REFERENCES = ("placement", "settle")
 
 _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS.value
 _CONTROL = (
@@ -82,6 +116,168 @@ _CONTROL = (
     | mujoco.mjtState.mjSTATE_MOCAP_POS.value
     | mujoco.mjtState.mjSTATE_MOCAP_QUAT.value
 )
+
+
+@dataclass(frozen=True)
+class GraspProtocol:
+    """Durations (s), limits and loads of the grasp test; the defaults are SPEC §7.
+
+    Attributes
+    ----------
+    close_time, grip_time, release_time, settle_time, push_time : float
+        Phase durations (s), rounded to whole time steps of the scene (``release_time`` may
+        be 0: the hold is then dropped at once).
+    penetration_limit : float
+        Deepest initial hand–object penetration accepted (m).
+    max_displacement, max_rotation : float
+        Largest centre-of-mass displacement (m) and rotation (rad) relative to the hand, from
+        the pose at placement, accepted at any step from the release on (inclusive).
+    min_contact_bodies : int
+        Hand bodies that must touch the object after the settle and at the end of each push.
+    push_load : float
+        Push force in units of the object's weight ``m g``.
+    friction_scale : float
+        Multiplies every geom's sliding friction (robustness sweeps). The grip is still set
+        for the object's documented friction: the hand does not know the surface changed.
+    grip_margin, grip_floor : float
+        The grip's total normal force target is ``grip_margin * push_load * m g / friction
+        + grip_floor`` (N).
+    release : str
+        ``"ramp"`` (hold strength ramped 1 -> 0 over ``release_time``) or ``"drop"`` (off at
+        the start of the release).
+    approach : bool
+        Back a posture that penetrates deeper than the limit off along the hand's −z until it
+        is clear, then close (SPEC §7 approach mode).
+    approach_step, approach_max : float
+        Step and largest total back-off of the approach (m).
+    record_rate : float
+        Sampling rate (Hz) of the recorded motion (``record=True``); at most one per step.
+    max_speed : float
+        Material-point speed (m/s) above which a simulation counts as diverged.
+    """
+
+    close_time: float = CLOSE_TIME
+    grip_time: float = 0.0
+    release_time: float = 0.0
+    settle_time: float = SETTLE_TIME
+    push_time: float = PUSH_TIME
+    penetration_limit: float = PENETRATION_LIMIT
+    max_displacement: float = MAX_DISPLACEMENT
+    max_rotation: float = MAX_ROTATION
+    min_contact_bodies: int = MIN_CONTACT_BODIES
+    push_load: float = PUSH_LOAD
+    friction_scale: float = 1.0
+    grip_margin: float = GRIP_MARGIN
+    grip_floor: float = GRIP_FLOOR
+    release: str = "drop"
+    human_grip: bool = False
+    reference: str = "settle"
+    approach: bool = False
+    approach_step: float = APPROACH_STEP
+    approach_max: float = APPROACH_MAX
+    record_rate: float = RECORD_RATE
+    max_speed: float = MAX_SPEED
+
+    def __post_init__(self) -> None:
+        for name in ("close_time", "settle_time", "push_time", "max_displacement", "max_rotation",
+                     "friction_scale", "approach_step", "record_rate", "max_speed"):  # fmt: skip
+            _check_number(self, name, positive=True)
+        for name in ("grip_time", "release_time", "penetration_limit", "push_load", "grip_margin", "grip_floor",
+                     "approach_max"):  # fmt: skip
+            _check_number(self, name, positive=False)
+        if self.close_time <= AUTO_PROBE_TIME:
+            raise ValueError(
+                f"close_time must be longer than the auto probe ({AUTO_PROBE_TIME} s), got {self.close_time}"
+            )
+        n = self.min_contact_bodies
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+            raise ValueError(f"min_contact_bodies must be a positive integer, got {n!r}")
+        if self.release not in RELEASE_MODES:
+            raise ValueError(f"release must be one of {list(RELEASE_MODES)}, got {self.release!r}")
+        if self.release == "ramp" and self.release_time == 0:
+            raise ValueError("release_time must be positive for the 'ramp' release")
+        if self.reference not in REFERENCES:
+            raise ValueError(f"reference must be one of {list(REFERENCES)}, got {self.reference!r}")
+        for name in ("human_grip", "approach"):
+            if not isinstance(getattr(self, name), (bool, np.bool_)):
+                raise ValueError(f"{name} must be a bool, got {getattr(self, name)!r}")
+
+    def grip_force_target(self, mass: float, friction: float) -> float:
+        """Total normal force (N) the grip is set to for an object of ``mass`` (kg) and
+        documented sliding ``friction``."""
+        return self.grip_margin * self.push_load * mass * GRAVITY / friction + self.grip_floor
+
+
+def _check_number(protocol: GraspProtocol, name: str, *, positive: bool) -> None:
+    value = getattr(protocol, name)
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{name} must be a number, got {value!r}")
+    if not math.isfinite(value) or value < 0 or (positive and value == 0):
+        kind = "positive" if positive else "non-negative"
+        raise ValueError(f"{name} must be finite and {kind}, got {value!r}")
+
+
+DEFAULT_PROTOCOL = GraspProtocol()
+"""The protocol every figure of the project rests on so far: weld hold dropped at once, the
+fingers' full squeeze, motion judged from the post-settle pose."""
+
+PLACEMENT_PROTOCOL = GraspProtocol(
+    grip_time=GRIP_TIME, release_time=RELEASE_TIME, release="ramp", human_grip=True, reference="placement"
+)
+"""SPEC §7 made precise (issue 9): a human-range grip, the hold ramped down, motion judged
+from the pose at placement. Not yet the default: the known-good fixtures and the teacher are
+tuned to :data:`DEFAULT_PROTOCOL` (see ``docs/sim.md``)."""
+
+
+@dataclass(frozen=True)
+class _Steps:
+    """Whole time steps of each phase of a protocol on a scene."""
+
+    probe: int
+    close: int
+    grip: int
+    release: int
+    settle: int
+    push: int
+    stride: int
+
+    @classmethod
+    def of(cls, protocol: GraspProtocol, dt: float) -> _Steps:
+        def n(t: float) -> int:
+            return int(round(t / dt))
+
+        return cls(
+            probe=n(AUTO_PROBE_TIME),
+            close=n(protocol.close_time),
+            grip=n(protocol.grip_time),
+            release=n(protocol.release_time),
+            settle=max(1, n(protocol.settle_time)),
+            push=max(1, n(protocol.push_time)),
+            stride=max(1, n(1.0 / protocol.record_rate)),
+        )
+
+
+def contact_class(contact_set: Collection[str]) -> str:
+    """Grasp class of a set of touching hand parts (names of :data:`sim.results.CONTACT_PARTS`).
+
+    ``"pinch"``: the thumb (its distal or proximal phalanx) and at least one fingertip (a
+    finger's distal segment) touch, the palm does not; ``"wrap"``: the palm, at least one
+    finger segment and the thumb touch; ``"other"`` otherwise. The thumb's metacarpal lies in
+    the thenar eminence of the palm, so its contact counts as a palm contact here.
+    """
+    parts = set(contact_set)
+    unknown = parts - set(CONTACT_PARTS)
+    if unknown:
+        raise ValueError(f"contact_set: not hand parts: {sorted(unknown)}")
+    palm = bool(parts & {"palm", "thumb_metacarpal"})
+    thumb = bool(parts & {"thumb_distal", "thumb_proximal"})
+    tips = any(p.endswith("_distal") and not p.startswith("thumb") for p in parts)
+    fingers = any(not p.startswith(("thumb", "palm")) for p in parts)
+    if thumb and tips and not palm:
+        return "pinch"
+    if palm and fingers and thumb:
+        return "wrap"
+    return "other"
 
 
 def _check_n_threads(n_threads: int | None) -> int:
@@ -97,10 +293,15 @@ def _check_n_threads(n_threads: int | None) -> int:
 def _check_synergy(synergy: str | Sequence[str], n: int) -> np.ndarray:
     if isinstance(synergy, str):
         names = np.full(n, synergy, dtype=object)
-    else:
+    elif isinstance(synergy, Sequence) or isinstance(synergy, np.ndarray):
         names = np.asarray(list(synergy), dtype=object)
         if names.shape != (n,):
             raise ValueError(f"synergy must be one name or {n} names (one per posture), got {names.shape[0]}")
+    else:
+        raise ValueError(
+            f"synergy must be a closing strategy name or a sequence of them, got {synergy!r}; "
+            f"choose from {list(CLOSING_STRATEGIES)}"
+        )
     bad = [i for i, s in enumerate(names) if s not in CLOSING_STRATEGIES]
     if bad:
         raise ValueError(
@@ -118,6 +319,8 @@ def evaluate_postures(
     synergy: str | Sequence[str] = "auto",
     seed: int = 0,
     n_threads: int | None = None,
+    protocol: GraspProtocol = DEFAULT_PROTOCOL,
+    record: bool = False,
 ) -> GraspResults:
     """Run the SPEC §7 grasp test for every posture.
 
@@ -138,6 +341,11 @@ def evaluate_postures(
         results (which the tests check); the seed only exercises that independence.
     n_threads : int, optional
         Rollout threads (default: the CPUs this process may use). Results do not depend on it.
+    protocol : GraspProtocol
+        Durations, limits and loads (default :data:`DEFAULT_PROTOCOL`, SPEC §7).
+    record : bool
+        Also return per trial the object's pose in the hand frame over time
+        (``GraspResults.records``).
 
     Returns
     -------
@@ -147,8 +355,9 @@ def evaluate_postures(
     ------
     ValueError
         Unknown object (the message lists the known ones), bad shapes, non-finite or non-unit
-        postures (the message names the argument and the offending indices), unknown synergy,
-        bad ``n_threads``. All checks happen before any simulation.
+        postures (the message names the argument and the offending indices), unknown or
+        missing synergy, bad ``n_threads``, ``seed``, ``protocol`` or ``record``. All checks
+        happen before any simulation.
     """
     get_object(object_name)
     p = as_positions(obj_p_hand, "obj_p_hand")
@@ -161,7 +370,28 @@ def evaluate_postures(
     threads = _check_n_threads(n_threads)
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
         raise ValueError(f"seed must be an integer, got {seed!r}")
-    return run_trials(load_scene(object_name), p, q, names, seed=int(seed), n_threads=threads)
+    if not isinstance(protocol, GraspProtocol):
+        raise ValueError(f"protocol must be a sim.GraspProtocol, got {type(protocol).__name__}")
+    if not isinstance(record, (bool, np.bool_)):
+        raise ValueError(f"record must be a bool, got {record!r}")
+    return run_trials(
+        load_scene(object_name), p, q, names, seed=int(seed), n_threads=threads, protocol=protocol, record=bool(record)
+    )
+
+
+@dataclass
+class _Outcome:
+    """What one trial produced (filled in stage by stage; see :class:`GraspResults`)."""
+
+    reason: str = "ok"
+    penetration: float = 0.0
+    approach_offset: float = 0.0
+    n_contact: int = 0
+    contact_set: tuple[str, ...] = ()
+    grip_force: float = float("nan")
+    settle_motion: tuple[float, float] = (float("nan"), float("nan"))
+    push_motion: np.ndarray = dataclasses.field(default_factory=lambda: np.full((len(PUSH_DIRECTIONS), 2), np.nan))
+    samples: list[tuple[np.ndarray, list[str], np.ndarray]] = dataclasses.field(default_factory=list)
 
 
 def run_trials(
@@ -173,6 +403,8 @@ def run_trials(
     seed: int = 0,
     n_threads: int = 1,
     chunk_postures: int = CHUNK_POSTURES,
+    protocol: GraspProtocol = DEFAULT_PROTOCOL,
+    record: bool = False,
 ) -> GraspResults:
     """Grasp test on an already compiled :class:`~sim.scene.Scene` with validated inputs.
 
@@ -181,57 +413,119 @@ def run_trials(
     unstable trial is reported rather than raised).
     """
     n = obj_p_hand.shape[0]
+    scene = _with_friction(scene, protocol.friction_scale)
     model = scene.model
+    steps = _Steps.of(protocol, model.opt.timestep)
     datas = [mujoco.MjData(model) for _ in range(n_threads)]
     order = np.random.default_rng(seed).permutation(n)
 
-    success = np.zeros(n, dtype=bool)
-    reason = np.full(n, "ok", dtype=object)
-    displacement = np.full(n, np.nan)
-    rotation = np.full(n, np.nan)
-    n_contact = np.zeros(n, dtype=np.int64)
-    penetration = np.zeros(n)
-
-    init = _initial_states(scene, obj_p_hand, obj_q_hand, datas[0])
+    p = obj_p_hand.copy()
+    outcomes = [_Outcome() for _ in range(n)]
     for i in range(n):
-        penetration[i], n_contact[i] = _contact_report(scene, datas[0], init[i], obj_p_hand[i], obj_q_hand[i])
-    reason[penetration > PENETRATION_LIMIT] = "penetration"
+        out = outcomes[i]
+        out.penetration, out.n_contact = _placement_report(scene, datas[0], p[i], obj_q_hand[i])
+        if out.penetration > protocol.penetration_limit and protocol.approach:
+            p[i], out.approach_offset, depth = _approach(scene, datas[0], p[i], obj_q_hand[i], protocol)
+            out.n_contact = _placement_report(scene, datas[0], p[i], obj_q_hand[i])[1]
+            if depth > 0.0:
+                out.reason = "penetration"
+        elif out.penetration > protocol.penetration_limit:
+            out.reason = "penetration"
 
     runner = rollout.Rollout(nthread=n_threads if n_threads > 1 else 0)
     try:
-        live = order[reason[order] == "ok"]
+        live = order[[outcomes[i].reason == "ok" for i in order]]
         for start in range(0, live.size, chunk_postures):
             idx = live[start : start + chunk_postures]
-            _run_chunk(scene, runner, datas, idx, init, obj_p_hand, obj_q_hand, synergy,
-                       reason, displacement, rotation, n_contact)  # fmt: skip
+            init = _initial_states(scene, p[idx], obj_q_hand[idx], datas[0])
+            for k, out in _run_chunk(scene, runner, datas, init, p[idx], obj_q_hand[idx], synergy[idx],
+                                     protocol, steps, record).items():  # fmt: skip
+                out.penetration = outcomes[idx[k]].penetration
+                out.approach_offset = outcomes[idx[k]].approach_offset
+                outcomes[idx[k]] = out
     finally:
         runner.close()
-    success[:] = reason == "ok"
+    return _results(scene, outcomes, synergy, protocol, steps, seed, n_threads, record)
+
+
+def _results(
+    scene: Scene,
+    outcomes: list[_Outcome],
+    synergy: np.ndarray,
+    protocol: GraspProtocol,
+    steps: _Steps,
+    seed: int,
+    n_threads: int,
+    record: bool,
+) -> GraspResults:
+    reason = np.array([o.reason for o in outcomes], dtype=str)
+    settle = np.array([o.settle_motion for o in outcomes], dtype=np.float64).reshape(-1, 2)
+    push = np.array([o.push_motion for o in outcomes], dtype=np.float64).reshape(-1, len(PUSH_DIRECTIONS), 2)
+    worst = push.max(axis=1)
+    if protocol.reference == "placement":
+        worst = np.fmax(settle, worst)
+    tested = np.isfinite(push).all(axis=(1, 2))
+    worst[~tested] = np.nan
+    records = None
+    if record:
+        records = tuple(
+            TrialRecord(
+                time=np.concatenate([s[0] for s in o.samples]) if o.samples else np.zeros(0),
+                phase=np.array([ph for s in o.samples for ph in s[1]], dtype=str),
+                hand_p_obj=np.concatenate([s[2][:, :3] for s in o.samples]) if o.samples else np.zeros((0, 3)),
+                hand_q_obj=np.concatenate([s[2][:, 3:] for s in o.samples]) if o.samples else np.zeros((0, 4)),
+            )
+            for o in outcomes
+        )
+    dt = float(scene.model.opt.timestep)
     return GraspResults(
         object_name=scene.name,
-        success=success,
-        reason=reason.astype(str),
-        displacement=displacement,
-        rotation=rotation,
-        n_contact_bodies=n_contact,
-        penetration=penetration,
+        success=reason == "ok",
+        reason=reason,
+        displacement=worst[:, 0],
+        rotation=worst[:, 1],
+        n_contact_bodies=np.array([o.n_contact for o in outcomes], dtype=np.int64),
+        penetration=np.array([o.penetration for o in outcomes], dtype=np.float64),
         synergy=synergy.astype(str),
+        settle_displacement=settle[:, 0],
+        settle_rotation=settle[:, 1],
+        push_displacement=push[:, :, 0],
+        push_rotation=push[:, :, 1],
+        grip_force=np.array([o.grip_force for o in outcomes], dtype=np.float64),
+        contact_set=tuple(o.contact_set for o in outcomes),
+        contact_class=np.array([contact_class(o.contact_set) for o in outcomes], dtype=str),
+        approach_offset=np.array([o.approach_offset for o in outcomes], dtype=np.float64),
+        records=records,
         meta={
-            "close_steps": CLOSE_STEPS,
-            "settle_steps": SETTLE_STEPS,
-            "push_steps": PUSH_STEPS,
-            "timestep": float(model.opt.timestep),
+            "protocol": dataclasses.asdict(protocol),
+            "steps": dataclasses.asdict(steps),
+            "timestep": dt,
+            "obj_com": scene.obj_com.tolist(),
+            "obj_mass": scene.obj_mass,
+            "grip_force_target": protocol.grip_force_target(scene.obj_mass, scene.obj_friction),
             "n_threads": n_threads,
             "seed": seed,
         },
     )
 
 
+def _with_friction(scene: Scene, scale: float) -> Scene:
+    """The scene, or a copy whose geoms' sliding friction is ``scale`` times theirs."""
+    if scale == 1.0:
+        return scene
+    model = scene.model.__copy__()
+    model.geom_friction[:, 0] *= scale
+    return dataclasses.replace(scene, model=model)
+
+
 def _closing_targets(scene: Scene, name: str) -> np.ndarray:
     """Servo targets of closing strategy ``name`` in the scene's actuator order."""
+    return closing_targets(name, scene.hand_actuators, _upper_limits(scene))
+
+
+def _upper_limits(scene: Scene) -> np.ndarray:
     model = scene.model
-    upper = model.jnt_range[model.actuator_trnid[scene.hand_act, 0], 1]
-    return closing_targets(name, scene.hand_actuators, upper)
+    return model.jnt_range[model.actuator_trnid[scene.hand_act, 0], 1]
 
 
 def _initial_states(scene: Scene, p: np.ndarray, q: np.ndarray, data: mujoco.MjData) -> np.ndarray:
@@ -260,44 +554,65 @@ def _set(scene: Scene, data: mujoco.MjData, state: np.ndarray, p: np.ndarray, q:
     mujoco.mj_forward(scene.model, data)
 
 
-def _contact_report(
-    scene: Scene, data: mujoco.MjData, state: np.ndarray, p: np.ndarray, q: np.ndarray
-) -> tuple[float, int]:
-    """(deepest hand–object penetration in m, number of hand bodies touching the object)."""
-    _set(scene, data, state, p, q)
-    ncon = data.ncon
-    if ncon == 0:
-        return 0.0, 0
-    g1 = data.contact.geom1[:ncon]
-    g2 = data.contact.geom2[:ncon]
-    dist = data.contact.dist[:ncon]
-    hand_obj = (scene.hand_geom_mask[g1] & scene.obj_geom_mask[g2]) | (
-        scene.hand_geom_mask[g2] & scene.obj_geom_mask[g1]
-    )
-    if not hand_obj.any():
-        return 0.0, 0
-    hand_geom = np.where(scene.hand_geom_mask[g1], g1, g2)[hand_obj]
-    bodies = np.unique(scene.model.geom_bodyid[hand_geom])
-    return float(max(0.0, -dist[hand_obj].min())), int(bodies.size)
-
-
-def _touching_bodies(
-    scene: Scene, data: mujoco.MjData, state: np.ndarray, p: np.ndarray, q: np.ndarray
-) -> set[str]:
-    """Names (without the hand's attachment prefix) of the hand bodies touching the object."""
-    _set(scene, data, state, p, q)
+def _hand_object_contacts(scene: Scene, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
+    """(contact indices, hand geom of each) of the hand–object contacts in ``data``."""
     ncon = data.ncon
     g1 = data.contact.geom1[:ncon]
     g2 = data.contact.geom2[:ncon]
-    hand_geom = np.concatenate(
-        [
-            g1[scene.hand_geom_mask[g1] & scene.obj_geom_mask[g2]],
-            g2[scene.hand_geom_mask[g2] & scene.obj_geom_mask[g1]],
-        ]
-    )
-    bodies = np.unique(scene.model.geom_bodyid[hand_geom])
+    hand1 = scene.hand_geom_mask[g1] & scene.obj_geom_mask[g2]
+    hand2 = scene.hand_geom_mask[g2] & scene.obj_geom_mask[g1]
+    sel = np.flatnonzero(hand1 | hand2)
+    return sel, np.where(hand1, g1, g2)[sel]
+
+
+def _placement_report(scene: Scene, data: mujoco.MjData, p: np.ndarray, q: np.ndarray) -> tuple[float, int]:
+    """(deepest hand–object penetration in m, hand bodies touching the object) at placement."""
+    _set(scene, data, _initial_states(scene, p[None], q[None], data)[0], p, q)
+    sel, geoms = _hand_object_contacts(scene, data)
+    if sel.size == 0:
+        return 0.0, 0
+    depth = float(max(0.0, -data.contact.dist[sel].min()))
+    return depth, int(np.unique(scene.model.geom_bodyid[geoms]).size)
+
+
+def _approach(
+    scene: Scene, data: mujoco.MjData, p: np.ndarray, q: np.ndarray, protocol: GraspProtocol
+) -> tuple[np.ndarray, float, float]:
+    """Back the hand off along its −z until it does not penetrate the object.
+
+    Returns (placed ``obj_p_hand``, back-off distance in m, remaining penetration in m: 0 when
+    cleared within ``protocol.approach_max``).
+    """
+    hand_z = _qrot(q, np.array([0.0, 0.0, 1.0]))
+    n_steps = int(math.floor(protocol.approach_max / protocol.approach_step + 1e-9))
+    depth = float("inf")
+    offset = 0.0
+    for k in range(1, n_steps + 1):
+        offset = k * protocol.approach_step
+        depth = _placement_report(scene, data, p - offset * hand_z, q)[0]
+        if depth == 0.0:
+            break
+    return p - offset * hand_z, offset, depth
+
+
+def _touching_parts(scene: Scene, data: mujoco.MjData) -> tuple[str, ...]:
+    """Names (without the hand's attachment prefix) of the hand bodies touching the object in
+    ``data`` (after ``mj_forward``), sorted."""
+    _, geoms = _hand_object_contacts(scene, data)
+    bodies = np.unique(scene.model.geom_bodyid[geoms])
     names = (mujoco.mj_id2name(scene.model, mujoco.mjtObj.mjOBJ_BODY, b) for b in bodies)
-    return {name.rsplit("/", 1)[-1] for name in names}
+    return tuple(sorted(name.rsplit("/", 1)[-1] for name in names))
+
+
+def _normal_force(scene: Scene, data: mujoco.MjData) -> float:
+    """Total normal force (N) of the hand–object contacts in ``data`` (after ``mj_forward``)."""
+    sel, _ = _hand_object_contacts(scene, data)
+    force = np.zeros(6)
+    total = 0.0
+    for c in sel:
+        mujoco.mj_contactForce(scene.model, data, int(c), force)
+        total += force[0]
+    return float(total)
 
 
 def _rollout(
@@ -369,9 +684,9 @@ def dof_lever_arms(model: mujoco.MjModel) -> np.ndarray:
     return arms
 
 
-def _unstable(scene: Scene, states: np.ndarray, t0: np.ndarray) -> np.ndarray:
+def _unstable(scene: Scene, states: np.ndarray, t0: np.ndarray, max_speed: float = MAX_SPEED) -> np.ndarray:
     """Per-trajectory flag: non-finite values, a MuJoCo reset (time not advancing) or a material
-    point faster than :data:`MAX_SPEED` (``|qvel|`` times :func:`dof_lever_arms`)."""
+    point faster than ``max_speed`` (``|qvel|`` times :func:`dof_lever_arms`)."""
     model = scene.model
     nstep = states.shape[1]
     expected = t0[:, None] + model.opt.timestep * np.arange(1, nstep + 1)[None, :]
@@ -379,18 +694,77 @@ def _unstable(scene: Scene, states: np.ndarray, t0: np.ndarray) -> np.ndarray:
     finite = np.isfinite(states).all(axis=(1, 2))
     qvel = states[:, :, 1 + model.nq : 1 + model.nq + model.nv]
     with np.errstate(invalid="ignore"):
-        slow = (np.abs(qvel) * dof_lever_arms(model)).max(axis=(1, 2)) < MAX_SPEED
+        slow = (np.abs(qvel) * dof_lever_arms(model)).max(axis=(1, 2)) < max_speed
     return ~(time_ok & finite & slow)
 
 
-def _com_pose_in_hand(scene: Scene, qpos: np.ndarray) -> tuple[np.ndarray, Rotation]:
-    """Object COM position and orientation in the hand frame from free-joint coordinates."""
+def _qmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton products of scalar-first quaternions, broadcasting over leading axes (NaN-safe)."""
+    aw, ax, ay, az = np.moveaxis(a, -1, 0)
+    bw, bx, by, bz = np.moveaxis(b, -1, 0)
+    return np.stack(
+        [
+            aw * bw - ax * bx - ay * by - az * bz,
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+        ],
+        axis=-1,
+    )
+
+
+def _qconj(q: np.ndarray) -> np.ndarray:
+    return q * np.array([1.0, -1.0, -1.0, -1.0])
+
+
+def _qrot(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``v`` rotated by the unit quaternions ``q`` (broadcasting)."""
+    w = q[..., :1]
+    u = q[..., 1:]
+    t = 2.0 * np.cross(u, v)
+    return v + w * t + np.cross(u, t)
+
+
+def hand_pose_of_object(scene: Scene, qpos: np.ndarray) -> np.ndarray:
+    """Object frame in the hand frame, ``(..., 7)`` = ``hand_p_obj`` (3) and ``hand_q_obj`` (4,
+    scalar first), from ``qpos`` rows ``(..., nq)`` of the scene."""
     a, o = scene.hand_qpos_adr, scene.obj_qpos_adr
-    flat = qpos.reshape(-1, qpos.shape[-1])
-    hand_R = Rotation.from_quat(flat[:, a + 3 : a + 7], scalar_first=True)
-    obj_R = Rotation.from_quat(flat[:, o + 3 : o + 7], scalar_first=True)
-    com = flat[:, o : o + 3] + obj_R.apply(scene.obj_com)
-    return hand_R.inv().apply(com - flat[:, a : a + 3]), hand_R.inv() * obj_R
+    hand_q = qpos[..., a + 3 : a + 7]
+    inv = _qconj(hand_q)
+    p = _qrot(inv, qpos[..., o : o + 3] - qpos[..., a : a + 3])
+    return np.concatenate([p, _qmul(inv, qpos[..., o + 3 : o + 7])], axis=-1)
+
+
+def motion_from(scene: Scene, reference: np.ndarray, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(centre-of-mass displacement in m, rotation in rad) of object poses in the hand frame
+    ``pose`` (..., 7) relative to ``reference`` (7,) (as :func:`hand_pose_of_object` gives them).
+
+    The rotation is ``2 atan2(|v|, |w|)`` of the relative quaternion (= ``2 acos|w|``, so ``q``
+    and ``-q`` agree, without the loss of precision of ``acos`` near 0).
+    """
+    com = pose[..., :3] + _qrot(pose[..., 3:], scene.obj_com)
+    com0 = reference[:3] + _qrot(reference[3:], scene.obj_com)
+    rel = _qmul(_qconj(reference[3:]), pose[..., 3:])
+    angle = 2.0 * np.arctan2(np.linalg.norm(rel[..., 1:], axis=-1), np.abs(rel[..., 0]))
+    return np.linalg.norm(com - com0, axis=-1), angle
+
+
+def _hold_control(
+    scene: Scene, targets: np.ndarray, hold: float, p: np.ndarray, q: np.ndarray, release: str
+) -> np.ndarray:
+    """Control of ``mujoco.rollout``: [ctrl (nu), eq_active (neq), mocap_pos (3), mocap_quat
+    (4)] with the finger servo ``targets``, the hold at strength ``hold`` (0..1: the springs
+    for the ``"ramp"`` release, the weld on when ``hold > 0`` for ``"drop"``) and no push."""
+    model = scene.model
+    ctrl = np.zeros(model.nu)
+    ctrl[scene.hand_act] = targets
+    eq = np.ones(model.neq)
+    if release == "ramp":
+        ctrl[scene.hold_act] = hold
+        eq[scene.eq_object_hold] = 0.0
+    else:
+        eq[scene.eq_object_hold] = 1.0 if hold > 0 else 0.0
+    return np.concatenate([ctrl, eq, p, q])
 
 
 def _close(
@@ -401,147 +775,286 @@ def _close(
     p: np.ndarray,
     q: np.ndarray,
     synergy: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Close (hold + settle) the postures with initial states ``init``; per-row ``synergy``.
+    steps: _Steps,
+    protocol: GraspProtocol,
+    through_settle: bool,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[list[tuple[int, np.ndarray]]]]:
+    """Close the fingers on the held object (postures with initial states ``init``).
 
-    Returns (final servo targets (n, n_hand_servos), post-settle states, unstable flags).
-    Named synergies run one rollout with constant targets. ``"auto"`` runs its probe stage
-    (:data:`sim.hand.AUTO_PROBE_TIME`, :func:`sim.hand.auto_probe_targets`), reads which
-    hand bodies touch the object, lets :func:`sim.hand.auto_second_stage` choose the targets
-    for the rest, and continues from the probe's end state.
+    Returns (servo targets at the end of the close (n, n_servos), last states, unstable
+    flags, per trial the rollouts' (last step before them, states)). Named synergies run one
+    rollout with constant targets. ``"auto"`` runs its probe stage
+    (:data:`sim.hand.AUTO_PROBE_TIME`), reads which hand bodies touch the object, lets
+    :func:`sim.hand.auto_second_stage` choose the targets for the rest, and continues from
+    the probe's end state. With ``through_settle`` the last rollout goes on, with the same
+    targets, through the grip, release and settle (the grip is then not reset, so the
+    trajectory is not cut), and the last states are the post-settle ones.
     """
     n = len(synergy)
     final = np.stack([_closing_targets(scene, s) for s in synergy])
-    after = np.zeros_like(init)
+    end = init.copy()
     bad = np.zeros(n, dtype=bool)
-    probe = int(round(AUTO_PROBE_TIME / scene.model.opt.timestep))
+    parts: list[list[tuple[int, np.ndarray]]] = [[] for _ in range(n)]
     auto = synergy == "auto"
     start = init.copy()
     if auto.any():
         k = np.flatnonzero(auto)
-        model = scene.model
-        upper = model.jnt_range[model.actuator_trnid[scene.hand_act, 0], 1]
-        probe_targets = auto_probe_targets(scene.hand_actuators, upper)
-        ctrl = np.stack([_control_vector(scene, probe_targets, True, p[j], q[j]) for j in k])
-        states = _rollout(scene, runner, datas, init[k], ctrl[:, None], probe)
-        bad[k] = _unstable(scene, states, init[k, 0])
-        for j, state in zip(k, states[:, -1]):
+        probe_targets = auto_probe_targets(scene.hand_actuators, _upper_limits(scene))
+        ctrl = np.stack([_hold_control(scene, probe_targets, 1.0, p[j], q[j], protocol.release) for j in k])
+        states = _rollout(scene, runner, datas, init[k], ctrl[:, None], steps.probe)
+        bad[k] = _unstable(scene, states, init[k, 0], protocol.max_speed)
+        for j, state, traj in zip(k, states[:, -1], states):
+            parts[j].append((0, traj))
             if bad[j]:
                 continue
             start[j] = state
-            touching = _touching_bodies(scene, datas[0], state, p[j], q[j])
-            final[j] = _closing_targets(scene, auto_second_stage(touching))
-        del states
-    stages = ((np.flatnonzero(~auto), CLOSE_STEPS), (np.flatnonzero(auto & ~bad), CLOSE_STEPS - probe))
-    for group, held_steps in stages:
+            _set(scene, datas[0], state, p[j], q[j])
+            final[j] = _closing_targets(scene, auto_second_stage(_touching_parts(scene, datas[0])))
+    stages = ((np.flatnonzero(~auto), 0), (np.flatnonzero(auto & ~bad), steps.probe))
+    for group, first in stages:
         if group.size == 0:
             continue
-        held = np.stack([_control_vector(scene, final[j], True, p[j], q[j]) for j in group])
-        free = np.stack([_control_vector(scene, final[j], False, p[j], q[j]) for j in group])
-        control = np.concatenate(
-            [np.repeat(held[:, None], held_steps, axis=1), np.repeat(free[:, None], SETTLE_STEPS, axis=1)],
-            axis=1,
-        )
-        states = _rollout(scene, runner, datas, start[group], control, held_steps + SETTLE_STEPS)
-        del control
-        bad[group] |= _unstable(scene, states, start[group, 0])
-        after[group] = states[:, -1]
-        del states
-    return final, after, bad
+        ctrl = np.stack([_hold_control(scene, final[j], 1.0, p[j], q[j], protocol.release) for j in group])
+        ctrl = np.repeat(ctrl[:, None], steps.close - first, axis=1)
+        if through_settle:
+            tail = np.stack([_release_control(scene, final[j], p[j], q[j], steps, protocol.release) for j in group])
+            ctrl = np.concatenate([ctrl, tail], axis=1)
+        states = _rollout(scene, runner, datas, start[group], ctrl, ctrl.shape[1])
+        bad[group] |= _unstable(scene, states, start[group, 0], protocol.max_speed)
+        end[group] = states[:, -1]
+        for j, traj in zip(group, states):
+            parts[j].append((first, traj))
+    return final, end, bad, parts
 
 
-def _run_chunk(scene, runner, datas, idx, init, p, q, synergy,
-               reason, displacement, rotation, n_contact) -> None:  # fmt: skip
-    """Close then perturb the postures ``idx``; writes their outcome into the output arrays."""
+def _grip_targets(
+    scene: Scene, data: mujoco.MjData, targets: np.ndarray, target_force: float
+) -> tuple[np.ndarray, float]:
+    """Servo targets that squeeze with about ``target_force`` (N, total normal force) from the
+    state in ``data`` (after ``mj_forward``), and the total normal force found there.
+
+    Each servo's target becomes ``q + s tau / kp`` (its joint angle plus ``s`` times the
+    torque it exerts now over its gain) with ``s = min(1, target_force / N)``: the contact
+    forces of a static grasp scale with the joint torques, and the servo stays a spring of
+    stiffness ``kp`` about the new squeeze. Without contact the targets are kept.
+    """
     model = scene.model
-    final, after, bad = _close(scene, runner, datas, init[idx], p[idx], q[idx], synergy[idx])
-    free_ctrl = np.stack([_control_vector(scene, final[k], False, p[i], q[i]) for k, i in enumerate(idx)])
+    found = _normal_force(scene, data)
+    if found <= 0.0:
+        return targets, found
+    s = min(1.0, target_force / found)
+    q = data.qpos[scene.finger_qpos_adr]
+    tau = data.actuator_force[scene.hand_act]
+    kp = model.actuator_gainprm[scene.hand_act, 0]
+    lo, hi = model.actuator_ctrlrange[scene.hand_act].T
+    return np.clip(q + s * tau / kp, lo, hi), found
+
+
+def _release_control(
+    scene: Scene, targets: np.ndarray, p: np.ndarray, q: np.ndarray, steps: _Steps, release: str
+) -> np.ndarray:
+    """Per-step control (grip + release + settle steps, nctrl) of the grip, release and settle."""
+    if release == "ramp":
+        ramp = 1.0 - np.arange(1, steps.release + 1) / steps.release
+    else:
+        ramp = np.zeros(steps.release)
+    hold = np.concatenate([np.ones(steps.grip), ramp, np.zeros(steps.settle)])
+    return np.stack([_hold_control(scene, targets, h, p, q, release) for h in hold])
+
+
+def push_control(scene: Scene, targets: np.ndarray, p: np.ndarray, q: np.ndarray, load: float) -> np.ndarray:
+    """Controls (6, nctrl) of the six pushes: servo ``targets``, no hold, and ``load * m g``
+    along world +x, −x, +y, −y, +z, −z on the perturbation actuators (a force at the centre of
+    mass, N)."""
+    base = _hold_control(scene, targets, 0.0, p, q, "drop")
+    control = np.repeat(base[None], len(PUSH_DIRECTIONS), axis=0)
+    control[:, scene.perturb_act] = load * scene.obj_mass * GRAVITY * PUSH_DIRECTIONS
+    return control
+
+
+def _phase_labels(first: int, nstep: int, steps: _Steps) -> list[str]:
+    """Phase label of each step ``first + 1 .. first + nstep`` of the close/grip/release/settle."""
+    bounds = np.cumsum([steps.close, steps.grip, steps.release, steps.settle])
+    k = np.searchsorted(bounds, np.arange(first + 1, first + nstep + 1), side="left")
+    return [PHASES[min(int(j), 3)] for j in k]
+
+
+def _run_chunk(
+    scene: Scene,
+    runner: rollout.Rollout,
+    datas: list[mujoco.MjData],
+    init: np.ndarray,
+    p: np.ndarray,
+    q: np.ndarray,
+    synergy: np.ndarray,
+    protocol: GraspProtocol,
+    steps: _Steps,
+    record: bool,
+) -> dict[int, _Outcome]:
+    """Close, grip, release, settle and push the postures of one chunk; outcome per row."""
+    model = scene.model
+    nq = model.nq
+    n = len(synergy)
+    out = {k: _Outcome() for k in range(n)}
+    reference = hand_pose_of_object(scene, init[:, 1 : 1 + nq])
+    dt = model.opt.timestep
+
+    def sample(k: int, first: int, states: np.ndarray, labels: list[str] | str) -> None:
+        """Keep every ``stride``-th step of ``states`` (steps ``first + 1 ..``) for the record."""
+        if not record:
+            return
+        step = np.arange(first + 1, first + 1 + states.shape[0])
+        keep = step % steps.stride == 0
+        names = [labels] * int(keep.sum()) if isinstance(labels, str) else [x for x, kk in zip(labels, keep) if kk]
+        out[k].samples.append((step[keep] * dt, names, hand_pose_of_object(scene, states[keep, 1 : 1 + nq])))
+
+    if record:
+        for k in range(n):
+            out[k].samples.append((np.zeros(1), ["close"], reference[k : k + 1]))
+    grip, settled, bad, parts = _close(
+        scene, runner, datas, init, p, q, synergy, steps, protocol, through_settle=not protocol.human_grip
+    )
+    n_release = steps.grip + steps.release + steps.settle
+    if protocol.human_grip:
+        ok = np.flatnonzero(~bad)
+        target_force = protocol.grip_force_target(scene.obj_mass, scene.obj_friction)
+        for k in ok:
+            _set(scene, datas[0], settled[k], p[k], q[k])
+            grip[k], _ = _grip_targets(scene, datas[0], grip[k], target_force)
+        if ok.size:
+            control = np.stack([_release_control(scene, grip[k], p[k], q[k], steps, protocol.release) for k in ok])
+            states = _rollout(scene, runner, datas, settled[ok], control, n_release)
+            del control
+            bad[ok] |= _unstable(scene, states, settled[ok, 0], protocol.max_speed)
+            settled[ok] = states[:, -1]
+            for j, k in enumerate(ok):
+                parts[k].append((steps.close, states[j]))
+            del states
+    release_start = steps.close + steps.grip
+    for k in range(n):
+        motion = []
+        for first, traj in parts[k]:
+            sample(k, first, traj, _phase_labels(first, traj.shape[0], steps))
+            after = np.arange(first + 1, first + 1 + traj.shape[0]) > release_start
+            if after.any() and not bad[k]:
+                motion.append(motion_from(scene, reference[k], hand_pose_of_object(scene, traj[after, 1 : 1 + nq])))
+        if motion:
+            out[k].settle_motion = (
+                float(max(m[0].max() for m in motion)),
+                float(max(m[1].max() for m in motion)),
+            )
+    del parts
+
     held = []
-    for k, i in enumerate(idx):
+    for k in range(n):
         if bad[k]:
-            reason[i] = "unstable"
+            out[k].reason = "unstable"
             continue
-        _, n_contact[i] = _contact_report(scene, datas[0], after[k], p[i], q[i])
-        if n_contact[i] < MIN_CONTACT_BODIES:
-            reason[i] = "no_contact"
+        _set(scene, datas[0], settled[k], p[k], q[k])
+        out[k].contact_set = _touching_parts(scene, datas[0])
+        out[k].n_contact = len(out[k].contact_set)
+        out[k].grip_force = _normal_force(scene, datas[0])
+        if out[k].n_contact < protocol.min_contact_bodies:
+            out[k].reason = "no_contact"
         else:
             held.append(k)
     if not held:
-        return
-    held = np.array(held)
-    push_init = np.repeat(after[held], len(PUSH_DIRECTIONS), axis=0)  # post-settle states
-    push_ctrl = np.repeat(free_ctrl[held], len(PUSH_DIRECTIONS), axis=0)
-    push_ctrl[:, scene.perturb_act] = scene.obj_mass * GRAVITY * np.tile(PUSH_DIRECTIONS, (held.size, 1))
-    push = _rollout(scene, runner, datas, push_init, push_ctrl[:, None], PUSH_STEPS)
-    traj_bad = _unstable(scene, push, push_init[:, 0])
-    bad = traj_bad.reshape(held.size, -1).any(axis=1)
-
-    qpos = push[:, :, 1 : 1 + model.nq]
-    # An unstable trajectory may hold NaN quaternions, which SciPy rejects: measure it as if
-    # it had stood still (its trial fails "unstable" anyway).
-    qpos[traj_bad] = push_init[traj_bad, None, 1 : 1 + model.nq]
-    com0, rot0 = _com_pose_in_hand(scene, push_init[:, 1 : 1 + model.nq])
-    com, rot = _com_pose_in_hand(scene, qpos)
-    nstep = qpos.shape[1]
-    with np.errstate(invalid="ignore"):
-        disp = np.linalg.norm(com.reshape(-1, nstep, 3) - com0[:, None, :], axis=2).max(axis=1)
-        rot0_t = Rotation.from_quat(np.repeat(rot0.as_quat(), nstep, axis=0))
-        rel = rot0_t.inv() * rot
-        w = np.abs(rel.as_quat(scalar_first=True)[:, 0]).reshape(-1, nstep)
-        ang = (2.0 * np.arccos(np.clip(w, 0.0, 1.0))).max(axis=1)
-    final = push[:, -1].copy()
-    del push
+        return _drop_unstable_motion(out)
+    held_a = np.array(held)
     n6 = len(PUSH_DIRECTIONS)
-    for j, k in enumerate(held):
-        i = idx[k]
-        rows = slice(j * n6, (j + 1) * n6)
-        if bad[j]:
-            reason[i] = "unstable"
-            continue
-        displacement[i] = disp[rows].max()
-        rotation[i] = ang[rows].max()
-        counts = [
-            _contact_report(scene, datas[0], final[r], p[i], q[i])[1] for r in range(rows.start, rows.stop)
-        ]
-        n_contact[i] = min(counts)
-        if displacement[i] >= MAX_DISPLACEMENT or rotation[i] >= MAX_ROTATION:
-            reason[i] = "slip"
-        elif n_contact[i] < MIN_CONTACT_BODIES:
-            reason[i] = "lost_contact"
+    push_init = np.repeat(settled[held_a], n6, axis=0)
+    push_ctrl = np.concatenate([push_control(scene, grip[k], p[k], q[k], protocol.push_load) for k in held_a])
+    push = _rollout(scene, runner, datas, push_init, push_ctrl[:, None], steps.push)
+    traj_bad = _unstable(scene, push, push_init[:, 0], protocol.max_speed).reshape(held_a.size, n6)
+    t_push = steps.close + n_release
+    push_ref = reference
+    if protocol.reference == "settle":
+        push_ref = hand_pose_of_object(scene, settled[:, 1 : 1 + nq])
+    for j, k in enumerate(held_a):
+        o = out[k]
+        if traj_bad[j].any():
+            o.reason = "unstable"
+        counts = []
+        for d in range(n6):
+            traj = push[j * n6 + d]
+            sample(k, t_push, traj, PUSH_PHASES[d])
+            if traj_bad[j, d]:
+                continue
+            disp, ang = motion_from(scene, push_ref[k], hand_pose_of_object(scene, traj[:, 1 : 1 + nq]))
+            o.push_motion[d] = (disp.max(), ang.max())
+            _set(scene, datas[0], traj[-1], p[k], q[k])
+            counts.append(len(_touching_parts(scene, datas[0])))
+        if o.reason != "unstable":
+            o.reason = grade(o.settle_motion, o.push_motion, counts, protocol)
+    del push
+    return _drop_unstable_motion(out)
 
 
-def _control_vector(
-    scene: Scene, targets: np.ndarray, hold_object: bool, p: np.ndarray, q: np.ndarray
-) -> np.ndarray:
-    """Control of ``mujoco.rollout``: [ctrl (nu), eq_active (neq), mocap_pos (3), mocap_quat (4)].
+def grade(
+    settle_motion: Sequence[float], push_motion: ArrayLike, push_contacts: Sequence[int], protocol: GraspProtocol
+) -> str:
+    """Verdict of a trial that ran all six pushes stably: ``"ok"``, ``"slip"`` or ``"lost_contact"``.
 
-    The perturbation forces (part of ``ctrl``) are zero here.
+    Parameters
+    ----------
+    settle_motion : (displacement m, rotation rad)
+        Worst motion over the release and settle, from the pose at placement; counted only
+        when ``protocol.reference == "placement"``.
+    push_motion : array_like, shape (6, 2)
+        Worst (displacement, rotation) of each push from the protocol's reference pose.
+    push_contacts : sequence of int
+        Hand bodies touching the object at the end of each push.
+    protocol : GraspProtocol
     """
-    model = scene.model
-    ctrl = np.zeros(model.nu)
-    ctrl[scene.hand_act] = targets
-    eq = np.ones(model.neq)
-    eq[scene.eq_object_hold] = 1.0 if hold_object else 0.0
-    return np.concatenate([ctrl, eq, p, q])
+    worst = np.asarray(push_motion, dtype=np.float64).max(axis=0)
+    if protocol.reference == "placement":
+        worst = np.fmax(np.asarray(settle_motion, dtype=np.float64), worst)
+    if worst[0] > protocol.max_displacement or worst[1] > protocol.max_rotation:
+        return "slip"
+    if min(push_contacts) < protocol.min_contact_bodies:
+        return "lost_contact"
+    return "ok"
+
+
+def _drop_unstable_motion(out: dict[int, _Outcome]) -> dict[int, _Outcome]:
+    """An unstable trial's motion measures are meaningless: NaN."""
+    for o in out.values():
+        if o.reason == "unstable":
+            o.settle_motion = (float("nan"), float("nan"))
+            o.push_motion[:] = np.nan
+    return out
 
 
 def close_hand(
-    object_name: str, obj_p_hand: np.ndarray, obj_q_hand: np.ndarray, synergy: str
+    object_name: str,
+    obj_p_hand: np.ndarray,
+    obj_q_hand: np.ndarray,
+    synergy: str,
+    protocol: GraspProtocol = DEFAULT_PROTOCOL,
 ) -> tuple[Scene, mujoco.MjData]:
-    """Scene and data after the close phase (hold + settle) of one posture, as the test runs it.
+    """Scene and data after the close, grip, release and settle of one posture, as the test
+    runs them.
 
-    For inspection and rendering (``scripts/show_grasp.py``); the grasp test itself batches this
-    phase inside :func:`run_trials`.
+    For inspection and rendering (``scripts/show_grasp.py``); the grasp test itself batches
+    these phases inside :func:`run_trials`.
     """
     p = as_positions(obj_p_hand, "obj_p_hand")
     q = as_unit_quaternions(obj_q_hand, "obj_q_hand")
-    scene = load_scene(object_name)
+    scene = _with_friction(load_scene(object_name), protocol.friction_scale)
+    steps = _Steps.of(protocol, scene.model.opt.timestep)
     data = mujoco.MjData(scene.model)
     init = _initial_states(scene, p, q, data)
     runner = rollout.Rollout(nthread=0)
     try:
-        _, after, _ = _close(scene, runner, [data], init, p, q, _check_synergy(synergy, 1))
+        targets, last, _, _ = _close(scene, runner, [data], init, p, q, _check_synergy(synergy, 1), steps,
+                                     protocol, through_settle=not protocol.human_grip)  # fmt: skip
+        if protocol.human_grip:
+            _set(scene, data, last[0], p[0], q[0])
+            target_force = protocol.grip_force_target(scene.obj_mass, scene.obj_friction)
+            grip, _ = _grip_targets(scene, data, targets[0], target_force)
+            control = _release_control(scene, grip, p[0], q[0], steps, protocol.release)
+            last = _rollout(scene, runner, [data], last, control[None], control.shape[0])[:, -1]
     finally:
         runner.close()
-    _set(scene, data, after[0], p[0], q[0])
+    _set(scene, data, last[0], p[0], q[0])
     return scene, data

@@ -14,6 +14,46 @@ from graspaff.metrics import wilson_interval
 REASONS = ("ok", "penetration", "unstable", "no_contact", "slip", "lost_contact")
 """Every value ``GraspResults.reason`` can take (see ``docs/sim.md``)."""
 
+CONTACT_PARTS = (
+    "palm",
+    *(f"{f}_{s}" for f in ("index", "middle", "ring", "little") for s in ("proximal", "middle", "distal")),
+    "thumb_metacarpal",
+    "thumb_proximal",
+    "thumb_distal",
+)
+"""Hand parts a contact set is made of: the palm, each finger's segments, the thumb's."""
+
+CONTACT_CLASSES = ("pinch", "wrap", "other")
+"""Values of ``GraspResults.contact_class`` (``sim.grasp_test.contact_class``)."""
+
+
+@dataclass(frozen=True)
+class TrialRecord:
+    """The object's pose in the hand frame over one trial (``evaluate_postures(record=True)``).
+
+    Samples start at placement (t = 0, phase ``"close"``) and run through the close, grip,
+    release and settle, then each of the six pushes in turn (``"push_+x"`` .. ``"push_-z"``);
+    the pushes all start from the post-settle state, so each push's time stamps run again
+    from the end of the settle. ``hand_p_obj`` is the object frame's origin (add
+    ``hand_q_obj`` applied to ``meta["obj_com"]`` for the centre of mass).
+
+    Attributes
+    ----------
+    time : numpy.ndarray, shape (T,)
+        Seconds since placement.
+    phase : numpy.ndarray of str, shape (T,)
+        Protocol phase of each sample (``sim.grasp_test.PHASES``).
+    hand_p_obj : numpy.ndarray, shape (T, 3)
+        Object origin in the hand frame (m).
+    hand_q_obj : numpy.ndarray, shape (T, 4)
+        Object orientation in the hand frame, scalar-first unit quaternions.
+    """
+
+    time: np.ndarray
+    phase: np.ndarray
+    hand_p_obj: np.ndarray
+    hand_q_obj: np.ndarray
+
 
 @dataclass(frozen=True)
 class GraspResults:
@@ -34,11 +74,12 @@ class GraspResults:
         within tolerance, but fewer than 2 hand bodies touching at the end of some
         perturbation).
     displacement : numpy.ndarray of float
-        Worst (over the six perturbations and over time) displacement of the object's centre
-        of mass relative to the hand, metres; NaN when no perturbation ran.
+        Worst displacement of the object's centre of mass relative to the hand from its pose
+        at placement, over every step from the release to the end of each push, metres; NaN
+        when no push ran.
     rotation : numpy.ndarray of float
-        Worst rotation of the object relative to the hand, radians (from ``|w|``); NaN when no
-        perturbation ran.
+        Worst rotation of the object relative to the hand from its pose at placement, same
+        steps, radians (from ``|w|``); NaN when no push ran.
     n_contact_bodies : numpy.ndarray of int
         Hand bodies touching the object: the minimum over the six perturbations' final states
         when they ran, else the count at the stage where the test stopped (initial placement
@@ -47,6 +88,22 @@ class GraspResults:
         Initial hand–object penetration depth, metres (0 when not touching).
     synergy : numpy.ndarray of str
         The closing strategy used for each posture (``"auto"``, ``"precision"``, ``"power"``).
+    settle_displacement, settle_rotation : numpy.ndarray of float
+        The same measures over the release and settle only (NaN when they did not run).
+    push_displacement, push_rotation : numpy.ndarray of float, shape (N, 6)
+        The same measures over each push alone (+x, −x, +y, −y, +z, −z; NaN when not run).
+    grip_force : numpy.ndarray of float
+        Total normal force of the hand on the object after the settle, N (NaN when not run).
+    contact_set : tuple of tuple of str
+        Hand parts (:data:`CONTACT_PARTS`) touching the object after the settle.
+    contact_class : numpy.ndarray of str
+        ``"pinch"``, ``"wrap"`` or ``"other"`` of that contact set.
+    approach_offset : numpy.ndarray of float
+        How far the approach mode backed the hand off along its −z, m (0 without it).
+    records : tuple of TrialRecord, optional
+        Per trial the recorded motion (``record=True``), else None.
+    meta : dict
+        The protocol, step counts, time step, object mass and centre of mass, grip target.
     """
 
     object_name: str
@@ -57,16 +114,44 @@ class GraspResults:
     n_contact_bodies: np.ndarray
     penetration: np.ndarray
     synergy: np.ndarray
+    settle_displacement: np.ndarray
+    settle_rotation: np.ndarray
+    push_displacement: np.ndarray
+    push_rotation: np.ndarray
+    grip_force: np.ndarray
+    contact_set: tuple[tuple[str, ...], ...]
+    contact_class: np.ndarray
+    approach_offset: np.ndarray
+    records: tuple[TrialRecord, ...] | None = None
     meta: dict[str, Any] = field(default_factory=dict)
 
     def __len__(self) -> int:
         return int(self.success.shape[0])
 
-    def summary(self, confidence: float = 0.95, mask: np.ndarray | None = None) -> dict[str, Any]:
+    def type_true(self, expected_class: str | np.ndarray) -> np.ndarray:
+        """Per posture: a success that closed as ``expected_class`` (one class or one per
+        posture), e.g. ``"pinch"`` for a precision grasp type."""
+        expected = np.broadcast_to(np.asarray(expected_class, dtype=str), (len(self),))
+        bad = sorted(set(expected.tolist()) - set(CONTACT_CLASSES))
+        if bad:
+            raise ValueError(f"expected_class: unknown classes {bad}; choose from {list(CONTACT_CLASSES)}")
+        return self.success & (self.contact_class == expected)
+
+    def summary(
+        self,
+        confidence: float = 0.95,
+        mask: np.ndarray | None = None,
+        expected_class: str | np.ndarray | None = None,
+    ) -> dict[str, Any]:
         """Success count and fraction, its Wilson interval and the count of each reason.
 
-        ``mask`` (boolean, one per posture) summarises only those postures, e.g. one grasp
-        type or one mixture component.
+        Penetration is geometry, not grasping, so it is also counted apart: ``n_tested`` is
+        the number of postures that were simulated and ``holding_fraction`` the successes
+        among them. ``contact_classes`` counts the classes of the successes and
+        ``median_grip_force`` is taken over them (N). ``mask`` (boolean, one per posture)
+        summarises only those postures, e.g. one grasp type or one mixture component; with
+        ``expected_class`` (one class or one per posture) ``n_type_true`` counts the successes
+        of that class.
         """
         keep = np.ones(len(self), dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
         if keep.shape != (len(self),):
@@ -75,7 +160,10 @@ class GraspResults:
         k = int(np.count_nonzero(self.success[keep]))
         low, high = wilson_interval(k, n, confidence)
         counts = Counter(str(r) for r in self.reason[keep])
-        return {
+        tested = n - counts.get("penetration", 0)
+        ok = keep & self.success
+        classes = Counter(str(c) for c in self.contact_class[ok])
+        out = {
             "object": self.object_name,
             "n": n,
             "n_success": k,
@@ -84,7 +172,15 @@ class GraspResults:
             "wilson_low": low,
             "wilson_high": high,
             "reasons": {r: counts.get(r, 0) for r in REASONS},
+            "n_tested": tested,
+            "holding_fraction": k / tested if tested else float("nan"),
+            "n_approached": int(np.count_nonzero(keep & (self.approach_offset > 0))),
+            "contact_classes": {c: classes.get(c, 0) for c in CONTACT_CLASSES},
+            "median_grip_force": float(np.median(self.grip_force[ok])) if ok.any() else float("nan"),
         }
+        if expected_class is not None:
+            out["n_type_true"] = int(np.count_nonzero(self.type_true(expected_class)[keep]))
+        return out
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-able dict (NaN kept as ``float('nan')``; use :meth:`to_json` for strict JSON)."""
@@ -97,6 +193,25 @@ class GraspResults:
             "n_contact_bodies": self.n_contact_bodies.tolist(),
             "penetration": self.penetration.tolist(),
             "synergy": [str(s) for s in self.synergy],
+            "settle_displacement": self.settle_displacement.tolist(),
+            "settle_rotation": self.settle_rotation.tolist(),
+            "push_displacement": self.push_displacement.tolist(),
+            "push_rotation": self.push_rotation.tolist(),
+            "grip_force": self.grip_force.tolist(),
+            "contact_set": [list(s) for s in self.contact_set],
+            "contact_class": [str(c) for c in self.contact_class],
+            "approach_offset": self.approach_offset.tolist(),
+            "records": None
+            if self.records is None
+            else [
+                {
+                    "time": r.time.tolist(),
+                    "phase": [str(x) for x in r.phase],
+                    "hand_p_obj": r.hand_p_obj.tolist(),
+                    "hand_q_obj": r.hand_q_obj.tolist(),
+                }
+                for r in self.records
+            ],
             "meta": dict(self.meta),
             "summary": self.summary(),
         }
@@ -113,6 +228,25 @@ class GraspResults:
             n_contact_bodies=np.asarray(d["n_contact_bodies"], dtype=np.int64),
             penetration=np.asarray(d["penetration"], dtype=np.float64),
             synergy=np.asarray(d["synergy"], dtype=str),
+            settle_displacement=np.asarray(d["settle_displacement"], dtype=np.float64),
+            settle_rotation=np.asarray(d["settle_rotation"], dtype=np.float64),
+            push_displacement=np.asarray(d["push_displacement"], dtype=np.float64).reshape(-1, 6),
+            push_rotation=np.asarray(d["push_rotation"], dtype=np.float64).reshape(-1, 6),
+            grip_force=np.asarray(d["grip_force"], dtype=np.float64),
+            contact_set=tuple(tuple(str(x) for x in s) for s in d["contact_set"]),
+            contact_class=np.asarray(d["contact_class"], dtype=str),
+            approach_offset=np.asarray(d["approach_offset"], dtype=np.float64),
+            records=None
+            if d.get("records") is None
+            else tuple(
+                TrialRecord(
+                    time=np.asarray(r["time"], dtype=np.float64),
+                    phase=np.asarray(r["phase"], dtype=str),
+                    hand_p_obj=np.asarray(r["hand_p_obj"], dtype=np.float64).reshape(-1, 3),
+                    hand_q_obj=np.asarray(r["hand_q_obj"], dtype=np.float64).reshape(-1, 4),
+                )
+                for r in d["records"]
+            ),
             meta=dict(d.get("meta", {})),
         )
 

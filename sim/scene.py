@@ -7,8 +7,14 @@ The scene is built from the model files, never from copied XML:
 * ``models/mjcf/hand/hand.xml`` attached on a frame with a free joint, welded (stiffly) to the
   mocap body, so the hand holds its pose against contact forces without an arm;
 * ``models/mjcf/<name>/<name>.xml`` attached on a frame with a free joint at the world origin,
-  plus a weld ``object_hold`` of that frame to the world, which the grasp test switches on
-  while the fingers close and off afterwards (``eq_active``);
+  plus a weld ``object_hold`` of that frame to the world, which the grasp test's ``"drop"``
+  release switches on while the fingers close and off at once afterwards (``eq_active``);
+* six ``general`` actuators ``hold_x`` .. ``hold_rz`` with a site transmission at the object's
+  centre of mass relative to a world site ``hold_ref`` (the centre of mass at placement): a
+  spring-damper holding the object at its placed pose whose strength is its ``ctrl`` in
+  [0, 1] (affine gain ``-kp * length - kv * velocity``). The grasp test holds the object with
+  ``ctrl = 1`` while the fingers close, as the other hand of a person would, and ramps it to 0
+  to hand the object over to the grasp without a jolt (a weld can only be switched off);
 * three ``general`` actuators with a site transmission at the object's centre of mass, along
   world x, y and z (reference site ``perturb_ref``): ``ctrl`` of those actuators is a force in
   newtons at the COM. They replace ``xfrc_applied`` for the perturbations, so the per-step
@@ -41,6 +47,12 @@ MODELS_DIR: Path = (Path(__file__).resolve().parent.parent / "models" / "mjcf").
 HAND_NAME = "hand"
 WELD_SOLREF = (0.004, 1.0)  # two timesteps: as stiff as the 2 ms step integrates stably
 PERTURB_ACTUATORS = ("perturb_x", "perturb_y", "perturb_z")
+HOLD_ACTUATORS = ("hold_x", "hold_y", "hold_z", "hold_rx", "hold_ry", "hold_rz")
+HOLD_FREQUENCY = 40.0
+"""Natural frequency (Hz) of the object on its hold at full strength, per axis: stiff enough
+that the closing fingers move the held object by millimetres, soft enough (omega * dt = 0.5)
+for the explicit spring at the 2 ms step."""
+HOLD_DAMPING_RATIO = 1.0
 
 _ARENA_XML = """
 <mujoco model="grasp_test">
@@ -49,6 +61,7 @@ _ARENA_XML = """
   <worldbody>
     <light name="top" pos="0 0 1.5" dir="0 0 -1" directional="true"/>
     <site name="perturb_ref" pos="0 0 0" size="0.001" group="5"/>
+    <site name="hold_ref" pos="0 0 0" size="0.001" group="5"/>
     <body name="hand_mocap" mocap="true"/>
   </worldbody>
 </mujoco>
@@ -77,6 +90,8 @@ class Scene:
         Short names (without the ``hand/`` prefix) of those servos, same order.
     perturb_act : numpy.ndarray
         Actuator ids of the x, y, z perturbation forces.
+    hold_act : numpy.ndarray
+        Actuator ids of the six hold springs (``hold_x`` .. ``hold_rz``; ``ctrl`` = strength).
     hand_body_ids : numpy.ndarray
         Body ids of the hand (the attachment frame and every finger body).
     obj_body_id : int
@@ -89,8 +104,11 @@ class Scene:
         Object mass (kg).
     obj_com : numpy.ndarray
         Object centre of mass in the object frame (m).
+    obj_friction : float
+        The object's documented sliding friction with the skin (``ObjectSpec.friction``).
     eq_hand_weld, eq_object_hold : int
-        Equality ids of the hand's mocap weld and of the object's hold.
+        Equality ids of the hand's mocap weld and of the object's weld hold (inactive at
+        ``qpos0``).
     """
 
     name: str
@@ -103,12 +121,14 @@ class Scene:
     hand_act: np.ndarray
     hand_actuators: tuple[str, ...]
     perturb_act: np.ndarray
+    hold_act: np.ndarray
     hand_body_ids: np.ndarray
     obj_body_id: int
     obj_geom_mask: np.ndarray
     hand_geom_mask: np.ndarray
     obj_mass: float
     obj_com: np.ndarray
+    obj_friction: float
     eq_hand_weld: int
     eq_object_hold: int
 
@@ -146,14 +166,13 @@ def build_mjcf(object_name: str) -> mjcf.RootElement:
 
     obj_frame = arena.attach(obj)
     obj_frame.add("freejoint", name="object_free")
-    # Holds the object in place while the fingers close (as its support would), switched off
-    # through eq_active before the object is left to the hand.
     arena.equality.add(
         "weld",
         name="object_hold",
         body1=obj_frame,
         relpose=[0, 0, 0, 1, 0, 0, 0],
         solref=list(WELD_SOLREF),
+        active="false",
     )
     obj_body = obj.find("body", object_name)
     if obj_body is None:
@@ -172,6 +191,22 @@ def build_mjcf(object_name: str) -> mjcf.RootElement:
             refsite=ref,
             gear=gear,
             ctrllimited="false",
+        )
+    hold_ref = arena.find("site", "hold_ref")
+    for axis, act_name in enumerate(HOLD_ACTUATORS):
+        gear = [0.0] * 6
+        gear[axis] = 1.0
+        # gains are set per object in load_scene, from its mass and inertia
+        arena.actuator.add(
+            "general",
+            name=act_name,
+            site=obj.find("site", "com"),
+            refsite=hold_ref,
+            gear=gear,
+            gaintype="affine",
+            gainprm=[0.0, -1.0, -1.0],
+            ctrllimited="true",
+            ctrlrange=[0.0, 1.0],
         )
     return arena
 
@@ -206,6 +241,14 @@ def load_scene(object_name: str) -> Scene:
     # The compiler flagged the site as sitting at the body origin; clear the flag or MuJoCo
     # keeps using the origin and every push would act there instead of at the COM.
     model.site_sameframe[com_site] = 0
+    # The object is placed at the world origin, unrotated: its COM in the world is its COM in
+    # the object frame.
+    obj_com = _subtree_com_at_origin(model, int(model.jnt_bodyid[obj_jnt.id]))
+    hold_ref = model.site("hold_ref").id
+    model.site_pos[hold_ref] = obj_com
+    model.site_sameframe[hold_ref] = 0
+    hold = np.array([model.actuator(name).id for name in HOLD_ACTUATORS], dtype=np.int64)
+    model.actuator_gainprm[hold, :3] = _hold_gains(model, obj_body.id)
 
     hand_root = model.jnt_bodyid[hand_jnt.id]
     hand_bodies = np.array(
@@ -222,6 +265,7 @@ def load_scene(object_name: str) -> Scene:
     prefix = f"{HAND_NAME}/"
     hand_act = [a for a in range(model.nu) if model.actuator(a).name.startswith(prefix)]
     perturb = [model.actuator(name).id for name in PERTURB_ACTUATORS]
+    obj_spec = get_object(object_name)
 
     return Scene(
         name=object_name,
@@ -234,15 +278,35 @@ def load_scene(object_name: str) -> Scene:
         hand_act=np.array(hand_act, dtype=np.int64),
         hand_actuators=tuple(model.actuator(a).name[len(prefix):] for a in hand_act),
         perturb_act=np.array(perturb, dtype=np.int64),
+        hold_act=hold,
         hand_body_ids=hand_bodies,
         obj_body_id=int(obj_root),
         obj_geom_mask=obj_geoms,
         hand_geom_mask=hand_geoms,
         obj_mass=float(model.body_subtreemass[obj_root]),
-        obj_com=_subtree_com_at_origin(model, int(obj_root)),
+        obj_com=obj_com,
+        obj_friction=float(obj_spec.friction),
         eq_hand_weld=int(model.equality("hand_weld").id),
         eq_object_hold=int(model.equality("object_hold").id),
     )
+
+
+def _hold_gains(model: mujoco.MjModel, obj_body: int) -> np.ndarray:
+    """Affine gains (0, -kp, -kv) of the six hold actuators: per axis a spring-damper with
+    natural frequency :data:`HOLD_FREQUENCY` and damping ratio :data:`HOLD_DAMPING_RATIO` for
+    the object's mass (translations) or its moment of inertia about that world axis through
+    the COM (rotations), at the placed pose."""
+    mass = model.body_mass[obj_body]
+    R = np.zeros(9)
+    mujoco.mju_quat2Mat(R, model.body_iquat[obj_body])
+    R = R.reshape(3, 3)
+    inertia = np.diag(R @ np.diag(model.body_inertia[obj_body]) @ R.T)
+    omega = 2.0 * np.pi * HOLD_FREQUENCY
+    m = np.concatenate([np.full(3, mass), inertia])
+    gains = np.zeros((6, 3))
+    gains[:, 1] = -m * omega**2
+    gains[:, 2] = -2.0 * HOLD_DAMPING_RATIO * m * omega
+    return gains
 
 
 def _subtree_com_at_origin(model: mujoco.MjModel, body: int) -> np.ndarray:

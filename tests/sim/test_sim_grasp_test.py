@@ -182,19 +182,19 @@ def test_spoon_snapping_round_its_handle_is_graded_not_unstable():
     q = np.array([SPOON_SIDE_SNAP[1]])
     data = [grasp_test.mujoco.MjData(scene.model)]
     init = grasp_test._initial_states(scene, p, q, data[0])
-    targets = grasp_test._closing_targets(scene, "precision")
-    held = grasp_test._control_vector(scene, targets, True, p[0], q[0])
-    free = grasp_test._control_vector(scene, targets, False, p[0], q[0])
-    control = np.concatenate(
-        [np.repeat(held[None], grasp_test.CLOSE_STEPS, 0), np.repeat(free[None], grasp_test.SETTLE_STEPS, 0)]
-    )[None]
+    protocol = grasp_test.DEFAULT_PROTOCOL
+    steps = grasp_test._Steps.of(protocol, scene.model.opt.timestep)
     runner = grasp_test.rollout.Rollout(nthread=0)
     try:
-        states = grasp_test._rollout(scene, runner, data, init, control, control.shape[1])
+        _, _, _, parts = grasp_test._close(
+            scene, runner, data, init, p, q, np.array(["precision"]), steps, protocol, through_settle=True
+        )
     finally:
         runner.close()
+    ((first, states),) = parts[0]
+    assert first == 0 and states.shape[0] == steps.close + steps.settle
     model = scene.model
-    qvel = states[0, :, 1 + model.nq :][:, : model.nv]
+    qvel = states[:, 1 + model.nq :][:, : model.nv]
     assert np.abs(qvel[:, scene.obj_dof_adr + 5]).max() > 50.0  # the old rule fires here
     assert np.isfinite(states).all()
     res = run_trials(scene, p, q, np.array(["precision"]))
@@ -247,20 +247,37 @@ def test_results_summary_and_json_round_trip():
         n_contact_bodies=np.array([5, 3, 2]),
         penetration=np.array([0.0, 0.0, 0.01]),
         synergy=np.array(["auto"] * 3),
+        settle_displacement=np.array([0.001, 0.01, np.nan]),
+        settle_rotation=np.array([0.01, 0.1, np.nan]),
+        push_displacement=np.array([[0.001] * 6, [0.05] * 6, [np.nan] * 6]),
+        push_rotation=np.array([[0.01] * 6, [0.5] * 6, [np.nan] * 6]),
+        grip_force=np.array([20.0, 30.0, np.nan]),
+        contact_set=(("index_distal", "thumb_distal"), ("palm",), ()),
+        contact_class=np.array(["pinch", "other", "other"]),
+        approach_offset=np.array([0.0, 0.0, 0.0]),
     )
     s = res.summary()
     assert s["n"] == 3 and s["n_success"] == 1 and s["success_fraction"] == pytest.approx(1 / 3)
     assert s["reasons"] == {r: int(r in ("ok", "slip", "penetration")) for r in REASONS}
     assert s["wilson_low"] < 1 / 3 < s["wilson_high"]
+    # penetration is counted apart from holding
+    assert s["n_tested"] == 2 and s["holding_fraction"] == 0.5
+    assert s["contact_classes"] == {"pinch": 1, "wrap": 0, "other": 0} and s["median_grip_force"] == 20.0
+    assert res.summary(expected_class="wrap")["n_type_true"] == 0
+    assert res.summary(expected_class=["pinch", "wrap", "wrap"])["n_type_true"] == 1
     part = res.summary(mask=np.array([True, True, False]))
     assert part["n"] == 2 and part["n_success"] == 1 and part["success_fraction"] == 0.5
     assert part["reasons"] == {r: int(r in ("ok", "slip")) for r in REASONS}
     assert (part["wilson_low"], part["wilson_high"]) == wilson_interval(1, 2)
     with pytest.raises(ValueError, match="mask"):
         res.summary(mask=np.array([True, False]))
+    with pytest.raises(ValueError, match="expected_class.*'grip'"):
+        res.summary(expected_class="grip")
     back = GraspResults.from_dict(json.loads(res.to_json()))
-    for field in ("success", "reason", "n_contact_bodies", "penetration", "synergy"):
+    for field in ("success", "reason", "n_contact_bodies", "penetration", "synergy", "contact_class",
+                  "grip_force", "push_displacement", "settle_rotation"):  # fmt: skip
         np.testing.assert_array_equal(getattr(back, field), getattr(res, field))
+    assert back.contact_set == res.contact_set
     np.testing.assert_array_equal(back.displacement, res.displacement)  # NaN -> null -> NaN
 
 

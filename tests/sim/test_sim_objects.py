@@ -86,7 +86,6 @@ def test_composed_scene_steps_stably(name: str) -> None:
     # (A perturbation site left at the object origin instead of the centre of mass fails this.)
     data.mocap_pos[0] = [0.0, 0.0, 1.0]
     data.qpos[scene.hand_qpos_adr : scene.hand_qpos_adr + 3] = [0.0, 0.0, 1.0]
-    data.eq_active[scene.eq_object_hold] = 0  # the harness's hold of the object while closing
     force = 0.1
     data.ctrl[scene.perturb_act[0]] = force
     n = 100

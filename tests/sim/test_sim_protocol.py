@@ -1,0 +1,273 @@
+"""The grasp test's judgement pinned (issue 9): the protocol value, the thresholds at their
+edges, the push as really applied, penetration and the approach mode, contact classes, the
+recorded motion.
+
+``scripts/mutation_check.py`` weakens each threshold, the push and the contact rule in turn
+and checks that this file fails for each.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+import sim.grasp_test as gt
+from sim.grasp_test import (
+    DEFAULT_PROTOCOL,
+    MAX_DISPLACEMENT,
+    MAX_ROTATION,
+    PENETRATION_LIMIT,
+    PLACEMENT_PROTOCOL,
+    PUSH_DIRECTIONS,
+    GraspProtocol,
+    contact_class,
+    evaluate_postures,
+    grade,
+    hand_pose_of_object,
+    motion_from,
+    push_control,
+)
+from sim.scene import load_scene
+
+FIXTURES = Path(__file__).parent / "fixtures" / "known_good"
+
+
+@pytest.fixture(scope="module")
+def hammer():
+    data = json.loads((FIXTURES / "hammer.json").read_text())["postures"]
+    p = np.array([x["obj_p_hand"] for x in data], dtype=float)
+    q = np.array([x["obj_q_hand"] for x in data], dtype=float)
+    return p, q / np.linalg.norm(q, axis=1, keepdims=True), [x["synergy"] for x in data]
+
+
+def test_thresholds_are_the_spec_values():
+    assert (PENETRATION_LIMIT, MAX_DISPLACEMENT) == (0.002, 0.02)
+    assert MAX_ROTATION == pytest.approx(np.deg2rad(15.0), abs=1e-15)
+    assert gt.PUSH_LOAD == 1.0 and gt.MIN_CONTACT_BODIES == 2
+    for proto in (DEFAULT_PROTOCOL, PLACEMENT_PROTOCOL):
+        assert proto.max_displacement == MAX_DISPLACEMENT and proto.max_rotation == MAX_ROTATION
+        assert proto.penetration_limit == PENETRATION_LIMIT and proto.push_load == gt.PUSH_LOAD
+        assert proto.push_time == 1.0
+    assert PLACEMENT_PROTOCOL.reference == "placement" and PLACEMENT_PROTOCOL.release == "ramp"
+
+
+@pytest.mark.parametrize(
+    "field, value",
+    [("close_time", 0.1), ("settle_time", 0.0), ("max_displacement", -0.01), ("push_load", float("nan")),
+     ("friction_scale", 0.0), ("min_contact_bodies", 0), ("release", "fade"), ("reference", "end"),
+     ("approach", 1), ("grip_margin", "3"), ("record_rate", float("inf"))],
+)  # fmt: skip
+def test_bad_protocol_values_name_the_field(field, value):
+    with pytest.raises(ValueError, match=field):
+        GraspProtocol(**{field: value})
+    with pytest.raises(ValueError, match="release_time"):
+        GraspProtocol(release="ramp", release_time=0.0)
+
+
+def test_bad_protocol_synergy_and_record_arguments(hammer):
+    p, q, _ = hammer
+    with pytest.raises(ValueError, match="synergy must be a closing strategy name.*None"):
+        evaluate_postures("hammer", p, q, synergy=None)
+    with pytest.raises(ValueError, match="protocol must be a sim.GraspProtocol"):
+        evaluate_postures("hammer", p, q, protocol={"push_load": 2})
+    with pytest.raises(ValueError, match="record must be a bool"):
+        evaluate_postures("hammer", p, q, record="yes")
+
+
+def test_grading_at_the_edges_of_every_limit():
+    """Inclusive limits: just under (or at) passes, just over fails, for each measure."""
+    still = np.zeros((6, 2))
+    for proto in (DEFAULT_PROTOCOL, PLACEMENT_PROTOCOL):
+        assert grade((0.0, 0.0), still, [2] * 6, proto) == "ok"
+        for col, limit in ((0, MAX_DISPLACEMENT), (1, MAX_ROTATION)):
+            for d in range(6):  # every push counts
+                motion = still.copy()
+                motion[d, col] = limit * (1 - 1e-3)
+                assert grade((0.0, 0.0), motion, [2] * 6, proto) == "ok"
+                motion[d, col] = limit * (1 + 1e-3)
+                assert grade((0.0, 0.0), motion, [2] * 6, proto) == "slip"
+        assert grade((0.0, 0.0), still, [2, 2, 2, 1, 2, 2], proto) == "lost_contact"
+    # the release/settle counts only when judged from placement
+    settle = (MAX_DISPLACEMENT * 1.001, 0.0)
+    assert grade(settle, still, [2] * 6, PLACEMENT_PROTOCOL) == "slip"
+    assert grade(settle, still, [2] * 6, DEFAULT_PROTOCOL) == "ok"
+    settle = (0.0, MAX_ROTATION * 1.001)
+    assert grade(settle, still, [2] * 6, PLACEMENT_PROTOCOL) == "slip"
+
+
+def test_motion_measures_the_centre_of_mass_and_the_angle_from_w():
+    scene = load_scene("hammer")
+    model = scene.model
+    qpos = np.tile(model.qpos0, (3, 1))
+    a, o = scene.hand_qpos_adr, scene.obj_qpos_adr
+    hand_q = Rotation.from_euler("xyz", [0.3, -0.2, 1.1]).as_quat(scalar_first=True)
+    qpos[:, a : a + 3] = [0.05, -0.02, 0.3]
+    qpos[:, a + 3 : a + 7] = hand_q
+    qpos[:, o + 3 : o + 7] = (1, 0, 0, 0)
+    shift = np.array([0.3, -0.4, 1.2]) / np.linalg.norm([0.3, -0.4, 1.2])
+    qpos[1, o : o + 3] = 0.0199 * shift  # translation: the COM moves with the origin
+    turn = Rotation.from_rotvec(np.deg2rad(15.1) * np.array([0.0, 1.0, 0.0]))
+    com = scene.obj_com
+    qpos[2, o : o + 3] = com - turn.apply(com)  # turn about the COM: the COM stays put
+    qpos[2, o + 3 : o + 7] = turn.as_quat(scalar_first=True)
+    pose = hand_pose_of_object(scene, qpos)
+    disp, ang = motion_from(scene, pose[0], pose)
+    np.testing.assert_allclose(disp, [0.0, 0.0199, 0.0], atol=1e-12)
+    np.testing.assert_allclose(np.degrees(ang), [0.0, 0.0, 15.1], atol=1e-9)
+    _, ang_neg = motion_from(scene, pose[0], pose * np.r_[1, 1, 1, -1, -1, -1, -1])  # -q
+    np.testing.assert_allclose(ang_neg, ang, atol=1e-12)
+
+
+def test_push_is_the_weight_at_the_com_along_six_directions_for_the_push_time():
+    for name in ("hammer", "spoon"):
+        scene = load_scene(name)
+        model = scene.model
+        data = mujoco.MjData(model)
+        targets = gt._closing_targets(scene, "power")
+        for load in (1.0, 2.5):
+            control = push_control(scene, targets, np.zeros(3), np.array([1.0, 0, 0, 0]), load)
+            assert control.shape[0] == 6
+            forces = []
+            for row in control:
+                mujoco.mj_resetData(model, data)
+                data.mocap_pos[0] = [0.0, 0.0, 1.0]  # hand away: only the push acts on the object
+                data.qpos[scene.hand_qpos_adr : scene.hand_qpos_adr + 3] = [0.0, 0.0, 1.0]
+                data.ctrl[:] = row[: model.nu]
+                mujoco.mj_forward(model, data)
+                f = data.qfrc_actuator[scene.obj_dof_adr : scene.obj_dof_adr + 3].copy()
+                forces.append(f)
+                # through the centre of mass: the object accelerates without turning
+                alpha = data.qacc[scene.obj_dof_adr + 3 : scene.obj_dof_adr + 6]
+                np.testing.assert_allclose(alpha, 0.0, atol=1e-9)
+            np.testing.assert_allclose(np.array(forces), load * scene.obj_mass * 9.81 * PUSH_DIRECTIONS, rtol=1e-12)
+    assert sorted(map(tuple, PUSH_DIRECTIONS)) == sorted(
+        [(s * (i == 0), s * (i == 1), s * (i == 2)) for i in range(3) for s in (1.0, -1.0)]
+    )
+    steps = gt._Steps.of(DEFAULT_PROTOCOL, load_scene("hammer").model.opt.timestep)
+    assert steps.push * 0.002 == pytest.approx(1.0)
+
+
+def _depth_shift(scene, p, q, depth):
+    """Shift along the hand's +z that makes the placement penetrate ``depth`` (bisection)."""
+    data = mujoco.MjData(scene.model)
+    z = Rotation.from_quat(q, scalar_first=True).apply([0.0, 0.0, 1.0])
+    lo, hi = 0.0, 0.02
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        if gt._placement_report(scene, data, p + mid * z, q)[0] < depth:
+            lo = mid
+        else:
+            hi = mid
+    return p + 0.5 * (lo + hi) * z
+
+
+def test_penetration_limit_edges_and_the_approach_mode(hammer):
+    p, q, syn = hammer
+    scene = load_scene("hammer")
+    power = 1
+    under = _depth_shift(scene, p[power], q[power], 0.999 * PENETRATION_LIMIT)
+    over = _depth_shift(scene, p[power], q[power], 1.001 * PENETRATION_LIMIT)
+    deep = p[power] + 0.03 * Rotation.from_quat(q[power], scalar_first=True).apply([0, 0, 1])
+    pp = np.stack([under, over, deep])
+    qq = np.repeat(q[power : power + 1], 3, axis=0)
+    res = evaluate_postures("hammer", pp, qq, synergy="power", n_threads=2)
+    assert res.penetration[0] < PENETRATION_LIMIT < res.penetration[1]
+    assert res.reason[0] != "penetration" and list(res.reason[1:]) == ["penetration"] * 2
+    s = res.summary()
+    assert s["reasons"]["penetration"] == 2 and s["n_tested"] == 1
+    assert s["holding_fraction"] == int(res.success[0])
+    # approach mode: the deep ones are backed off along -z until clear, then closed
+    app = evaluate_postures(
+        "hammer", pp, qq, synergy="power", n_threads=2, protocol=GraspProtocol(approach=True)
+    )
+    assert app.approach_offset[0] == 0.0 and app.reason[0] == res.reason[0]
+    assert 0.002 < app.approach_offset[1] <= 0.003 and 0.028 <= app.approach_offset[2] <= 0.03
+    assert "penetration" not in set(app.reason)
+    assert app.summary()["n_approached"] == 2
+    np.testing.assert_array_equal(app.penetration, res.penetration)  # as placed
+
+
+def test_contact_classes():
+    assert contact_class({"thumb_distal", "index_distal"}) == "pinch"
+    assert contact_class({"thumb_proximal", "middle_distal", "middle_middle"}) == "pinch"
+    assert contact_class({"thumb_distal", "index_distal", "palm"}) == "wrap"
+    assert contact_class({"thumb_distal", "index_middle"}) == "other"  # no fingertip
+    assert contact_class({"index_distal", "middle_distal", "palm"}) == "other"  # no thumb
+    assert contact_class({"thumb_metacarpal", "thumb_distal", "index_distal"}) == "wrap"  # thenar
+    assert contact_class({"palm", "thumb_proximal"}) == "other"  # no finger
+    assert contact_class(()) == "other"
+    with pytest.raises(ValueError, match="contact_set.*wrist"):
+        contact_class({"wrist"})
+
+
+def test_contact_sets_and_classes_of_the_hammer_fixtures(hammer):
+    """The power fixture wraps (palm, fingers, thumb); the pinch fixture closed with the
+    precision synergy ends on the palm too under the full squeeze (issue 9), but with the
+    human-range grip of the placement protocol it stays a pinch."""
+    p, q, syn = hammer
+    res = evaluate_postures("hammer", p, q, synergy=syn, n_threads=2)
+    assert res.contact_class[1] == "wrap"
+    assert {"palm", "thumb_proximal"} <= set(res.contact_set[1])
+    assert len(res.contact_set[1]) == res.n_contact_bodies[1]
+    placed = evaluate_postures("hammer", p[:1], q[:1], synergy=syn[:1], protocol=PLACEMENT_PROTOCOL)
+    assert placed.contact_class[0] == "pinch"
+    assert "palm" not in placed.contact_set[0]
+    assert placed.grip_force[0] < res.grip_force[0] / 3
+
+
+def test_record_starts_at_placement_and_follows_every_phase(hammer):
+    p, q, syn = hammer
+    scene = load_scene("hammer")
+    for proto in (DEFAULT_PROTOCOL, PLACEMENT_PROTOCOL):
+        res = evaluate_postures("hammer", p, q, synergy=syn, n_threads=2, protocol=proto, record=True)
+        steps = gt._Steps.of(proto, 0.002)
+        for i, rec in enumerate(res.records):
+            assert rec.time[0] == 0.0 and rec.phase[0] == "close"
+            inv = Rotation.from_quat(q[i], scalar_first=True).inv()
+            np.testing.assert_allclose(rec.hand_p_obj[0], inv.apply(-p[i]), atol=1e-12)
+            order = [ph for k, ph in enumerate(rec.phase) if k == 0 or ph != rec.phase[k - 1]]
+            expected = [ph for ph in gt.PHASES if not (ph == "grip" and steps.grip == 0)
+                        and not (ph == "release" and steps.release == 0)]  # fmt: skip
+            assert order == expected
+            t_settle = (steps.close + steps.grip + steps.release + steps.settle) * 0.002
+            for ph in gt.PUSH_PHASES:
+                t = rec.time[rec.phase == ph]
+                assert t.size == steps.push // steps.stride  # >= 50 Hz through the push
+                np.testing.assert_allclose(np.diff(t), 0.02)
+                assert t[0] == pytest.approx(t_settle + 0.02) and t[-1] == pytest.approx(t_settle + 1.0)
+            pre = rec.time[~np.isin(rec.phase, gt.PUSH_PHASES)]
+            assert np.diff(pre).max() <= 0.02 + 1e-12 and pre[-1] == pytest.approx(t_settle)
+            # the verdict's motion, recomputed from the record (sampled: never above the exact)
+            pose = np.concatenate([rec.hand_p_obj, rec.hand_q_obj], axis=1)
+            judged = (rec.time > (steps.close + steps.grip) * 0.002) & np.isin(rec.phase, gt.PUSH_PHASES)
+            if proto.reference == "placement":
+                disp, ang = motion_from(scene, pose[0], pose[judged])
+                assert disp.max() <= res.displacement[i] + 1e-12
+                assert disp.max() > 0.5 * res.displacement[i]
+        back = type(res).from_dict(json.loads(res.to_json()))
+        np.testing.assert_array_equal(back.records[0].hand_q_obj, res.records[0].hand_q_obj)
+        assert list(back.records[1].phase) == list(res.records[1].phase)
+
+
+def test_default_records_nothing_and_results_keep_the_protocol(hammer):
+    p, q, syn = hammer
+    res = evaluate_postures("hammer", p[1:], q[1:], synergy=syn[1:], n_threads=1)
+    assert res.records is None
+    assert res.meta["protocol"] == dataclasses.asdict(DEFAULT_PROTOCOL)
+    assert res.meta["grip_force_target"] == pytest.approx(3.0 * 0.6 * 9.81 + 5.0)
+
+
+def test_a_fixture_slips_under_twenty_times_its_weight(hammer):
+    """The power wrap holds its weight with the full squeeze but not 20 m g: graded 'slip',
+    by the pushes (the release and settle alone stay within the limits)."""
+    p, q, syn = hammer
+    res = evaluate_postures("hammer", p, q, synergy=syn, n_threads=2, protocol=GraspProtocol(push_load=20.0))
+    assert list(res.reason) == ["slip", "slip"]
+    assert (res.push_displacement.max(axis=1) > MAX_DISPLACEMENT).all()
+    assert res.settle_displacement[1] < MAX_DISPLACEMENT  # the wrap: the pushes made it slip
