@@ -1,0 +1,92 @@
+"""Mutation check of the grasp test's judgement (issue 9): weaken one part at a time and show
+that the tests pinning it fail.
+
+Each mutation is a textual edit of one line of ``sim/`` in a scratch copy of the checkout
+(``sim``, ``graspaff``, ``models``, ``tests``); the named test subset then runs there in a
+fresh process. The check passes when the unmutated copy passes and every mutant fails.
+Usage::
+
+    .venv/bin/python scripts/mutation_check.py [--tests tests/sim/test_sim_protocol.py]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+COPIED = ("sim", "graspaff", "models", "tests", "pyproject.toml")
+
+MUTATIONS: tuple[tuple[str, str, str, str], ...] = (
+    ("displacement limit 2 cm -> 1 km", "sim/grasp_test.py", "MAX_DISPLACEMENT = 0.02", "MAX_DISPLACEMENT = 1000.0"),
+    ("rotation limit 15 deg -> 1e9 deg", "sim/grasp_test.py", "MAX_ROTATION = float(np.deg2rad(15.0))",
+     "MAX_ROTATION = float(np.deg2rad(1e9))"),
+    ("penetration limit 2 mm -> 1 m", "sim/grasp_test.py", "PENETRATION_LIMIT = 0.002", "PENETRATION_LIMIT = 1.0"),
+    ("push load 1 m g -> 0.01 m g", "sim/grasp_test.py", "PUSH_LOAD = 1.0  #", "PUSH_LOAD = 0.01  #"),
+    ("push force applied at 1 % of its magnitude", "sim/grasp_test.py",
+     "= load * scene.obj_mass * GRAVITY * PUSH_DIRECTIONS", "= 0.01 * load * scene.obj_mass * GRAVITY * PUSH_DIRECTIONS"),
+    ("contacts at the end of a push: 2 -> 1 body", "sim/grasp_test.py", "MIN_CONTACT_BODIES = 2", "MIN_CONTACT_BODIES = 1"),
+    ("release and settle motion not counted from placement", "sim/grasp_test.py",
+     '        worst = np.fmax(np.asarray(settle_motion, dtype=np.float64), worst)', "        pass"),
+    ("pinch may touch the palm", "sim/grasp_test.py", "    if thumb and tips and not palm:", "    if thumb and tips:"),
+    ("wrap without the thumb", "sim/grasp_test.py", "    if palm and fingers and thumb:", "    if palm and fingers:"),
+)  # fmt: skip
+"""(name, file, original line fragment, weakened fragment)."""
+
+
+def _copy(dest: Path) -> None:
+    for name in COPIED:
+        src = ROOT / name
+        if src.is_dir():
+            shutil.copytree(src, dest / name, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+        else:
+            shutil.copy2(src, dest / name)
+
+
+def _run_tests(where: Path, tests: list[str]) -> bool:
+    """True when the tests pass in the copy at ``where``."""
+    env = dict(os.environ, PYTHONPATH=str(where), PYTHONDONTWRITEBYTECODE="1")
+    cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *tests]
+    return subprocess.run(cmd, cwd=where, env=env, capture_output=True).returncode == 0
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--tests", nargs="+", default=["tests/sim/test_sim_protocol.py"])
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory(prefix="graspaff-mutation-") as tmp:
+        base = Path(tmp) / "base"
+        base.mkdir()
+        _copy(base)
+        if not _run_tests(base, args.tests):
+            print("the unmutated copy fails the tests: fix them first")
+            return 1
+        print(f"unmutated: {' '.join(args.tests)} pass")
+        survivors = []
+        for name, rel, old, new in MUTATIONS:
+            work = Path(tmp) / "mutant"
+            shutil.rmtree(work, ignore_errors=True)
+            shutil.copytree(base, work)
+            path = work / rel
+            text = path.read_text()
+            if text.count(old) != 1:
+                raise RuntimeError(f"mutation {name!r}: {old!r} occurs {text.count(old)} times in {rel}")
+            path.write_text(text.replace(old, new))
+            caught = not _run_tests(work, args.tests)
+            print(f"{'caught  ' if caught else 'SURVIVED'}  {name}")
+            if not caught:
+                survivors.append(name)
+    if survivors:
+        print(f"{len(survivors)} mutation(s) survived: {survivors}")
+        return 1
+    print(f"all {len(MUTATIONS)} mutations caught")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
