@@ -51,18 +51,21 @@ def markdown(results: dict) -> str:
         f"Physical grasp test of teacher postures, {results['n_per_type']} per type, seed "
         f"{results['seed']}, code {results['code_version']}; success with 95% Wilson interval.",
         "",
-        "| object | grasp type | synergy | noise off | noise on | failures (noise off) | failures (noise on) |",
-        "| --- | --- | --- | --- | --- | --- | --- |",
+        "| object | grasp type | synergy | noise off | type-true (noise off) | noise on | failures (noise off) "
+        "| failures (noise on) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for name, r in results["objects"].items():
         off, on = r["noise_off"], r["noise_on"]
         for t in off["types"]:
             a, b = off["types"][t], on["types"][t]
             lines.append(
-                f"| {name} | {t} | {a['synergy']} | {_cell(a)} | {_cell(b)} | {_failures(a)} | {_failures(b)} |"
+                f"| {name} | {t} | {a['synergy']} | {_cell(a)} | {a['n_type_true']}/{a['n']} | {_cell(b)} "
+                f"| {_failures(a)} | {_failures(b)} |"
             )
         lines.append(
-            f"| **{name}** | **all** | | **{_cell(off['overall'])}** | **{_cell(on['overall'])}** "
+            f"| **{name}** | **all** | | **{_cell(off['overall'])}** "
+            f"| {off['overall']['n_type_true']}/{off['overall']['n']} | **{_cell(on['overall'])}** "
             f"| {_failures(off['overall'])} | {_failures(on['overall'])} |"
         )
     lines += ["", f"Criterion (noise off): overall >= {OVERALL_MIN:.0%}, every type >= {PER_TYPE_MIN:.0%}."]

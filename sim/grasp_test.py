@@ -547,10 +547,17 @@ def _initial_states(scene: Scene, p: np.ndarray, q: np.ndarray, data: mujoco.MjD
     return states
 
 
-def _set(scene: Scene, data: mujoco.MjData, state: np.ndarray, p: np.ndarray, q: np.ndarray) -> None:
+def _set(scene: Scene, data: mujoco.MjData, state: np.ndarray, control: np.ndarray) -> None:
+    """Put ``data`` at a full physics ``state`` under one rollout ``control`` row and run
+    ``mj_forward``.
+
+    Neither the controls nor the solver's warm start are part of the state: both are set here
+    (warm start zero, as every rollout starts), or forces read afterwards would depend on
+    whatever this ``MjData`` simulated before.
+    """
     mujoco.mj_setState(scene.model, data, state, _STATE)
-    data.mocap_pos[0] = p
-    data.mocap_quat[0] = q
+    mujoco.mj_setState(scene.model, data, control, _CONTROL)
+    data.qacc_warmstart[:] = 0.0
     mujoco.mj_forward(scene.model, data)
 
 
@@ -567,7 +574,8 @@ def _hand_object_contacts(scene: Scene, data: mujoco.MjData) -> tuple[np.ndarray
 
 def _placement_report(scene: Scene, data: mujoco.MjData, p: np.ndarray, q: np.ndarray) -> tuple[float, int]:
     """(deepest hand–object penetration in m, hand bodies touching the object) at placement."""
-    _set(scene, data, _initial_states(scene, p[None], q[None], data)[0], p, q)
+    open_hand = synergy_vector("open", scene.hand_actuators)
+    _set(scene, data, _initial_states(scene, p[None], q[None], data)[0], _hold_control(scene, open_hand, 0.0, p, q, "drop"))
     sel, geoms = _hand_object_contacts(scene, data)
     if sel.size == 0:
         return 0.0, 0
@@ -622,10 +630,12 @@ def _rollout(
     init: np.ndarray,
     control: np.ndarray,
     nstep: int,
+    models: Sequence[mujoco.MjModel] | None = None,
 ) -> np.ndarray:
-    """States (batch, nstep, nstate) of open-loop rollouts; ``control`` is (batch, 1 or nstep, nctrl)."""
+    """States (batch, nstep, nstate) of open-loop rollouts; ``control`` is (batch, 1 or nstep,
+    nctrl); ``models``: one per trajectory (same sizes as the scene's), default the scene's."""
     state, _ = runner.rollout(
-        scene.model,
+        scene.model if models is None else list(models),
         datas,
         init,
         control,
@@ -749,22 +759,34 @@ def motion_from(scene: Scene, reference: np.ndarray, pose: np.ndarray) -> tuple[
     return np.linalg.norm(com - com0, axis=-1), angle
 
 
+def _hold_controls(
+    scene: Scene, targets: np.ndarray, hold: np.ndarray, p: np.ndarray, q: np.ndarray, release: str
+) -> np.ndarray:
+    """Controls of ``mujoco.rollout``, one row per entry of ``hold``: [ctrl (nu), eq_active
+    (neq), mocap_pos (3), mocap_quat (4)] with the finger servo ``targets``, the hold at
+    strength ``hold`` (0..1: the springs for the ``"ramp"`` release, the weld on when
+    ``hold > 0`` for ``"drop"``) and no push."""
+    model = scene.model
+    hold = np.asarray(hold, dtype=np.float64)
+    row = np.zeros(model.nu + model.neq + 7)
+    row[scene.hand_act] = targets
+    row[model.nu : model.nu + model.neq] = 1.0
+    row[model.nu + model.neq :] = np.concatenate([p, q])
+    rows = np.repeat(row[None], hold.size, axis=0)
+    eq_hold = model.nu + scene.eq_object_hold
+    if release == "ramp":
+        rows[:, scene.hold_act] = hold[:, None]
+        rows[:, eq_hold] = 0.0
+    else:
+        rows[:, eq_hold] = hold > 0
+    return rows
+
+
 def _hold_control(
     scene: Scene, targets: np.ndarray, hold: float, p: np.ndarray, q: np.ndarray, release: str
 ) -> np.ndarray:
-    """Control of ``mujoco.rollout``: [ctrl (nu), eq_active (neq), mocap_pos (3), mocap_quat
-    (4)] with the finger servo ``targets``, the hold at strength ``hold`` (0..1: the springs
-    for the ``"ramp"`` release, the weld on when ``hold > 0`` for ``"drop"``) and no push."""
-    model = scene.model
-    ctrl = np.zeros(model.nu)
-    ctrl[scene.hand_act] = targets
-    eq = np.ones(model.neq)
-    if release == "ramp":
-        ctrl[scene.hold_act] = hold
-        eq[scene.eq_object_hold] = 0.0
-    else:
-        eq[scene.eq_object_hold] = 1.0 if hold > 0 else 0.0
-    return np.concatenate([ctrl, eq, p, q])
+    """One row of :func:`_hold_controls`."""
+    return _hold_controls(scene, targets, np.array([hold]), p, q, release)[0]
 
 
 def _close(
@@ -803,12 +825,12 @@ def _close(
         ctrl = np.stack([_hold_control(scene, probe_targets, 1.0, p[j], q[j], protocol.release) for j in k])
         states = _rollout(scene, runner, datas, init[k], ctrl[:, None], steps.probe)
         bad[k] = _unstable(scene, states, init[k, 0], protocol.max_speed)
-        for j, state, traj in zip(k, states[:, -1], states):
+        for j, state, traj, row in zip(k, states[:, -1], states, ctrl):
             parts[j].append((0, traj))
             if bad[j]:
                 continue
             start[j] = state
-            _set(scene, datas[0], state, p[j], q[j])
+            _set(scene, datas[0], state, row)
             final[j] = _closing_targets(scene, auto_second_stage(_touching_parts(scene, datas[0])))
     stages = ((np.flatnonzero(~auto), 0), (np.flatnonzero(auto & ~bad), steps.probe))
     for group, first in stages:
@@ -827,39 +849,66 @@ def _close(
     return final, end, bad, parts
 
 
-def _grip_targets(
-    scene: Scene, data: mujoco.MjData, targets: np.ndarray, target_force: float
-) -> tuple[np.ndarray, float]:
-    """Servo targets that squeeze with about ``target_force`` (N, total normal force) from the
-    state in ``data`` (after ``mj_forward``), and the total normal force found there.
-
-    Each servo's target becomes ``q + s tau / kp`` (its joint angle plus ``s`` times the
-    torque it exerts now over its gain) with ``s = min(1, target_force / N)``: the contact
-    forces of a static grasp scale with the joint torques, and the servo stays a spring of
-    stiffness ``kp`` about the new squeeze. Without contact the targets are kept.
-    """
-    model = scene.model
-    found = _normal_force(scene, data)
-    if found <= 0.0:
-        return targets, found
-    s = min(1.0, target_force / found)
-    q = data.qpos[scene.finger_qpos_adr]
-    tau = data.actuator_force[scene.hand_act]
-    kp = model.actuator_gainprm[scene.hand_act, 0]
-    lo, hi = model.actuator_ctrlrange[scene.hand_act].T
-    return np.clip(q + s * tau / kp, lo, hi), found
+def _hold_schedule(steps: _Steps, release: str) -> np.ndarray:
+    """Hold strength at each step of the grip, release and settle."""
+    if release == "ramp":
+        ramp = 1.0 - np.arange(1, steps.release + 1) / steps.release
+    else:
+        ramp = np.zeros(steps.release)
+    return np.concatenate([np.ones(steps.grip), ramp, np.zeros(steps.settle)])
 
 
 def _release_control(
     scene: Scene, targets: np.ndarray, p: np.ndarray, q: np.ndarray, steps: _Steps, release: str
 ) -> np.ndarray:
     """Per-step control (grip + release + settle steps, nctrl) of the grip, release and settle."""
-    if release == "ramp":
-        ramp = 1.0 - np.arange(1, steps.release + 1) / steps.release
-    else:
-        ramp = np.zeros(steps.release)
-    hold = np.concatenate([np.ones(steps.grip), ramp, np.zeros(steps.settle)])
-    return np.stack([_hold_control(scene, targets, h, p, q, release) for h in hold])
+    return _hold_controls(scene, targets, _hold_schedule(steps, release), p, q, release)
+
+
+def _grip_model(scene: Scene, data: mujoco.MjData, target_force: float) -> tuple[mujoco.MjModel, float]:
+    """The scene's model with the finger servos' force limits scaled to squeeze with about
+    ``target_force`` (N, total normal force), from the end-of-close state in ``data`` (after
+    ``mj_forward``); and the scale.
+
+    At the end of the close the fingers press on the object with their force limits (their
+    targets lie beyond the contact); contact forces of a static grasp scale with the joint
+    torques, so limits ``s`` times lower, ``s = min(1, target_force / N_close)``, squeeze
+    with about ``target_force`` while the fingers still close onto the object as it moves.
+    Without contact the model is returned unchanged.
+    """
+    found = _normal_force(scene, data)
+    if found <= target_force:
+        return scene.model, 1.0
+    s = target_force / found
+    model = scene.model.__copy__()
+    model.actuator_forcerange[scene.hand_act] *= s
+    return model, s
+
+
+def _grip_and_release(
+    scene: Scene,
+    runner: rollout.Rollout,
+    datas: list[mujoco.MjData],
+    closed: np.ndarray,
+    targets: np.ndarray,
+    p: np.ndarray,
+    q: np.ndarray,
+    steps: _Steps,
+    protocol: GraspProtocol,
+) -> tuple[list[mujoco.MjModel], np.ndarray, np.ndarray]:
+    """Grip, release and settle with the human-range grip, from end-of-close states.
+
+    Returns (per trial the grip's model, :func:`_grip_model`, for the rest of the trial;
+    states of every step (n, steps, nstate); unstable flags).
+    """
+    target_force = protocol.grip_force_target(scene.obj_mass, scene.obj_friction)
+    models = []
+    for k in range(closed.shape[0]):
+        _set(scene, datas[0], closed[k], _hold_control(scene, targets[k], 1.0, p[k], q[k], protocol.release))
+        models.append(_grip_model(scene, datas[0], target_force)[0])
+    control = np.stack([_release_control(scene, targets[k], p[k], q[k], steps, protocol.release) for k in range(len(models))])
+    states = _rollout(scene, runner, datas, closed, control, control.shape[1], models=models)
+    return models, states, _unstable(scene, states, closed[:, 0], protocol.max_speed)
 
 
 def push_control(scene: Scene, targets: np.ndarray, p: np.ndarray, q: np.ndarray, load: float) -> np.ndarray:
@@ -915,21 +964,18 @@ def _run_chunk(
         scene, runner, datas, init, p, q, synergy, steps, protocol, through_settle=not protocol.human_grip
     )
     n_release = steps.grip + steps.release + steps.settle
-    if protocol.human_grip:
-        ok = np.flatnonzero(~bad)
-        target_force = protocol.grip_force_target(scene.obj_mass, scene.obj_friction)
-        for k in ok:
-            _set(scene, datas[0], settled[k], p[k], q[k])
-            grip[k], _ = _grip_targets(scene, datas[0], grip[k], target_force)
-        if ok.size:
-            control = np.stack([_release_control(scene, grip[k], p[k], q[k], steps, protocol.release) for k in ok])
-            states = _rollout(scene, runner, datas, settled[ok], control, n_release)
-            del control
-            bad[ok] |= _unstable(scene, states, settled[ok, 0], protocol.max_speed)
-            settled[ok] = states[:, -1]
-            for j, k in enumerate(ok):
-                parts[k].append((steps.close, states[j]))
-            del states
+    ok = np.flatnonzero(~bad)
+    models = [model] * n
+    if protocol.human_grip and ok.size:
+        grip_models, trajs, bad_grip = _grip_and_release(
+            scene, runner, datas, settled[ok], grip[ok], p[ok], q[ok], steps, protocol
+        )
+        bad[ok] |= bad_grip
+        for j, k in enumerate(ok):
+            models[k] = grip_models[j]
+            parts[k].append((steps.close, trajs[j]))
+            settled[k] = trajs[j, -1]
+        del trajs
     release_start = steps.close + steps.grip
     for k in range(n):
         motion = []
@@ -950,10 +996,11 @@ def _run_chunk(
         if bad[k]:
             out[k].reason = "unstable"
             continue
-        _set(scene, datas[0], settled[k], p[k], q[k])
+        gripping = scene if models[k] is model else dataclasses.replace(scene, model=models[k])
+        _set(gripping, datas[0], settled[k], _hold_control(scene, grip[k], 0.0, p[k], q[k], protocol.release))
         out[k].contact_set = _touching_parts(scene, datas[0])
         out[k].n_contact = len(out[k].contact_set)
-        out[k].grip_force = _normal_force(scene, datas[0])
+        out[k].grip_force = _normal_force(gripping, datas[0])
         if out[k].n_contact < protocol.min_contact_bodies:
             out[k].reason = "no_contact"
         else:
@@ -964,7 +1011,8 @@ def _run_chunk(
     n6 = len(PUSH_DIRECTIONS)
     push_init = np.repeat(settled[held_a], n6, axis=0)
     push_ctrl = np.concatenate([push_control(scene, grip[k], p[k], q[k], protocol.push_load) for k in held_a])
-    push = _rollout(scene, runner, datas, push_init, push_ctrl[:, None], steps.push)
+    push_models = [models[k] for k in held_a for _ in range(n6)]
+    push = _rollout(scene, runner, datas, push_init, push_ctrl[:, None], steps.push, models=push_models)
     traj_bad = _unstable(scene, push, push_init[:, 0], protocol.max_speed).reshape(held_a.size, n6)
     t_push = steps.close + n_release
     push_ref = reference
@@ -982,7 +1030,7 @@ def _run_chunk(
                 continue
             disp, ang = motion_from(scene, push_ref[k], hand_pose_of_object(scene, traj[:, 1 : 1 + nq]))
             o.push_motion[d] = (disp.max(), ang.max())
-            _set(scene, datas[0], traj[-1], p[k], q[k])
+            _set(scene, datas[0], traj[-1], push_ctrl[j * n6 + d])
             counts.append(len(_touching_parts(scene, datas[0])))
         if o.reason != "unstable":
             o.reason = grade(o.settle_motion, o.push_motion, counts, protocol)
@@ -1049,12 +1097,10 @@ def close_hand(
         targets, last, _, _ = _close(scene, runner, [data], init, p, q, _check_synergy(synergy, 1), steps,
                                      protocol, through_settle=not protocol.human_grip)  # fmt: skip
         if protocol.human_grip:
-            _set(scene, data, last[0], p[0], q[0])
-            target_force = protocol.grip_force_target(scene.obj_mass, scene.obj_friction)
-            grip, _ = _grip_targets(scene, data, targets[0], target_force)
-            control = _release_control(scene, grip, p[0], q[0], steps, protocol.release)
-            last = _rollout(scene, runner, [data], last, control[None], control.shape[0])[:, -1]
+            (grip_model,), states, _ = _grip_and_release(scene, runner, [data], last, targets, p, q, steps, protocol)
+            last = states[:, -1]
+            scene = dataclasses.replace(scene, model=grip_model)
     finally:
         runner.close()
-    _set(scene, data, last[0], p[0], q[0])
+    _set(scene, data, last[0], _hold_control(scene, targets[0], 0.0, p[0], q[0], protocol.release))
     return scene, data

@@ -132,8 +132,10 @@ def physics_calibration(
     -------
     dict
         ``object``, ``noise``, ``seed``, ``n_per_type`` and ``types``: per type a dict with
-        ``synergy``, ``n``, ``n_success``, ``success_fraction``, ``wilson_low``,
-        ``wilson_high``, ``reasons``; plus ``overall`` in the same form.
+        ``synergy`` and the ``GraspResults.summary`` fields (``n``, ``n_success``,
+        ``success_fraction``, ``wilson_low``, ``wilson_high``, ``reasons``, ...), among them
+        ``n_type_true``: the successes whose contact class is the type's (``"pinch"`` for
+        the precision synergy, ``"wrap"`` for power); plus ``overall`` in the same form.
     """
     from sim.grasp_test import evaluate_postures
     from sim.teacher.generate import demonstrate
@@ -158,8 +160,11 @@ def physics_calibration(
         n_threads=n_threads,
     )
 
+    # a precision type succeeds as its own type only as a pinch, a power type only as a wrap
+    expected = np.where(np.asarray(synergy) == "precision", "pinch", "wrap")
+
     def summarise(mask: np.ndarray, syn: str) -> dict:
-        return {"synergy": syn, **res.summary(mask=mask)}
+        return {"synergy": syn, **res.summary(mask=mask, expected_class=expected)}
 
     labels = demo.labels[pick]
     types = {

@@ -77,7 +77,8 @@ def test_results_do_not_depend_on_threads_batch_position_seed_or_quaternion_sign
     rev = evaluate_postures("hammer", pp[::-1], qq[::-1], synergy=ss[::-1], seed=3, n_threads=2)
     one_by_one = run_trials(load_scene("hammer"), pp, qq, np.array(ss), n_threads=2, chunk_postures=1)
     for other in (b, c, one_by_one):
-        for field in ("success", "reason", "displacement", "rotation", "n_contact_bodies", "penetration"):
+        for field in ("success", "reason", "displacement", "rotation", "n_contact_bodies", "penetration",
+                      "grip_force", "push_displacement", "settle_rotation", "contact_class"):  # fmt: skip
             np.testing.assert_array_equal(getattr(a, field), getattr(other, field))
     for field in ("reason", "displacement", "rotation", "n_contact_bodies"):
         np.testing.assert_array_equal(getattr(a, field), getattr(rev, field)[::-1])

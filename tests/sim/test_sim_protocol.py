@@ -271,3 +271,25 @@ def test_a_fixture_slips_under_twenty_times_its_weight(hammer):
     assert list(res.reason) == ["slip", "slip"]
     assert (res.push_displacement.max(axis=1) > MAX_DISPLACEMENT).all()
     assert res.settle_displacement[1] < MAX_DISPLACEMENT  # the wrap: the pushes made it slip
+
+
+def test_placement_protocol_results_do_not_depend_on_threads_chunking_or_order(hammer):
+    """The grip's model per trial and the forces read between rollouts (controls and warm start
+    set with the state) keep the placement protocol bitwise reproducible too."""
+    p, q, syn = hammer
+    far = p[:1] - 0.15 * Rotation.from_quat(q[:1], scalar_first=True).as_matrix()[:, :, 2]
+    pp, qq, ss = np.concatenate([p, far, p[1:]]), np.concatenate([q, q[:1], q[1:]]), syn + ["power", "auto"]
+    scene = load_scene("hammer")
+    runs = [
+        gt.run_trials(scene, pp, qq, np.array(ss), n_threads=1, protocol=PLACEMENT_PROTOCOL),
+        gt.run_trials(scene, pp, qq, np.array(ss), n_threads=2, chunk_postures=1, protocol=PLACEMENT_PROTOCOL),
+        gt.run_trials(scene, pp, qq, np.array(ss), n_threads=2, seed=5, protocol=PLACEMENT_PROTOCOL),
+    ]
+    for other in runs[1:]:
+        for field in ("reason", "displacement", "rotation", "settle_displacement", "push_rotation",
+                      "grip_force", "contact_class", "n_contact_bodies"):  # fmt: skip
+            np.testing.assert_array_equal(getattr(runs[0], field), getattr(other, field))
+    assert runs[0].reason[2] == "no_contact"
+    target = runs[0].meta["grip_force_target"]
+    assert np.nanmax(runs[0].grip_force) <= 10 * 0.6 * 9.81 + 10  # the human-range ceiling
+    assert abs(runs[0].grip_force[0] - target) < 0.25 * target  # the pinch squeezes as set

@@ -30,6 +30,8 @@ def test_every_grasp_type_holds_with_its_synergy(calibration):
         for t, r in c["types"].items():
             assert r["n"] == N_PER_TYPE
             assert r["n_success"] >= 3, (name, t, r)
+            assert 0 <= r["n_type_true"] <= r["n_success"]
+            assert sum(r["contact_classes"].values()) == r["n_success"]
 
 
 def test_validate_in_sim_keeps_only_holding_postures():
