@@ -86,7 +86,8 @@ MAX_DISPLACEMENT = 0.02
 MAX_ROTATION = float(np.deg2rad(15.0))
 PUSH_LOAD = 1.0  # push force in units of the object's weight m g
 MIN_CONTACT_BODIES = 2
-GRIP_MARGIN = 3.0  # safety factor of the grip over what the push needs through friction
+GRIP_MARGIN = 1.5  # safety factor of the grip over the least that holds the push (10-40 % in people, plus the floor)
+GRIP_MIN_SPREAD = 0.01  # m: the least lever of a grasp's contacts against a turning load
 GRIP_FLOOR = 5.0  # N: the least a person squeezes even a featherweight object with
 CLOSE_TIME = 0.8
 GRIP_TIME = 0.2  # of the placement protocol; the former protocol has no grip phase
@@ -202,10 +203,12 @@ class GraspProtocol:
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 raise ValueError(f"{name} must be a bool, got {getattr(self, name)!r}")
 
-    def grip_force_target(self, mass: float, friction: float) -> float:
+    def grip_force_target(self, mass: float, friction: float, lever_ratio: float = 0.0) -> float:
         """Total normal force (N) the grip is set to for an object of ``mass`` (kg) and
-        documented sliding ``friction``."""
-        return self.grip_margin * self.push_load * mass * GRAVITY / friction + self.grip_floor
+        documented sliding ``friction``, held ``lever_ratio`` times the grasp's spread away from
+        its centre of mass (:func:`grasp_lever_ratio`)."""
+        need = self.push_load * mass * GRAVITY / friction * (1.0 + lever_ratio)
+        return self.grip_margin * need + self.grip_floor
 
 
 def _check_number(protocol: GraspProtocol, name: str, *, positive: bool) -> None:
@@ -389,6 +392,7 @@ class _Outcome:
     n_contact: int = 0
     contact_set: tuple[str, ...] = ()
     grip_force: float = float("nan")
+    grip_target: float = float("nan")
     settle_motion: tuple[float, float] = (float("nan"), float("nan"))
     push_motion: np.ndarray = dataclasses.field(default_factory=lambda: np.full((len(PUSH_DIRECTIONS), 2), np.nan))
     samples: list[tuple[np.ndarray, list[str], np.ndarray]] = dataclasses.field(default_factory=list)
@@ -492,6 +496,7 @@ def _results(
         push_displacement=push[:, :, 0],
         push_rotation=push[:, :, 1],
         grip_force=np.array([o.grip_force for o in outcomes], dtype=np.float64),
+        grip_force_target=np.array([o.grip_target for o in outcomes], dtype=np.float64),
         contact_set=tuple(o.contact_set for o in outcomes),
         contact_class=np.array([contact_class(o.contact_set) for o in outcomes], dtype=str),
         approach_offset=np.array([o.approach_offset for o in outcomes], dtype=np.float64),
@@ -502,7 +507,6 @@ def _results(
             "timestep": dt,
             "obj_com": scene.obj_com.tolist(),
             "obj_mass": scene.obj_mass,
-            "grip_force_target": protocol.grip_force_target(scene.obj_mass, scene.obj_friction),
             "n_threads": n_threads,
             "seed": seed,
         },
@@ -865,6 +869,25 @@ def _release_control(
     return _hold_controls(scene, targets, _hold_schedule(steps, release), p, q, release)
 
 
+def grasp_lever_ratio(scene: Scene, data: mujoco.MjData) -> float:
+    """How far the grasp in ``data`` (after ``mj_forward``) holds the object from its centre of
+    mass, in units of the grasp's own spread: ``|COM - c| / max(r, GRIP_MIN_SPREAD)`` with
+    ``c`` the centroid of the hand–object contact points and ``r`` their RMS distance from it.
+
+    A push ``F`` at the centre of mass loads the grasp with ``F`` and a moment ``F |COM - c|``,
+    which contacts ``r`` apart resist with friction forces ~ ``moment / r``: the grip a person
+    sets grows with this ratio (0 without contacts).
+    """
+    sel, _ = _hand_object_contacts(scene, data)
+    if sel.size == 0:
+        return 0.0
+    pts = data.contact.pos[sel]
+    centre = pts.mean(axis=0)
+    spread = max(float(np.sqrt(((pts - centre) ** 2).sum(axis=1).mean())), GRIP_MIN_SPREAD)
+    com = data.subtree_com[scene.obj_body_id]
+    return float(np.linalg.norm(com - centre)) / spread
+
+
 def _grip_model(scene: Scene, data: mujoco.MjData, target_force: float) -> tuple[mujoco.MjModel, float]:
     """The scene's model with the finger servos' force limits scaled to squeeze with about
     ``target_force`` (N, total normal force), from the end-of-close state in ``data`` (after
@@ -899,16 +922,17 @@ def _grip_and_release(
     """Grip, release and settle with the human-range grip, from end-of-close states.
 
     Returns (per trial the grip's model, :func:`_grip_model`, for the rest of the trial;
-    states of every step (n, steps, nstate); unstable flags).
+    states of every step (n, steps, nstate); unstable flags; per trial the grip force target,
+    N).
     """
-    target_force = protocol.grip_force_target(scene.obj_mass, scene.obj_friction)
-    models = []
+    models, wanted = [], []
     for k in range(closed.shape[0]):
         _set(scene, datas[0], closed[k], _hold_control(scene, targets[k], 1.0, p[k], q[k], protocol.release))
-        models.append(_grip_model(scene, datas[0], target_force)[0])
+        wanted.append(protocol.grip_force_target(scene.obj_mass, scene.obj_friction, grasp_lever_ratio(scene, datas[0])))
+        models.append(_grip_model(scene, datas[0], wanted[-1])[0])
     control = np.stack([_release_control(scene, targets[k], p[k], q[k], steps, protocol.release) for k in range(len(models))])
     states = _rollout(scene, runner, datas, closed, control, control.shape[1], models=models)
-    return models, states, _unstable(scene, states, closed[:, 0], protocol.max_speed)
+    return models, states, _unstable(scene, states, closed[:, 0], protocol.max_speed), np.array(wanted)
 
 
 def push_control(scene: Scene, targets: np.ndarray, p: np.ndarray, q: np.ndarray, load: float) -> np.ndarray:
@@ -967,12 +991,13 @@ def _run_chunk(
     ok = np.flatnonzero(~bad)
     models = [model] * n
     if protocol.human_grip and ok.size:
-        grip_models, trajs, bad_grip = _grip_and_release(
+        grip_models, trajs, bad_grip, wanted = _grip_and_release(
             scene, runner, datas, settled[ok], grip[ok], p[ok], q[ok], steps, protocol
         )
         bad[ok] |= bad_grip
         for j, k in enumerate(ok):
             models[k] = grip_models[j]
+            out[k].grip_target = float(wanted[j])
             parts[k].append((steps.close, trajs[j]))
             settled[k] = trajs[j, -1]
         del trajs
@@ -1097,7 +1122,7 @@ def close_hand(
         targets, last, _, _ = _close(scene, runner, [data], init, p, q, _check_synergy(synergy, 1), steps,
                                      protocol, through_settle=not protocol.human_grip)  # fmt: skip
         if protocol.human_grip:
-            (grip_model,), states, _ = _grip_and_release(scene, runner, [data], last, targets, p, q, steps, protocol)
+            (grip_model,), states, _, _ = _grip_and_release(scene, runner, [data], last, targets, p, q, steps, protocol)
             last = states[:, -1]
             scene = dataclasses.replace(scene, model=grip_model)
     finally:

@@ -94,6 +94,8 @@ class GraspResults:
         The same measures over each push alone (+x, −x, +y, −y, +z, −z; NaN when not run).
     grip_force : numpy.ndarray of float
         Total normal force of the hand on the object after the settle, N (NaN when not run).
+    grip_force_target : numpy.ndarray of float
+        The human-range grip's target, N (NaN without ``human_grip`` or when not run).
     contact_set : tuple of tuple of str
         Hand parts (:data:`CONTACT_PARTS`) touching the object after the settle.
     contact_class : numpy.ndarray of str
@@ -103,7 +105,7 @@ class GraspResults:
     records : tuple of TrialRecord, optional
         Per trial the recorded motion (``record=True``), else None.
     meta : dict
-        The protocol, step counts, time step, object mass and centre of mass, grip target.
+        The protocol, step counts, time step, object mass and centre of mass.
     """
 
     object_name: str
@@ -119,6 +121,7 @@ class GraspResults:
     push_displacement: np.ndarray
     push_rotation: np.ndarray
     grip_force: np.ndarray
+    grip_force_target: np.ndarray
     contact_set: tuple[tuple[str, ...], ...]
     contact_class: np.ndarray
     approach_offset: np.ndarray
@@ -198,6 +201,7 @@ class GraspResults:
             "push_displacement": self.push_displacement.tolist(),
             "push_rotation": self.push_rotation.tolist(),
             "grip_force": self.grip_force.tolist(),
+            "grip_force_target": self.grip_force_target.tolist(),
             "contact_set": [list(s) for s in self.contact_set],
             "contact_class": [str(c) for c in self.contact_class],
             "approach_offset": self.approach_offset.tolist(),
@@ -233,6 +237,7 @@ class GraspResults:
             push_displacement=np.asarray(d["push_displacement"], dtype=np.float64).reshape(-1, 6),
             push_rotation=np.asarray(d["push_rotation"], dtype=np.float64).reshape(-1, 6),
             grip_force=np.asarray(d["grip_force"], dtype=np.float64),
+            grip_force_target=np.asarray(d["grip_force_target"], dtype=np.float64),
             contact_set=tuple(tuple(str(x) for x in s) for s in d["contact_set"]),
             contact_class=np.asarray(d["contact_class"], dtype=str),
             approach_offset=np.asarray(d["approach_offset"], dtype=np.float64),

@@ -260,7 +260,17 @@ def test_default_records_nothing_and_results_keep_the_protocol(hammer):
     res = evaluate_postures("hammer", p[1:], q[1:], synergy=syn[1:], n_threads=1)
     assert res.records is None
     assert res.meta["protocol"] == dataclasses.asdict(DEFAULT_PROTOCOL)
-    assert res.meta["grip_force_target"] == pytest.approx(3.0 * 0.6 * 9.81 + 5.0)
+    assert np.isnan(res.grip_force_target).all()  # the full squeeze: no target
+
+
+def test_grip_target_is_the_push_through_friction_and_its_lever_with_a_margin():
+    proto = GraspProtocol(push_load=2.0)
+    weight = 0.6 * 9.81
+    assert proto.grip_force_target(0.6, 1.0) == pytest.approx(gt.GRIP_MARGIN * 2 * weight + gt.GRIP_FLOOR)
+    assert proto.grip_force_target(0.6, 0.5, lever_ratio=3.0) == pytest.approx(
+        gt.GRIP_MARGIN * 2 * weight / 0.5 * 4 + gt.GRIP_FLOOR
+    )
+    assert DEFAULT_PROTOCOL.grip_force_target(0.045, 1.0) == pytest.approx(1.5 * 0.045 * 9.81 + 5.0)
 
 
 def test_a_fixture_slips_under_twenty_times_its_weight(hammer):
@@ -290,6 +300,6 @@ def test_placement_protocol_results_do_not_depend_on_threads_chunking_or_order(h
                       "grip_force", "contact_class", "n_contact_bodies"):  # fmt: skip
             np.testing.assert_array_equal(getattr(runs[0], field), getattr(other, field))
     assert runs[0].reason[2] == "no_contact"
-    target = runs[0].meta["grip_force_target"]
+    target = runs[0].grip_force_target[0]
     assert np.nanmax(runs[0].grip_force) <= 10 * 0.6 * 9.81 + 10  # the human-range ceiling
     assert abs(runs[0].grip_force[0] - target) < 0.25 * target  # the pinch squeezes as set
