@@ -210,7 +210,7 @@ def _fields(s: dict[str, Any]) -> dict[str, Any]:
     """The results-file form of a ``GraspResults.summary()``."""
     n = s["n"]
     return {"n": n, "successes": s["n_success"], "success": s["success_fraction"] if n else None,
-            "ci": (s["wilson_low"], s["wilson_high"])}
+            "ci": (s["wilson_low"], s["wilson_high"]), "contact_classes": s["contact_classes"]}
 
 
 def _sim_summary(res, labels: np.ndarray | None = None, n_groups: int = 0) -> dict[str, Any]:
@@ -250,8 +250,9 @@ def sample_back(model, object_name: str, n: int, sample_seed: int, sim_seed: int
     Returns
     -------
     summary : dict
-        ``n``, ``successes``, ``success``, Wilson ``ci``, failure ``reasons`` and ``per_group``
-        (per component: ``n``, ``successes``, ``success``, ``ci``).
+        ``n``, ``successes``, ``success``, Wilson ``ci``, ``contact_classes`` (how the
+        successes closed: pinch / wrap / other), failure ``reasons`` and ``per_group`` (per
+        component: ``n``, ``successes``, ``success``, ``ci``, ``contact_classes``).
     labels : ndarray of int
         Component each posture was drawn from.
     success : ndarray of bool

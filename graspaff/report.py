@@ -249,6 +249,14 @@ def _model_figure(results_dir: Path, rec: dict, path: Path) -> str | None:
 # --------------------------------------------------------------------------- the report
 
 
+def _classes(counts: dict | None) -> str:
+    """How a component's successful postures closed (``GraspResults.contact_class`` counts),
+    so a component of a precision type that closes as wraps shows it."""
+    if not counts:
+        return "—"
+    return ", ".join(f"{k} {v}" for k, v in counts.items() if v) or "—"
+
+
 def _md_table(header: list[str], rows: list[list[str]]) -> str:
     lines = ["| " + " | ".join(header) + " |", "|" + "|".join(" --- " for _ in header) + "|"]
     lines += ["| " + " | ".join(row) + " |" for row in rows]
@@ -423,9 +431,10 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
                     names[mt] if mt is not None and mt < len(names) else "—",
                     fmt(c["purity"], ".2f"), c["status"], c["physical_status"],
                     str(sc.get("n", 0)), f"{fmt(sc.get('success'), '.3f')} {fmt_ci(sc.get('ci'))}",
+                    _classes(sc.get("contact_classes")),
                 ])
             md += [_md_table(["component", "family", "weight", "test samples", "majority grasp", "purity",
-                              "status", "physical", "sampled", "success [95% CI]"], rows), ""]
+                              "status", "physical", "sampled", "success [95% CI]", "closed as"], rows), ""]
             fig_name = f"model_{o}_{a}.png"
             why = _model_figure(src, rec, dst / fig_name)
             md += [f"![{o} {a}]({fig_name})" if why is None else f"(no figure: {why})", ""]

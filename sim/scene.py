@@ -180,35 +180,23 @@ def build_mjcf(object_name: str) -> mjcf.RootElement:
             f"object_name: model {model_path(object_name)} has no body named {object_name!r}"
         )
     obj_body.add("site", name="com", pos=[0, 0, 0], size=[0.002], group=5)
-    ref = arena.find("site", "perturb_ref")
-    for axis, act_name in enumerate(PERTURB_ACTUATORS):
-        gear = [0.0] * 6
-        gear[axis] = 1.0
-        arena.actuator.add(
-            "general",
-            name=act_name,
-            site=obj.find("site", "com"),
-            refsite=ref,
-            gear=gear,
-            ctrllimited="false",
-        )
-    hold_ref = arena.find("site", "hold_ref")
-    for axis, act_name in enumerate(HOLD_ACTUATORS):
-        gear = [0.0] * 6
-        gear[axis] = 1.0
-        # gains are set per object in load_scene, from its mass and inertia
-        arena.actuator.add(
-            "general",
-            name=act_name,
-            site=obj.find("site", "com"),
-            refsite=hold_ref,
-            gear=gear,
-            gaintype="affine",
-            gainprm=[0.0, -1.0, -1.0],
-            ctrllimited="true",
-            ctrlrange=[0.0, 1.0],
-        )
+    com = obj.find("site", "com")
+    _add_site_actuators(arena, PERTURB_ACTUATORS, com, arena.find("site", "perturb_ref"), ctrllimited="false")
+    # gains are set per object in load_scene, from its mass and inertia
+    _add_site_actuators(arena, HOLD_ACTUATORS, com, arena.find("site", "hold_ref"), gaintype="affine",
+                        gainprm=[0.0, -1.0, -1.0], ctrllimited="true", ctrlrange=[0.0, 1.0])  # fmt: skip
     return arena
+
+
+def _add_site_actuators(
+    arena: mjcf.RootElement, names: tuple[str, ...], site: mjcf.Element, refsite: mjcf.Element, **attributes: object
+) -> None:
+    """One ``general`` actuator per name on ``site`` relative to ``refsite``, the i-th along
+    the i-th of the refsite's (x, y, z, rx, ry, rz) axes."""
+    for axis, name in enumerate(names):
+        gear = [0.0] * 6
+        gear[axis] = 1.0
+        arena.actuator.add("general", name=name, site=site, refsite=refsite, gear=gear, **attributes)
 
 
 def _compile(object_name: str) -> mujoco.MjModel:

@@ -34,7 +34,10 @@ def _record(obj, run, alg, rng, data):
         "sim_success": k / 40, "sim_success_ci": wilson_interval(k, 40), "sim_n": 40,
         "sim_reasons": {"slip": 40 - k},
         "sim_per_component": [{"component": j, "n": int((slab == j).sum()), "successes": int(ok[slab == j].sum()),
-                               "success": None, "ci": [None, None]} for j in range(model.n_components)],
+                               "success": None, "ci": [None, None],
+                               "contact_classes": {"pinch": int(ok[slab == j].sum()) * (j == 0),
+                                                   "wrap": int(ok[slab == j].sum()) * (j != 0), "other": 0}}
+                              for j in range(model.n_components)],
         "match": match.to_dict(),
         "timing": {"select_s": 1.0, "score_s": 0.1, "sim_s": 2.0, "total_s": 3.1},
     }
@@ -82,6 +85,8 @@ def test_report_tables_hold_the_numbers(results_dir, tmp_path):
     # physics table: ceiling, own synergy and floor of the hammer
     assert re.search(r"\| hammer \| learned \| 0\.875 \[0\.700, 0\.950\] \| 0\.925 \|.*\| 0\.025 ", text)
     assert "no_contact 39" in text and "12.5 s" in text
+    # how each component's successes closed (a precision component closing as wraps shows)
+    assert "| closed as |" in text and re.search(r"\| (pinch|wrap) [1-9]\d* \|", text)
     assert "(no figure: model or demonstrations file missing" in text
 
 
