@@ -6,7 +6,9 @@ Measures, in one run:
   posture: close + settle, then six 1 s perturbations = 3500 steps of 2 ms);
 * the harness overhead: its 1-thread wall time divided by the time of a bare Python loop of
   ``mujoco.mj_step`` that simulates the same trials (same model, same initial states, same
-  controls, same total number of steps) on one ``MjData``.
+  controls, same total number of steps) on one ``MjData`` — for ``DEFAULT_PROTOCOL``;
+* the placement protocol's cost per simulated step relative to that bare loop (its grip uses
+  one model per trial, which a bare loop would have to rebuild, so it is compared per step).
 
 The postures are the hammer's known-good fixtures (half precision, half power), so every trial
 runs all its steps. Usage::
@@ -33,6 +35,7 @@ from graspaff.results import atomic_write_json  # noqa: E402
 from sim import evaluate_postures  # noqa: E402
 from sim.grasp_test import (  # noqa: E402
     DEFAULT_PROTOCOL,
+    PLACEMENT_PROTOCOL,
     _closing_targets,
     _hold_control,
     _initial_states,
@@ -117,6 +120,18 @@ def harness(p: np.ndarray, q: np.ndarray, synergy: list[str], n_threads: int) ->
     return elapsed, int(res.success.size)
 
 
+def placement(p: np.ndarray, q: np.ndarray, synergy: list[str]) -> tuple[float, int]:
+    """Seconds of the placement protocol (1 thread) on the same postures, and its steps (every
+    trial that is still held after the settle runs its six pushes)."""
+    t0 = time.perf_counter()
+    res = evaluate_postures("hammer", p, q, synergy=synergy, n_threads=1, protocol=PLACEMENT_PROTOCOL)
+    elapsed = time.perf_counter() - t0
+    n = res.meta["steps"]
+    pre = n["close"] + n["grip"] + n["release"] + n["settle"]
+    pushed = int(np.isfinite(res.push_displacement).all(axis=1).sum())
+    return elapsed, p.shape[0] * pre + pushed * len(res.push_displacement[0]) * n["push"]
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--trials", type=int, default=48)
@@ -132,6 +147,7 @@ def main() -> None:
     bare, steps = min(bare_loop(p, q, syn) for _ in range(args.repeats))
     t1 = min(harness(p, q, syn, 1)[0] for _ in range(args.repeats))
     t2 = min(harness(p, q, syn, 2)[0] for _ in range(args.repeats))
+    tp, steps_p = min(placement(p, q, syn) for _ in range(args.repeats))
 
     figures = {
         "trials": args.trials,
@@ -146,6 +162,9 @@ def main() -> None:
         "steps_per_s_2thread": steps / t2,
         "overhead_1thread": t1 / bare,
         "speedup_2thread": t1 / t2,
+        "placement_1thread_s": tp,
+        "placement_steps": steps_p,
+        "placement_step_cost_vs_bare": (tp / steps_p) / (bare / steps),
         "cpus": os.cpu_count(),
         "machine": platform.processor() or platform.machine(),
         "mujoco": mujoco.__version__,
@@ -157,6 +176,8 @@ def main() -> None:
     print(f"{'evaluate_postures 2 threads':28s}{t2:10.2f}{args.trials / t2:10.2f}{steps / t2:12.0f}")
     print(f"overhead (1 thread / bare) = {t1 / bare:.3f}  (required <= 1.25)")
     print(f"2-thread speed-up          = {t1 / t2:.3f}  (required >= 1.6)")
+    print(f"placement protocol, 1 thread: {tp:.2f} s for {steps_p} steps; cost per step / bare = "
+          f"{(tp / steps_p) / (bare / steps):.3f}")
     if args.out:
         atomic_write_json(args.out, figures)
 

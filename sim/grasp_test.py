@@ -2,7 +2,9 @@
 
 Protocol for one posture (``obj_p_hand``, ``obj_q_hand``: the hand frame in the object frame),
 with the durations, limits and loads of a :class:`GraspProtocol` (defaults: the module
-constants below):
+constants below). Two are named: :data:`DEFAULT_PROTOCOL` (the former test: weld hold dropped
+at once after the close, no grip phase, the actuators' full squeeze, motion judged from the
+post-settle pose) and :data:`PLACEMENT_PROTOCOL` (all the steps below, SPEC §7 made precise):
 
 0. *Placement* (t = 0): the object sits at rest at the world origin (world frame = object
    frame) on a free joint; the hand's free joint and its mocap body are put at the posture;
@@ -15,27 +17,31 @@ constants below):
    ``approach_max``), and that placement is tested (``GraspResults.approach_offset``).
 2. *Close* (:data:`CLOSE_TIME`): the finger servos get the closing strategy's targets
    (``sim.hand``; ``"auto"`` changes them once, after its 0.15 s touch probe) while the hold
-   (six spring-dampers, ``sim.scene``) keeps the object at its placed pose, as the other hand
-   of a person would; force limits make the fingers stop on contact.
-3. *Grip* (:data:`GRIP_TIME`, still held): the squeeze is set to a human range. From the
-   end-of-close state the total normal force ``N_close`` the fingers press with and each
-   servo's torque are read; every servo target becomes ``q + s tau / kp`` with
-   ``s = min(1, N_grip / N_close)``, so the fingers keep their contacts, press ``s`` times
-   as hard and act as springs of stiffness ``kp`` about that squeeze.
-   ``N_grip = grip_margin * push_load * m g / friction + grip_floor``: what the test load
-   needs through the object's documented friction, times a safety margin, plus a floor
-   (:data:`GRIP_MARGIN`, :data:`GRIP_FLOOR`).
+   (``sim.scene``: the weld ``object_hold`` for ``release="drop"``, six spring-dampers for
+   ``"ramp"``) keeps the object at its placed pose, as the other hand of a person would; force
+   limits make the fingers stop on contact.
+3. *Grip* (:data:`GRIP_TIME`, still held; ``human_grip``): the squeeze is set to a human
+   range. At the end of the close the fingers press with their force limits; the total normal
+   force ``N_close`` is read and the rest of the trial runs on a copy of the model whose
+   finger-servo force limits are ``N_grip / N_close`` times lower, so the fingers keep closing
+   onto the object and press with about ``N_grip``:
+   ``grip_margin * push_load * m g / friction * (1 + lever_ratio) + grip_floor`` — what the
+   push needs through friction, as a force and as a moment about the contacts
+   (:func:`grasp_lever_ratio`), times a safety margin, plus a floor (:data:`GRIP_MARGIN`,
+   :data:`GRIP_FLOOR`).
 4. *Release* (:data:`RELEASE_TIME`): the hold's strength is ramped linearly from 1 to 0, so a
-   balanced grasp takes the object over without a jolt (``release="drop"``: switched off at
-   once, as the former weld was). *Settle* (:data:`SETTLE_TIME`): the hand alone holds it.
+   balanced grasp takes the object over without a jolt (``release="drop"``: the weld is
+   switched off at once). *Settle* (:data:`SETTLE_TIME`): the hand alone holds it.
    ``no_contact`` if then fewer than :data:`MIN_CONTACT_BODIES` hand bodies touch it.
 5. *Push*: six rollouts from the post-settle state, each pushing the object's centre of mass
    with ``push_load * m g`` (:data:`PUSH_LOAD`) along world +x, −x, +y, −y, +z, −z for
    :data:`PUSH_TIME` while the servos keep their grip targets.
-6. ``ok`` when, at every step from the start of the release through the end of each push,
-   the object's centre of mass stays within :data:`MAX_DISPLACEMENT` (2 cm, inclusive) and its
-   orientation within :data:`MAX_ROTATION` (15°, inclusive; angle ``2 acos|w|``) of its pose
-   relative to the hand at placement, and at the end of every push at least
+6. ``ok`` (:func:`grade`) when, at every step from the start of the release through the end
+   of each push, the object's centre of mass stays within :data:`MAX_DISPLACEMENT` (2 cm,
+   inclusive) and its orientation within :data:`MAX_ROTATION` (15°, inclusive; angle
+   ``2 acos|w|``) of its pose relative to the hand at placement (``reference="placement"``;
+   with ``"settle"``, at every push step from the post-settle pose), and at the end of every
+   push at least
    :data:`MIN_CONTACT_BODIES` hand bodies touch it; else ``slip`` (motion) or
    ``lost_contact`` (contacts).
 

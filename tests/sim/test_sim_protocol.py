@@ -274,8 +274,8 @@ def test_grip_target_is_the_push_through_friction_and_its_lever_with_a_margin():
 
 
 def test_a_fixture_slips_under_twenty_times_its_weight(hammer):
-    """The power wrap holds its weight with the full squeeze but not 20 m g: graded 'slip',
-    by the pushes (the release and settle alone stay within the limits)."""
+    """Both hammer fixtures hold their weight with the full squeeze but not 20 m g: graded
+    'slip'; the wrap by its pushes (its release and settle alone stay within the limits)."""
     p, q, syn = hammer
     res = evaluate_postures("hammer", p, q, synergy=syn, n_threads=2, protocol=GraspProtocol(push_load=20.0))
     assert list(res.reason) == ["slip", "slip"]
@@ -303,3 +303,19 @@ def test_placement_protocol_results_do_not_depend_on_threads_chunking_or_order(h
     target = runs[0].grip_force_target[0]
     assert np.nanmax(runs[0].grip_force) <= 10 * 0.6 * 9.81 + 10  # the human-range ceiling
     assert abs(runs[0].grip_force[0] - target) < 0.25 * target  # the pinch squeezes as set
+
+
+def test_auto_does_not_pull_a_placed_pinch_into_the_palm_with_a_human_grip():
+    """Teacher precision postures of the hammer closed with "auto": the full squeeze of the
+    default protocol ends every one on the palm (a wrap); the human-range grip keeps them off
+    it (issue 9; measured 12 of 12 either way, see docs/sim.md)."""
+    from sim.teacher import demonstrate
+
+    d = demonstrate("hammer", n_per_type=200, noise=False, seed=3)
+    pick = np.random.default_rng(2).choice(np.flatnonzero(d.labels == d.grasp_names.index("precision")), 4, replace=False)
+    p, q = d.obj_p_hand[pick], d.obj_q_hand[pick]
+    full = evaluate_postures("hammer", p, q, synergy="auto", n_threads=2)
+    human = evaluate_postures("hammer", p, q, synergy="auto", n_threads=2, protocol=PLACEMENT_PROTOCOL)
+    assert all("palm" in s for s in full.contact_set) and set(full.contact_class) == {"wrap"}
+    assert not any("palm" in s for s in human.contact_set)
+    assert (human.contact_class == "pinch").sum() >= 3
