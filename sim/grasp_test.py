@@ -35,7 +35,8 @@ post-settle pose) and :data:`PLACEMENT_PROTOCOL` (all the steps below, SPEC §7 
    ``no_contact`` if then fewer than :data:`MIN_CONTACT_BODIES` hand bodies touch it.
 5. *Push*: six rollouts from the post-settle state, each pushing the object's centre of mass
    with ``push_load * m g`` (:data:`PUSH_LOAD`) along world +x, −x, +y, −y, +z, −z for
-   :data:`PUSH_TIME` while the servos keep their grip targets.
+   :data:`PUSH_TIME` while the servos keep their targets; after a human-range grip these hold
+   the settled posture with the set grip as preload (:func:`_hold_posture`).
 6. ``ok`` (:func:`grade`) when, at every step from the start of the release through the end
    of each push, the object's centre of mass stays within :data:`MAX_DISPLACEMENT` (2 cm,
    inclusive) and its orientation within :data:`MAX_ROTATION` (15°, inclusive; angle
@@ -914,6 +915,22 @@ def _grip_model(scene: Scene, data: mujoco.MjData, target_force: float) -> tuple
     return model, s
 
 
+def _hold_posture(scene: Scene, data: mujoco.MjData) -> np.ndarray:
+    """Servo targets that hold the fingers' posture in ``data`` (after ``mj_forward``) with the
+    torques they exert there: ``q + tau / kp``.
+
+    After the settle a person holds the grasp as it has settled: the preload is the set grip,
+    and a load is resisted by the fingers' stiffness, up to their strength (the scene's force
+    limits). Force limits alone would let a push move the fingers freely, and a pinch under
+    constant finger torques has no equilibrium: it keeps rolling (measured: hammer pinch
+    fixture 22-30° in every push, also at 0.3 m g).
+    """
+    model = scene.model
+    lo, hi = model.actuator_ctrlrange[scene.hand_act].T
+    tau = data.actuator_force[scene.hand_act]
+    return np.clip(data.qpos[scene.finger_qpos_adr] + tau / model.actuator_gainprm[scene.hand_act, 0], lo, hi)
+
+
 def _grip_and_release(
     scene: Scene,
     runner: rollout.Rollout,
@@ -1032,6 +1049,8 @@ def _run_chunk(
         out[k].contact_set = _touching_parts(scene, datas[0])
         out[k].n_contact = len(out[k].contact_set)
         out[k].grip_force = _normal_force(gripping, datas[0])
+        if gripping is not scene:
+            grip[k], models[k] = _hold_posture(scene, datas[0]), model
         if out[k].n_contact < protocol.min_contact_bodies:
             out[k].reason = "no_contact"
         else:
