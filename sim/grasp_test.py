@@ -25,8 +25,8 @@ post-settle pose) and :data:`PLACEMENT_PROTOCOL` (all the steps below, SPEC §7 
    force ``N_close`` is read and the rest of the trial runs on a copy of the model whose
    finger-servo force limits are ``N_grip / N_close`` times lower, so the fingers keep closing
    onto the object and press with about ``N_grip``:
-   ``grip_margin * push_load * m g / friction * (1 + lever_ratio) + grip_floor`` — what the
-   push needs through friction, as a force and as a moment about the contacts
+   ``grip_margin * grip_load * m g / friction * (1 + lever_ratio) + grip_floor`` — what the
+   expected push (``grip_load``, default the test's m g) needs through friction, as a force and as a moment about the contacts
    (:func:`grasp_lever_ratio`), times a safety margin, plus a floor (:data:`GRIP_MARGIN`,
    :data:`GRIP_FLOOR`).
 4. *Release* (:data:`RELEASE_TIME`): the hold's strength is ramped linearly from 1 to 0, so a
@@ -147,9 +147,10 @@ class GraspProtocol:
     friction_scale : float
         Multiplies every geom's sliding friction (robustness sweeps). The grip is still set
         for the object's documented friction: the hand does not know the surface changed.
-    grip_margin, grip_floor : float
-        The grip's total normal force target is ``grip_margin * push_load * m g / friction
-        + grip_floor`` (N).
+    grip_margin, grip_floor, grip_load : float
+        The grip's total normal force target is ``grip_margin * grip_load * m g / friction *
+        (1 + lever_ratio) + grip_floor`` (N): it is set for the load a person expects
+        (``grip_load`` x m g, default :data:`PUSH_LOAD`), not told when a sweep pushes harder.
     release : str
         ``"ramp"`` (hold strength ramped 1 -> 0 over ``release_time``) or ``"drop"`` (off at
         the start of the release).
@@ -177,6 +178,7 @@ class GraspProtocol:
     friction_scale: float = 1.0
     grip_margin: float = GRIP_MARGIN
     grip_floor: float = GRIP_FLOOR
+    grip_load: float = PUSH_LOAD
     release: str = "drop"
     human_grip: bool = False
     reference: str = "settle"
@@ -191,7 +193,7 @@ class GraspProtocol:
                      "friction_scale", "approach_step", "record_rate", "max_speed"):  # fmt: skip
             _check_number(self, name, positive=True)
         for name in ("grip_time", "release_time", "penetration_limit", "push_load", "grip_margin", "grip_floor",
-                     "approach_max"):  # fmt: skip
+                     "grip_load", "approach_max"):  # fmt: skip
             _check_number(self, name, positive=False)
         if self.close_time <= AUTO_PROBE_TIME:
             raise ValueError(
@@ -214,7 +216,7 @@ class GraspProtocol:
         """Total normal force (N) the grip is set to for an object of ``mass`` (kg) and
         documented sliding ``friction``, held ``lever_ratio`` times the grasp's spread away from
         its centre of mass (:func:`grasp_lever_ratio`)."""
-        need = self.push_load * mass * GRAVITY / friction * (1.0 + lever_ratio)
+        need = self.grip_load * mass * GRAVITY / friction * (1.0 + lever_ratio)
         return self.grip_margin * need + self.grip_floor
 
 

@@ -3,7 +3,9 @@ they fail for the right reason (issue 3, "Known-good, known-bad").
 
 Fixtures: ``tests/sim/fixtures/known_good/<object>.json`` (format in
 ``docs/mjcf_conventions.md``), at least one hand-placed posture per grasp type of
-``sim/objects.py``. Each object's postures and their two shifted copies run in one batch.
+``sim/objects.py`` known good under the default protocol; each posture lists the protocols it
+is known good under (``"default"``, ``"placement"``: ``sim.PLACEMENT_PROTOCOL``, issue 9).
+Each object's postures and their two shifted copies run in one batch per protocol.
 The spray bottle's trigger grasp must also put the index finger on the trigger.
 """
 
@@ -17,7 +19,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from sim.grasp_test import close_hand, evaluate_postures
+from sim.grasp_test import DEFAULT_PROTOCOL, PLACEMENT_PROTOCOL, close_hand, evaluate_postures
 from sim.objects import OBJECTS
 
 FIXTURES = Path(__file__).resolve().parent / "fixtures" / "known_good"
@@ -33,18 +35,24 @@ def _load(name: str) -> list[dict]:
     return data["postures"]
 
 
+PROTOCOLS = {"default": DEFAULT_PROTOCOL, "placement": PLACEMENT_PROTOCOL}
+
+
 @pytest.mark.parametrize("name", sorted(OBJECTS))
 def test_fixture_covers_every_grasp_type(name: str) -> None:
     postures = _load(name)
-    assert {p["grasp_type"] for p in postures} == set(OBJECTS[name].grasp_names)
+    default = [p for p in postures if "default" in p["protocols"]]
+    assert {p["grasp_type"] for p in default} == set(OBJECTS[name].grasp_names)
     for p in postures:
         assert p["synergy"] in ("auto", "precision", "power")
+        assert p["protocols"] and set(p["protocols"]) <= set(PROTOCOLS)
         assert np.linalg.norm(p["obj_q_hand"]) == pytest.approx(1.0, abs=1e-9)
 
 
+@pytest.mark.parametrize("protocol", sorted(PROTOCOLS))
 @pytest.mark.parametrize("name", sorted(OBJECTS))
-def test_known_good_pass_and_shifted_copies_fail(name: str) -> None:
-    postures = _load(name)
+def test_known_good_pass_and_shifted_copies_fail(name: str, protocol: str) -> None:
+    postures = [x for x in _load(name) if protocol in x["protocols"]]
     p = np.array([x["obj_p_hand"] for x in postures], dtype=np.float64)
     q = np.array([x["obj_q_hand"] for x in postures], dtype=np.float64)
     synergy = [x["synergy"] for x in postures]
@@ -55,6 +63,7 @@ def test_known_good_pass_and_shifted_copies_fail(name: str) -> None:
         np.concatenate([p, p - AWAY * hand_z, p + INTO * hand_z]),
         np.concatenate([q, q, q]),
         synergy=synergy * 3,
+        protocol=PROTOCOLS[protocol],
     )
     labels = [f"{x['grasp_type']} #{i}" for i, x in enumerate(postures)]
     good, away, into = results.reason[:n], results.reason[n : 2 * n], results.reason[2 * n :]

@@ -264,7 +264,7 @@ def test_default_records_nothing_and_results_keep_the_protocol(hammer):
 
 
 def test_grip_target_is_the_push_through_friction_and_its_lever_with_a_margin():
-    proto = GraspProtocol(push_load=2.0)
+    proto = GraspProtocol(grip_load=2.0, push_load=5.0)  # set for the expected load only
     weight = 0.6 * 9.81
     assert proto.grip_force_target(0.6, 1.0) == pytest.approx(gt.GRIP_MARGIN * 2 * weight + gt.GRIP_FLOOR)
     assert proto.grip_force_target(0.6, 0.5, lever_ratio=3.0) == pytest.approx(
@@ -273,14 +273,33 @@ def test_grip_target_is_the_push_through_friction_and_its_lever_with_a_margin():
     assert DEFAULT_PROTOCOL.grip_force_target(0.045, 1.0) == pytest.approx(1.5 * 0.045 * 9.81 + 5.0)
 
 
-def test_a_fixture_slips_under_twenty_times_its_weight(hammer):
-    """Both hammer fixtures hold their weight with the full squeeze but not 20 m g: graded
-    'slip'; the wrap by its pushes (its release and settle alone stay within the limits)."""
+def test_fixtures_slip_under_loads_their_grip_was_not_set_for(hammer):
+    """Real slips, by the pushes (the release and settle alone stay within the limits): the
+    wrap under 20 m g with the full squeeze; both fixtures under 2 m g with a human-range grip
+    set for m g (a person gripping for the weight they expect)."""
     p, q, syn = hammer
-    res = evaluate_postures("hammer", p, q, synergy=syn, n_threads=2, protocol=GraspProtocol(push_load=20.0))
-    assert list(res.reason) == ["slip", "slip"]
-    assert (res.push_displacement.max(axis=1) > MAX_DISPLACEMENT).all()
-    assert res.settle_displacement[1] < MAX_DISPLACEMENT  # the wrap: the pushes made it slip
+    full = evaluate_postures("hammer", p[1:], q[1:], synergy=syn[1:], protocol=GraspProtocol(push_load=20.0))
+    assert full.reason[0] == "slip" and full.push_displacement[0].max() > MAX_DISPLACEMENT
+    assert full.settle_displacement[0] < MAX_DISPLACEMENT
+    human = evaluate_postures(
+        "hammer", p, q, synergy=syn, n_threads=2, protocol=dataclasses.replace(PLACEMENT_PROTOCOL, push_load=2.0)
+    )
+    assert list(human.reason) == ["slip", "slip"]
+    assert (human.push_displacement.max(axis=1) > MAX_DISPLACEMENT).all()
+    assert (human.settle_displacement < MAX_DISPLACEMENT).all() and (human.settle_rotation < MAX_ROTATION).all()
+    np.testing.assert_allclose(human.grip_force_target, evaluate_postures(
+        "hammer", p, q, synergy=syn, n_threads=2, protocol=PLACEMENT_PROTOCOL).grip_force_target)  # fmt: skip
+
+
+def test_a_human_range_pinch_slips_at_low_friction(hammer):
+    """The pinch fixture holds under the placement protocol (test_sim_known_good); with every
+    friction at 0.3 of its value (the grip still set for the documented friction) it slips,
+    while the wrap still holds."""
+    p, q, syn = hammer
+    res = evaluate_postures(
+        "hammer", p, q, synergy=syn, n_threads=2, protocol=dataclasses.replace(PLACEMENT_PROTOCOL, friction_scale=0.3)
+    )
+    assert list(res.reason) == ["slip", "ok"]
 
 
 def test_placement_protocol_results_do_not_depend_on_threads_chunking_or_order(hammer):
