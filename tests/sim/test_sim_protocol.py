@@ -207,9 +207,8 @@ def test_contact_classes():
 
 
 def test_contact_sets_and_classes_of_the_hammer_fixtures(hammer):
-    """The power fixture wraps (palm, fingers, thumb); the pinch fixture closed with the
-    precision synergy ends on the palm too under the full squeeze (issue 9), but with the
-    human-range grip of the placement protocol it stays a pinch."""
+    """The power fixture wraps (palm, fingers, thumb); the pinch fixture stays a pinch under
+    the placement protocol, at under a third of the full squeeze's force."""
     p, q, syn = hammer
     res = evaluate_postures("hammer", p, q, synergy=syn, n_threads=2)
     assert res.contact_class[1] == "wrap"
