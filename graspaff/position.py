@@ -94,6 +94,11 @@ def _basis_maps() -> tuple[np.ndarray, np.ndarray]:
     """Fixed linear maps of the moment machinery, found numerically so they stay consistent
     with :func:`graspaff.rotations.quat_to_matrix` by construction.
 
+    Least squares recovers them only to ~1e-14, and those last bits depend on how many BLAS
+    threads the solve ran on; as the maps are cached for the process, a fit would then depend
+    on what ran before it. Their exact values are integers (``to_moments``) and quarters
+    (``qq_from_z``), so they are snapped to those.
+
     Returns ``(to_moments, qq_from_z)``: ``features @ to_moments`` gives ``vec(z z^T)``
     (169 columns, row-major); ``q q^T = qq_from_z @ z`` (shape (4, 4, 13)).
     """
@@ -105,10 +110,10 @@ def _basis_maps() -> tuple[np.ndarray, np.ndarray]:
     z = _z_vectors(x, quat_to_matrix(q))
     moments = (z[:, :, None] * z[:, None, :]).reshape(n, Z_DIM * Z_DIM)
     feats = _compact_features(x, q)
-    to_moments, *_ = np.linalg.lstsq(feats, moments, rcond=None)
+    to_moments = np.round(np.linalg.lstsq(feats, moments, rcond=None)[0])
     zr = np.concatenate([z[:, :9], z[:, 12:]], axis=1)
     qq = (q[:, :, None] * q[:, None, :]).reshape(n, 16)
-    coef, *_ = np.linalg.lstsq(zr, qq, rcond=None)
+    coef = np.round(4.0 * np.linalg.lstsq(zr, qq, rcond=None)[0]) / 4.0
     if not (
         np.allclose(feats @ to_moments, moments, atol=1e-10)
         and np.allclose(zr @ coef, qq, atol=1e-12)

@@ -26,3 +26,21 @@ def test_precision_and_log_det_rejects_a_non_positive_definite_matrix():
     cov = np.stack([np.eye(3), np.diag([1.0, 1.0, -1.0])])
     with pytest.raises(np.linalg.LinAlgError, match="not positive definite"):
         precision_and_log_det(cov)
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_moment_basis_maps_are_exact_whatever_the_blas_thread_count(threads):
+    # The maps are cached for the process: if their last bits followed the BLAS thread count of
+    # the first fit, every later fit in the process would depend on what ran before it.
+    from threadpoolctl import threadpool_limits
+
+    from graspaff.position import _basis_maps
+
+    _basis_maps.cache_clear()
+    try:
+        with threadpool_limits(limits=threads):
+            to_moments, qq_from_z = _basis_maps()
+    finally:
+        _basis_maps.cache_clear()
+    assert np.array_equal(to_moments, np.round(to_moments))
+    assert np.array_equal(4.0 * qq_from_z, np.round(4.0 * qq_from_z))
