@@ -23,6 +23,7 @@ from typing import Any, Sequence
 import numpy as np
 from scipy.special import logsumexp
 
+from graspaff.exceptions import NotFittedError
 from graspaff.orientation import (
     DimrothWatson,
     Girdle,
@@ -58,6 +59,8 @@ WEIGHT_FLOOR = 1e-12
 #: ``exp`` an order of magnitude slower and contribute nothing.
 _LOG_CLIP = -100.0
 _FORMAT = "graspaff.AffordanceMixture"
+#: Version 2 added ``converged``, ``center`` and ``scale``; version-1 files load without them.
+_VERSION = 2
 
 
 def _as_seed_sequence(random_state: Any) -> np.random.SeedSequence:
@@ -110,6 +113,7 @@ class _AttemptResults:
     ell_before_mstep: np.ndarray  # (K, T) ELL of the same responsibilities, old parameters
     log_likelihood_history: np.ndarray  # (K, T) observed log-likelihood at each E-step
     n_iter: np.ndarray  # (K,)
+    converged: np.ndarray  # (K,) stopped by ``tol`` before ``max_iter``
     val_icl: np.ndarray | None  # (K,) ICL on the validation set (original units)
 
 
@@ -149,12 +153,44 @@ class AffordanceMixture:
     variance of all reference points), its offset ``s0 = fixed_offset``, its Watson axis the
     seed's quaternion, or its girdle plane spanned by the seed's quaternion and a random
     orthogonal one, with concentration ``INITIAL_KAPPA``.
+
+    Attributes
+    ----------
+    weights_ : (M,) ndarray
+        Mixing weights, summing to 1.
+    kinds_ : list of str, length M
+        ``"watson"`` or ``"girdle"``: the orientation density of each component.
+    means_ : (M, 3) ndarray, m, object frame
+        Means of the grasp reference points ``y = x + R s``.
+    covariances_ : (M, 3, 3) ndarray, m^2, object frame
+        Covariances of the reference points (``reg_covar`` included).
+    offsets_ : (M, 3) ndarray, m, hand frame
+        Hand-to-reference-point offsets ``s_j``; every row equals ``fixed_offset`` when
+        ``offset="fixed"``.
+    orientations_ : list of DimrothWatson or Girdle, length M
+        Orientation densities on unit quaternions ``obj_q_hand`` (w, x, y, z).
+    center_ : (3,) ndarray, m, object frame
+        Mean training hand position; EM runs in coordinates centred on it.
+    scale_ : float, m
+        Root mean per-axis variance of the training hand positions; EM runs in coordinates
+        divided by it, so that the moment products stay O(1).
+    n_iter_ : int
+        EM steps the kept attempt ran.
+    converged_ : bool
+        Whether the kept attempt stopped by ``tol`` before ``max_iter`` steps. Always False
+        with ``tol=0``, the paper's protocol of a fixed number of steps.
+    ell_history_ : (n_iter_,) ndarray
+        Training expected log-likelihood after each M-step (base measure as for
+        :meth:`score_samples`).
+    log_likelihood_history_ : (n_iter_,) ndarray
+        Training log-likelihood at each E-step.
     """
 
     def __init__(
         self,
         n_watson: int = 1,
         n_girdle: int = 1,
+        *,
         offset: str = "learned",
         fixed_offset: Sequence[float] | np.ndarray | None = None,
         n_init: int = 60,
@@ -295,6 +331,10 @@ class AffordanceMixture:
         self._set_fitted(res, best)
         return self
 
+    def _scaled_reg_covar(self) -> float:
+        """``reg_covar`` in the fit's scaled coordinates."""
+        return self.reg_covar / self.scale_**2
+
     def _frame(self, p: np.ndarray) -> tuple[np.ndarray, float]:
         center = p.mean(axis=0)
         scale = float(np.sqrt(p.var(axis=0).mean()))
@@ -304,7 +344,7 @@ class AffordanceMixture:
         self, p: np.ndarray, q: np.ndarray, R: np.ndarray, seeds: Sequence[np.random.SeedSequence]
     ) -> _Attempts:
         M, nw, K = self.n_components, int(self.n_watson), len(seeds)
-        s0 = self._fixed_offset() / self._scale
+        s0 = self._fixed_offset() / self.scale_
         y = p + R @ s0
         var_y = float(y.var(axis=0).mean())
         idx = np.empty((K, M), dtype=int)
@@ -316,7 +356,7 @@ class AffordanceMixture:
         means = y[idx]
         means_init = self._means_init()
         if means_init is not None:
-            means = np.broadcast_to((means_init - self._center) / self._scale, (K, M, 3)).copy()
+            means = np.broadcast_to((means_init - self.center_) / self.scale_, (K, M, 3)).copy()
         w = self._weights_init()
         log_w = np.log(np.full(M, 1.0 / M) if w is None else w)
         u1 = q[idx]
@@ -328,7 +368,7 @@ class AffordanceMixture:
         proj = u1[..., :, None] * u1[..., None, :]
         proj[:, nw:] += u2[:, nw:, :, None] * u2[:, nw:, None, :]
         kappas = np.full((K, M), INITIAL_KAPPA)
-        covs = np.broadcast_to((var_y * M ** (-2.0 / 3.0) + self._reg) * np.eye(3), (K, M, 3, 3))
+        covs = np.broadcast_to((var_y * M ** (-2.0 / 3.0) + self._scaled_reg_covar()) * np.eye(3), (K, M, 3, 3))
         precs, log_dets = precision_and_log_det(covs)
         return _Attempts(
             log_weights=np.broadcast_to(log_w, (K, M)).copy(),
@@ -375,7 +415,7 @@ class AffordanceMixture:
             st.offsets,
             learn_offset=self.offset == "learned",
             update=self.update,
-            reg_covar=self._reg,
+            reg_covar=self._scaled_reg_covar(),
             precisions=st.precisions,
         )
         precs, log_dets = precision_and_log_det(covs)
@@ -423,9 +463,8 @@ class AffordanceMixture:
         validation: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> _AttemptResults:
         """Run EM for every seeded attempt at once (arrays validated by the caller)."""
-        self._center, self._scale = self._frame(p)
-        self._reg = self.reg_covar / self._scale**2
-        ps = (p - self._center) / self._scale
+        self.center_, self.scale_ = self._frame(p)
+        ps = (p - self.center_) / self.scale_
         R = quat_to_matrix(q)
         N, M, K, T = len(p), self.n_components, len(seeds), int(self.max_iter)
         to_moments = moment_map()
@@ -484,11 +523,11 @@ class AffordanceMixture:
                     break
         _, stats = e_step(coef)
         ell = expected_ll(coef, stats)
-        log_jac = 3.0 * np.log(self._scale)
+        log_jac = 3.0 * np.log(self.scale_)
         val_icl = None
         if validation is not None:
             vp, vq = validation
-            phi_v = moment_features((vp - self._center) / self._scale, vq)
+            phi_v = moment_features((vp - self.center_) / self.scale_, vq)
             L = (coef.reshape(K * M, -1) @ phi_v.T).reshape(K, M, -1)
             cll = L.max(axis=1).sum(axis=1) - len(vp) * log_jac
             val_icl = -2.0 * cll + self.zeta * self.n_parameters() * np.log(len(vp))
@@ -499,11 +538,12 @@ class AffordanceMixture:
             ell_before_mstep=ell_before[:, : n_iter.max(initial=0)] - N * log_jac,
             log_likelihood_history=ll_hist[:, : n_iter.max(initial=0)] - N * log_jac,
             n_iter=n_iter,
+            converged=~active if self.tol > 0 else np.zeros(K, dtype=bool),
             val_icl=val_icl,
         )
 
     def _set_fitted(self, res: _AttemptResults, k: int) -> None:
-        st, c, sc = res.state, self._center, self._scale
+        st, c, sc = res.state, self.center_, self.scale_
         nw = int(self.n_watson)
         self.weights_ = np.exp(st.log_weights[k])
         self.kinds_ = ["watson"] * nw + ["girdle"] * int(self.n_girdle)
@@ -517,13 +557,14 @@ class AffordanceMixture:
             for j in range(self.n_components)
         ]
         self.n_iter_ = int(res.n_iter[k])
+        self.converged_ = bool(res.converged[k])
         self.ell_history_ = res.ell_history[k, : self.n_iter_].copy()
         self.log_likelihood_history_ = res.log_likelihood_history[k, : self.n_iter_].copy()
 
     # ------------------------------------------------------------------ scoring
     def _check_fitted(self) -> None:
         if not hasattr(self, "weights_"):
-            raise ValueError("this AffordanceMixture is not fitted yet; call fit first")
+            raise NotFittedError("this AffordanceMixture is not fitted yet; call fit first")
 
     def _weighted_log_prob(self, obj_p_hand: Any, obj_q_hand: Any) -> np.ndarray:
         """(N, M) ``log(w_j g_j(x_i, R_i))``."""
@@ -628,7 +669,7 @@ class AffordanceMixture:
             params["random_state"] = None
         elif params["random_state"] is not None:
             params["random_state"] = int(params["random_state"])
-        out: dict[str, Any] = {"format": _FORMAT, "version": 1, "params": params}
+        out: dict[str, Any] = {"format": _FORMAT, "version": _VERSION, "params": params}
         if hasattr(self, "weights_"):
             out["fitted"] = {
                 "weights": self.weights_.tolist(),
@@ -638,6 +679,9 @@ class AffordanceMixture:
                 "offsets": self.offsets_.tolist(),
                 "orientations": [o.to_dict() for o in self.orientations_],
                 "n_iter": self.n_iter_,
+                "converged": self.converged_,
+                "center": self.center_.tolist(),
+                "scale": self.scale_,
                 "ell_history": self.ell_history_.tolist(),
                 "log_likelihood_history": self.log_likelihood_history_.tolist(),
             }
@@ -658,6 +702,10 @@ class AffordanceMixture:
             model.offsets_ = np.asarray(f["offsets"], dtype=float)
             model.orientations_ = [orientation_from_dict(o) for o in f["orientations"]]
             model.n_iter_ = int(f["n_iter"])
+            if d.get("version", 1) >= 2:
+                model.converged_ = bool(f["converged"])
+                model.center_ = np.asarray(f["center"], dtype=float)
+                model.scale_ = float(f["scale"])
             model.ell_history_ = np.asarray(f["ell_history"], dtype=float)
             model.log_likelihood_history_ = np.asarray(f["log_likelihood_history"], dtype=float)
         return model

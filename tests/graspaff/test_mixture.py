@@ -149,7 +149,7 @@ def test_batched_attempts_equal_one_at_a_time():
     model.fit(p, q)
     np.testing.assert_allclose(model.ell(p, q), singles[best].ell[0], rtol=1e-8)
     np.testing.assert_allclose(
-        model.means_, model._center + model._scale * singles[best].state.means[0], rtol=1e-8, atol=1e-12
+        model.means_, model.center_ + model.scale_ * singles[best].state.means[0], rtol=1e-8, atol=1e-12
     )
     assert len(np.unique(np.round(batch.ell, 6))) > 1, "attempts should differ"
 
