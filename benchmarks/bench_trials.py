@@ -20,14 +20,12 @@ import argparse
 import json
 import os
 import platform
-import sys
 import time
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # run from a checkout
 
 from graspaff.results import atomic_write_json  # noqa: E402
 from sim import evaluate_postures  # noqa: E402

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import multiprocessing
 import os
-from pathlib import Path
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any, Callable, Iterable, Iterator
 
@@ -144,12 +143,8 @@ class RayExecutor(Executor):
             ) from None
         self._ray = ray
         self._owned = False
-        # Per-task environment: one thread per task, and this source tree importable by workers
-        # of a local instance even when graspaff is not pip-installed (a path that does not exist
-        # on a remote cluster's nodes is ignored there).
-        root = str(Path(__file__).resolve().parent.parent)
-        path = os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH")) if p)
-        self._runtime_env = {"env_vars": {**{v: "1" for v in THREAD_VARS}, "PYTHONPATH": path}}
+        # One thread per task; workers import the installed graspaff, models included.
+        self._runtime_env = {"env_vars": {v: "1" for v in THREAD_VARS}}
         if not ray.is_initialized():
             if address is None:
                 ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)

@@ -25,7 +25,6 @@ import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from graspaff.results import atomic_write_json, atomic_write_text, code_version  # noqa: E402
 from sim.objects import OBJECTS  # noqa: E402

@@ -29,8 +29,6 @@ import numpy as np
 import trimesh
 
 REPO = Path(__file__).resolve().parents[1]
-if str(REPO) not in sys.path:
-    sys.path.insert(0, str(REPO))
 
 from sim.objects import PLATE, SPOON, SPRAY_BOTTLE, ObjectSpec  # noqa: E402
 

@@ -25,8 +25,6 @@ from pathlib import Path
 import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
-if str(REPO) not in sys.path:
-    sys.path.insert(0, str(REPO))
 
 from graspaff.results import atomic_write_json  # noqa: E402
 from sim.baseline import MARGIN, object_aabb, sample_postures  # noqa: E402

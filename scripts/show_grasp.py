@@ -26,8 +26,6 @@ import sys
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
-if str(REPO) not in sys.path:
-    sys.path.insert(0, str(REPO))
 
 FIXTURE_DIR = REPO / "tests" / "sim" / "fixtures" / "known_good"
 IMAGE_DIR = REPO / "docs" / "images"

@@ -23,6 +23,7 @@ from __future__ import annotations
 import functools
 import warnings
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 
 import mujoco
@@ -35,8 +36,9 @@ with warnings.catch_warnings():
 
 from sim.objects import get_object
 
-MODELS_DIR: Path = (Path(__file__).resolve().parent.parent / "models" / "mjcf").resolve()
-"""Folder holding one sub-folder per MJCF model (``hand``, ``hammer``, ``common``, ...)."""
+MODELS_DIR: Path = Path(str(resources.files("sim.models") / "mjcf"))
+"""Folder holding one sub-folder per MJCF model (``hand``, ``hammer``, ``common``, ...): the
+package data of ``sim.models``, which is ``models/mjcf/`` of a checkout."""
 
 HAND_NAME = "hand"
 WELD_SOLREF = (0.004, 1.0)  # two timesteps: as stiff as the 2 ms step integrates stably

@@ -1,18 +1,15 @@
 """The experiment end to end at tiny sizes: CLI -> results -> report, resume, bad arguments."""
 
 import json
-import os
 import re
 import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-import graspaff
 from graspaff.cli import main as cli
 from graspaff.results import read_jsonl
 
@@ -98,9 +95,8 @@ def test_resume_after_interruption_matches(full_run, tmp_path):
 
 def test_killed_run_loses_nothing_finished(full_run, tmp_path):
     out = tmp_path / "killed"
-    env = dict(os.environ, PYTHONPATH=str(Path(graspaff.__file__).resolve().parents[1]))
     proc = subprocess.Popen([sys.executable, "-m", "graspaff", "experiment", *TINY, "--executor", "serial",
-                             "--out", str(out)], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                             "--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     results = out / "results.jsonl"
     deadline = time.monotonic() + 120
     while proc.poll() is None and time.monotonic() < deadline:
