@@ -26,9 +26,16 @@ import numpy as np
 
 
 def _tworings(args: argparse.Namespace) -> int:
+    from graspaff.commands._args import check_at_least
+    from graspaff.errors import check_output_file
     from graspaff.mixture import AffordanceMixture
     from graspaff.synthetic import two_rings
 
+    check_at_least(args, 1, "n_per_ring", "n_init")
+    check_at_least(args, 0, "max_iter", "seed")
+    if args.save:
+        for offset in ("learned", "fixed"):
+            check_output_file(f"{args.save}_{offset}.json", "save")
     train = two_rings(args.n_per_ring, random_state=args.seed)
     test = two_rings(args.n_per_ring, random_state=args.seed + 1)
     s_avg = train.hand_s.mean(axis=0)
@@ -104,12 +111,19 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the exit status (2 for bad arguments)."""
+    """Run the command line; returns the exit status.
+
+    A bad argument or input file (:class:`graspaff.errors.InputError`) ends the command with
+    one line ``graspaff <command>: error: <message>`` on stderr and exit status 2, as argparse
+    does for malformed flags. Any other exception is a bug and keeps its traceback.
+    """
+    from graspaff.errors import InputError
+
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
         return args.func(args)
-    except ValueError as exc:
+    except InputError as exc:
         parser.exit(2, f"graspaff {args.command}: error: {exc}\n")
 
 

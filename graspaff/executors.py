@@ -26,6 +26,8 @@ import os
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any, Callable, Iterable, Iterator
 
+from graspaff.errors import InputError
+
 #: Environment variables capping nested threads in worker processes.
 THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS")
 
@@ -177,16 +179,21 @@ def check_executor_spec(spec: str) -> str:
     s = str(spec).strip()
     if s in ("serial", "local", "ray") or (s.startswith("ray://") and len(s) > len("ray://")):
         return s
-    raise ValueError(
-        f"executor: unknown executor {spec!r}; expected 'local', 'serial', 'ray' or 'ray://host:port'"
+    raise InputError(
+        f"unknown executor {spec!r}; expected 'local', 'serial', 'ray' or 'ray://host:port'", field="executor"
     )
+
+
+def check_workers(workers: int | None) -> None:
+    """Validate a ``--workers`` value (``None``: all cores)."""
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise InputError(f"must be an integer >= 1, got {workers!r}", field="workers")
 
 
 def make_executor(spec: str = "local", workers: int | None = None) -> Executor:
     """Build the executor named by ``spec`` (see the module docstring)."""
     s = check_executor_spec(spec)
-    if workers is not None and workers < 1:
-        raise ValueError(f"workers: must be >= 1, got {workers}")
+    check_workers(workers)
     if s == "serial":
         return SerialExecutor()
     if s == "local":

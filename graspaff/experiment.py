@@ -38,7 +38,8 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from graspaff.executors import check_executor_spec, make_executor
+from graspaff.errors import InputError, check_output_dir
+from graspaff.executors import check_executor_spec, check_workers, make_executor
 from graspaff.metrics import match_components, physical_judgement
 from graspaff.progress import Progress
 from graspaff.results import (
@@ -46,6 +47,8 @@ from graspaff.results import (
     atomic_write_json,
     atomic_write_text,
     code_version,
+    check_versions,
+    library_versions,
     read_json,
     read_jsonl,
     to_jsonable,
@@ -115,33 +118,35 @@ class ExperimentConfig:
     n_per_type: int | None = None
 
     def validate(self) -> None:
-        """Check every value; bad ones raise ``ValueError`` naming the argument (no work done)."""
+        """Check every value; bad ones raise ``InputError`` naming the argument (no work done)."""
         from sim.objects import get_object
 
         if not self.objects:
-            raise ValueError("objects: give at least one object")
+            raise InputError("objects: give at least one object")
         if len(set(self.objects)) != len(self.objects):
-            raise ValueError(f"objects: duplicate names in {list(self.objects)}")
+            raise InputError(f"objects: duplicate names in {list(self.objects)}")
         for name in self.objects:
             get_object(name)
         for field in ("runs", "attempts", "steps"):
             v = getattr(self, field)
             if not isinstance(v, (int, np.integer)) or v < 1:
-                raise ValueError(f"{field}: must be an integer >= 1, got {v!r}")
+                raise InputError(f"{field}: must be an integer >= 1, got {v!r}")
         if not isinstance(self.samples_back, (int, np.integer)) or self.samples_back < 0:
-            raise ValueError(f"samples_back: must be an integer >= 0, got {self.samples_back!r}")
+            raise InputError(f"samples_back: must be an integer >= 0, got {self.samples_back!r}")
         if self.max_components is not None and self.max_components < 1:
-            raise ValueError(f"max_components: must be >= 1, got {self.max_components!r}")
+            raise InputError(f"max_components: must be >= 1, got {self.max_components!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
+            raise InputError(f"seed: must be an integer >= 0, got {self.seed!r}")
         if not np.isfinite(self.zeta) or self.zeta < 0:
-            raise ValueError(f"zeta: must be finite and >= 0, got {self.zeta!r}")
+            raise InputError(f"zeta: must be finite and >= 0, got {self.zeta!r}")
         if len(self.draw) != 4 or any(int(d) < 1 for d in self.draw):
-            raise ValueError(f"draw: need 4 sizes >= 1 (train, val_a, val_b, test), got {self.draw!r}")
+            raise InputError(f"draw: need 4 sizes >= 1 (train, val_a, val_b, test), got {self.draw!r}")
         if self.n_per_type is not None and self.n_per_type < 1:
-            raise ValueError(f"n_per_type: must be >= 1, got {self.n_per_type!r}")
+            raise InputError(f"n_per_type: must be >= 1, got {self.n_per_type!r}")
         for name in self.objects:
             n = self.dataset_size(name)
             if n < sum(self.draw):
-                raise ValueError(
+                raise InputError(
                     f"draw: object {name!r} has {n} demonstrations, too few for a draw of "
                     f"{sum(self.draw)} without replacement ({'/'.join(map(str, self.draw))})"
                 )
@@ -243,9 +248,19 @@ def _evaluate(object_name: str, p: np.ndarray, q: np.ndarray, synergy, seed: int
     return evaluate_postures(object_name, p, q, synergy=synergy, seed=seed, n_threads=n_threads)
 
 
+#: Postures simulated per call of the grasp test in :func:`sample_back`: bounds the memory of
+#: a long evaluation (the grasp test holds a full physics state per posture it is given).
+SIM_CHUNK = 1000
+
+
 def sample_back(model, object_name: str, n: int, sample_seed: int, sim_seed: int, *,
-                synergy: str = "auto", n_threads: int | None = 1) -> tuple[dict[str, Any], np.ndarray, np.ndarray]:
+                synergy: str = "auto", n_threads: int | None = 1, chunk: int = SIM_CHUNK,
+                progress: bool = False) -> tuple[dict[str, Any], np.ndarray, np.ndarray]:
     """Sample ``n`` postures from ``model`` and run the physical grasp test on them.
+
+    The postures are drawn at once (7 doubles each) and simulated ``chunk`` at a time; the
+    outcome of a posture does not depend on which others share its call, so the numbers are
+    those of one call with all of them. With ``progress`` every chunk reports a line on stderr.
 
     Returns
     -------
@@ -257,9 +272,20 @@ def sample_back(model, object_name: str, n: int, sample_seed: int, sim_seed: int
     success : ndarray of bool
         Outcome of each posture.
     """
+    from sim.results import GraspResults
+
+    if isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
+        raise InputError(f"must be an integer >= 1, got {chunk!r}", field="chunk")
     p, q, labels = model.sample(int(n), random_state=sample_seed)
     labels = np.asarray(labels, dtype=np.int64)
-    res = _evaluate(object_name, p, q, synergy, sim_seed, n_threads)
+    starts = range(0, int(n), int(chunk))
+    bar = Progress(len(starts), f"{object_name} grasp test", enabled=progress)
+    parts = []
+    for start in starts:
+        stop = min(start + int(chunk), int(n))
+        parts.append(_evaluate(object_name, p[start:stop], q[start:stop], synergy, sim_seed, n_threads))
+        bar.advance(f"postures {stop}/{n}")
+    res = GraspResults.concatenate(parts)
     return _sim_summary(res, labels, len(model.kinds_)), labels, np.asarray(res.success, dtype=bool)
 
 
@@ -291,6 +317,7 @@ def _baseline_task(task: dict) -> dict:
         "floor": floor,
         "seconds": time.perf_counter() - t0,
         "code_version": task["code_version"],
+        "versions": library_versions(),
     }
     atomic_write_json(task["path"], out)
     return out
@@ -318,7 +345,7 @@ def _run_task(task: dict) -> dict:
     out_dir = Path(task["out_dir"])
     rel = model_relpath(name, run, alg)
     (out_dir / rel).parent.mkdir(parents=True, exist_ok=True)
-    model.save(out_dir / rel)
+    model.save(out_dir / rel, object_name=name)
 
     p_test, q_test = sets["test"]
     y_test = demos.labels[idx["test"]]
@@ -333,6 +360,7 @@ def _run_task(task: dict) -> dict:
         "seed": seed,
         "stage_seeds": {"draw": stage_seed(seed, name, "draw", run), "select": select_seed},
         "code_version": task["code_version"],
+        "versions": library_versions(),
         "params": {**cfg, "max_components": task["max_components"], "n_demonstrations": int(demos.labels.shape[0])},
         "model_path": rel,
         "n_components": len(kinds),
@@ -378,17 +406,102 @@ def _run_task(task: dict) -> dict:
 # --------------------------------------------------------------------------- the runner
 
 
-def _check_out_dir(out_dir: Path, config: ExperimentConfig) -> None:
-    cfg_path = out_dir / "config.json"
-    if cfg_path.exists():
-        old = read_json(cfg_path).get("fingerprint")
-        new = config.fingerprint()
-        if old != new:
-            diff = sorted(k for k in set(old or {}) | set(new) if (old or {}).get(k) != new.get(k))
-            raise ValueError(
-                f"out: {out_dir} holds results of a different configuration (differs in {diff}); "
-                "use another --out folder or the same settings to resume"
-            )
+def _check_config_file(out: Path, config: ExperimentConfig, version: str, versions: dict) -> None:
+    """Resume only what this configuration, code and these libraries made.
+
+    Raises
+    ------
+    InputError
+        When ``out`` holds results but no ``config.json``, or ``config.json`` is malformed or
+        records another configuration, code version or library versions (naming both).
+    """
+    cfg_path = out / "config.json"
+    if not cfg_path.exists():
+        made = [n for n in ("results.jsonl", "demonstrations", "baselines", "models") if (out / n).exists()]
+        if made:
+            raise InputError(f"{out} holds {', '.join(made)} but no config.json, so nothing in it can be "
+                             "checked against this configuration; use another --out folder", field="out")
+        return
+    saved = read_json(cfg_path)
+    if not isinstance(saved, dict) or not isinstance(saved.get("fingerprint"), dict):
+        raise InputError("must be a dictionary with a 'fingerprint' dictionary", path=cfg_path, field="fingerprint")
+    old, new = saved["fingerprint"], config.fingerprint()
+    if old != new:
+        diff = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
+        raise InputError(
+            f"{out} holds results of a different configuration (differs in {diff}); "
+            "use another --out folder or the same settings to resume", field="out"
+        )
+    if saved.get("code_version") != version:
+        raise InputError(f"made by code version {saved.get('code_version')!r}, this is {version!r}; "
+                         "use another --out folder", path=cfg_path, field="code_version")
+    check_versions(saved.get("versions"), cfg_path)
+
+
+def _check_record_provenance(rec: dict, expected: dict, where: str | Path, field: str = "record") -> None:
+    """A reused record or cached artefact must match what this run would make (``expected``)."""
+    for key, want in expected.items():
+        got = rec.get(key)
+        if key == "versions":
+            check_versions(got, where, field=f"{field}: versions")
+        elif isinstance(got, dict) and isinstance(want, dict) and got != want:
+            diff = sorted(k for k in set(got) | set(want) if got.get(k) != want.get(k))
+            raise InputError(f"{key} differ in {diff}: {[got.get(k) for k in diff]} here, this run has "
+                             f"{[want.get(k) for k in diff]}", path=where, field=field)
+        elif got != want:
+            raise InputError(f"{key} is {got!r}, this run has {want!r}", path=where, field=field)
+
+
+def _check_records(out: Path, store: ResultsStore, config: ExperimentConfig, version: str, versions: dict) -> None:
+    """Every stored record must come from this configuration; its model file must be valid."""
+    from graspaff.mixture import AffordanceMixture
+
+    fp = config.fingerprint()
+    for i, rec in enumerate(store.records()):
+        o = rec["object"]
+        where = f"{store.path} record {i + 1} ({o}, run {rec['run']}, {rec['algorithm']})"
+        params = to_jsonable({**fp, "max_components": config.components_bound(o),
+                              "n_demonstrations": config.dataset_size(o)})
+        _check_record_provenance(rec, {"seed": int(config.seed), "params": params, "code_version": version,
+                                       "versions": versions}, where)
+        if rec["model_path"] != model_relpath(o, rec["run"], rec["algorithm"]):
+            raise InputError(f"model_path {rec['model_path']!r} is not this record's model", path=where, field="record")
+        AffordanceMixture.load(out / rec["model_path"], object_name=o)
+
+
+def _check_cached_demonstrations(path: Path, object_name: str, config: ExperimentConfig, version: str,
+                                 versions: dict) -> None:
+    """Cached demonstrations must be this object's, from this seed, size, code and libraries."""
+    demos = load_demonstrations(path)
+    if demos.object_name != object_name:
+        raise InputError(f"holds demonstrations of {demos.object_name!r}, not {object_name!r}",
+                         path=path, field="object_name")
+    if len(demos) != config.dataset_size(object_name):
+        raise InputError(f"holds {len(demos)} demonstrations, this run makes {config.dataset_size(object_name)}",
+                         path=path, field="obj_p_hand")
+    _check_record_provenance(demos.params, {
+        "seed": stage_seed(config.seed, object_name, "demonstrations"), "code_version": version,
+        "versions": versions, "noise": True}, path, field="params")
+
+
+def _check_cached_baseline(path: Path, object_name: str, config: ExperimentConfig, version: str,
+                           versions: dict) -> None:
+    """A cached baseline must be this object's, from this seed, size, code and libraries."""
+    b = read_json(path)
+    if not isinstance(b, dict):
+        raise InputError(f"must be a dictionary, got {type(b).__name__}", path=path)
+    _check_record_provenance(b, {"object": object_name, "samples": config.samples_back, "seed": int(config.seed),
+                                 "code_version": version, "versions": versions}, path, field="baseline")
+    n_ceiling = min(config.samples_back, config.dataset_size(object_name))
+    for part, n in (("ceiling_auto", n_ceiling), ("ceiling_own", n_ceiling), ("floor", config.samples_back)):
+        s = b.get(part)
+        if not isinstance(s, dict) or s.get("n") != n:
+            raise InputError(f"must be the summary of {n} postures", path=path, field=part)
+        success = s.get("success")
+        if not isinstance(s.get("reasons"), dict) or not (
+            isinstance(success, (int, float)) and 0 <= success <= 1 and isinstance(s.get("ci"), list)
+        ):
+            raise InputError("must hold 'success' in [0, 1], 'ci' and 'reasons'", path=path, field=part)
 
 
 def run_experiment(
@@ -418,41 +531,46 @@ def run_experiment(
 
     Raises
     ------
-    ValueError
-        For bad arguments, before any work starts.
+    InputError
+        For bad arguments, an unusable output folder, or anything in it that this
+        configuration, code version or these library versions did not make (every stored
+        record, model file, cached demonstrations and baseline is checked) — all before any
+        work starts.
     """
     config.validate()
     executor = check_executor_spec(executor)
-    if workers is not None and workers < 1:
-        raise ValueError(f"workers: must be >= 1, got {workers}")
-    if stop_after is not None and stop_after < 0:
-        raise ValueError(f"stop_after: must be >= 0, got {stop_after}")
-    out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise ValueError(f"out: {out} exists and is not a folder")
-    _check_out_dir(out, config)
-    out.mkdir(parents=True, exist_ok=True)
+    check_workers(workers)
+    if stop_after is not None and (isinstance(stop_after, bool) or not isinstance(stop_after, int) or stop_after < 0):
+        raise InputError(f"must be an integer >= 0, got {stop_after!r}", field="stop_after")
+    out = check_output_dir(out_dir, "out")
     version = code_version()
-    atomic_write_json(out / "config.json", {"fingerprint": config.fingerprint(), "code_version": version})
-
+    versions = library_versions()
+    _check_config_file(out, config, version, versions)
     store = ResultsStore(out / "results.jsonl")
-    finished = store.finished()
+    _check_records(out, store, config, version, versions)
+    demo_tasks = []
+    for o in config.objects:
+        path = demonstrations_path(out, o)
+        if path.exists():
+            _check_cached_demonstrations(path, o, config, version, versions)
+        else:
+            demo_tasks.append({"object": o, "n_per_type": config.n_per_type,
+                               "seed": stage_seed(config.seed, o, "demonstrations"), "path": str(path)})
     seed = int(config.seed)
-    demo_tasks = [
-        {"object": o, "n_per_type": config.n_per_type, "seed": stage_seed(seed, o, "demonstrations"),
-         "path": str(demonstrations_path(out, o))}
-        for o in config.objects
-        if not demonstrations_path(out, o).exists()
-    ]
     base_tasks = []
     if config.samples_back > 0:
         for o in config.objects:
             bp = baseline_path(out, o)
-            if bp.exists() and read_json(bp).get("samples") == config.samples_back:
+            if bp.exists():
+                _check_cached_baseline(bp, o, config, version, versions)
                 continue
             base_tasks.append({"kind": "baseline", "object": o, "samples": config.samples_back, "seed": seed,
                                "demos": str(demonstrations_path(out, o)), "path": str(bp),
                                "code_version": version})
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_json(out / "config.json", {"fingerprint": config.fingerprint(), "code_version": version,
+                                            "versions": versions})
+    finished = store.finished()
     run_tasks = [
         {"kind": "run", "object": o, "run": r, "algorithm": a, "seed": seed, "config": config.fingerprint(),
          "max_components": config.components_bound(o), "demos": str(demonstrations_path(out, o)),
@@ -474,7 +592,6 @@ def run_experiment(
                 if stop_after is not None and n_done >= stop_after:
                     break
             if stop_after is None or n_done < stop_after:
-                _check_demonstrations(out, config)
                 for task, res in ex.imap_unordered(_dispatch, base_tasks + run_tasks):
                     if task["kind"] == "run":
                         store.append(res)
@@ -500,18 +617,6 @@ def _describe(task: dict, res: dict) -> str:
         return text + (f" sim {f(res['sim_success'])}" if res["sim_n"] else "")
     return (f"{task['object']} ceiling {f(res['ceiling_auto']['success'])} (own synergy "
             f"{f(res['ceiling_own']['success'])}), floor {f(res['floor']['success'])}")
-
-
-def _check_demonstrations(out: Path, config: ExperimentConfig) -> None:
-    """Every object's cached demonstrations must hold enough samples for the draw."""
-    for o in config.objects:
-        with np.load(demonstrations_path(out, o), allow_pickle=False) as z:
-            n = int(z["labels"].shape[0])
-        if n < sum(config.draw):
-            raise ValueError(
-                f"draw: {demonstrations_path(out, o)} holds {n} demonstrations, too few for a draw "
-                f"of {sum(config.draw)}"
-            )
 
 
 def _dispatch(task: dict):

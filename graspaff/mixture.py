@@ -45,7 +45,8 @@ from graspaff.position import (
     qq_from_z,
     update_offset_gaussian,
 )
-from graspaff.results import atomic_write_text
+from graspaff.errors import InputError
+from graspaff.results import atomic_write_text, library_versions, read_json, to_jsonable
 from graspaff.rotations import as_positions, as_unit_quaternions, quat_to_matrix
 
 OFFSET_MODES: tuple[str, ...] = ("learned", "fixed")
@@ -59,8 +60,9 @@ WEIGHT_FLOOR = 1e-12
 #: ``exp`` an order of magnitude slower and contribute nothing.
 _LOG_CLIP = -100.0
 _FORMAT = "graspaff.AffordanceMixture"
-#: Version 2 added ``converged``, ``center`` and ``scale``; version-1 files load without them.
-_VERSION = 2
+#: Version 2 added ``converged``, ``center`` and ``scale``; version 3 the object the model was
+#: learned for and the writer's library versions. Files of versions 1 and 2 load without them.
+_VERSION = 3
 
 
 def _as_seed_sequence(random_state: Any) -> np.random.SeedSequence:
@@ -659,8 +661,12 @@ class AffordanceMixture:
         return p, q, labels
 
     # ------------------------------------------------------------------ persistence
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dictionary of the parameters and the fitted state."""
+    def to_dict(self, object_name: str | None = None) -> dict[str, Any]:
+        """JSON-ready dictionary of the parameters and the fitted state (format version 3).
+
+        ``object_name`` is the object the model was learned for (``None``: none, e.g. the
+        synthetic two-ring set); the library versions of the writer are recorded beside it.
+        """
         params = self.get_params()
         for name in ("fixed_offset", "weights_init", "means_init"):
             if params[name] is not None:
@@ -669,7 +675,8 @@ class AffordanceMixture:
             params["random_state"] = None
         elif params["random_state"] is not None:
             params["random_state"] = int(params["random_state"])
-        out: dict[str, Any] = {"format": _FORMAT, "version": _VERSION, "params": params}
+        out: dict[str, Any] = {"format": _FORMAT, "version": _VERSION, "object": object_name,
+                               "versions": library_versions(), "params": params}
         if hasattr(self, "weights_"):
             out["fitted"] = {
                 "weights": self.weights_.tolist(),
@@ -688,13 +695,53 @@ class AffordanceMixture:
         return out
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> "AffordanceMixture":
-        """Inverse of :meth:`to_dict`."""
+    def from_dict(cls, d: Any, object_name: str | None = None) -> "AffordanceMixture":
+        """Inverse of :meth:`to_dict`, validating every field (formats 1 to 3).
+
+        Parameters
+        ----------
+        d : dict
+            The model dictionary.
+        object_name : str, optional
+            The object the caller will use the model for; the file must record the same one
+            (formats 1 and 2 record none and are then refused).
+
+        Raises
+        ------
+        InputError
+            Naming the field and what is wrong: unknown format or version, bad parameters,
+            fitted arrays of the wrong shape, non-finite values, weights that are negative or do
+            not sum to 1, covariances that are not symmetric positive definite, ``kinds`` that
+            disagree with the orientation densities or with ``n_watson``/``n_girdle``.
+        """
         if not isinstance(d, dict) or d.get("format") != _FORMAT:
-            raise ValueError(f"d is not a {_FORMAT} dictionary")
-        model = cls(**d["params"])
+            got = d.get("format") if isinstance(d, dict) else type(d).__name__
+            raise InputError(f"not a {_FORMAT} model (format {got!r})", field="format")
+        version = d.get("version")
+        if isinstance(version, bool) or version not in range(1, _VERSION + 1):
+            raise InputError(f"version {version!r} is unknown; this reader knows 1 to {_VERSION}", field="version")
+        recorded = d.get("object") if version >= 3 else None
+        if recorded is not None and not isinstance(recorded, str):
+            raise InputError(f"must be an object name or null, got {recorded!r}", field="object")
+        if object_name is not None and recorded != object_name:
+            if version < 3:
+                raise InputError(f"format version {version} records no object, so it cannot be checked "
+                                 f"against {object_name!r}; refit the model", field="object")
+            raise InputError(f"the model was learned for {recorded!r}, not {object_name!r}", field="object")
+        params = d.get("params")
+        if not isinstance(params, dict):
+            raise InputError(f"must be a dictionary, got {type(params).__name__}", field="params")
+        unknown = sorted(set(params) - set(_param_names()))
+        if unknown:
+            raise InputError(f"unknown parameters {unknown}", field="params")
+        model = cls(**params)
+        try:
+            model._check_params()
+        except ValueError as exc:
+            raise InputError(str(exc), field="params") from None
         f = d.get("fitted")
         if f is not None:
+            _check_fitted_dict(f, int(model.n_watson), int(model.n_girdle), version)
             model.weights_ = np.asarray(f["weights"], dtype=float)
             model.kinds_ = list(f["kinds"])
             model.means_ = np.asarray(f["means"], dtype=float)
@@ -702,7 +749,7 @@ class AffordanceMixture:
             model.offsets_ = np.asarray(f["offsets"], dtype=float)
             model.orientations_ = [orientation_from_dict(o) for o in f["orientations"]]
             model.n_iter_ = int(f["n_iter"])
-            if d.get("version", 1) >= 2:
+            if version >= 2:
                 model.converged_ = bool(f["converged"])
                 model.center_ = np.asarray(f["center"], dtype=float)
                 model.scale_ = float(f["scale"])
@@ -710,15 +757,98 @@ class AffordanceMixture:
             model.log_likelihood_history_ = np.asarray(f["log_likelihood_history"], dtype=float)
         return model
 
-    def save(self, path: str | os.PathLike) -> None:
-        """Write :meth:`to_dict` as JSON, atomically (temporary file + ``os.replace``)."""
-        atomic_write_text(path, json.dumps(self.to_dict(), indent=1))
+    def save(self, path: str | os.PathLike, object_name: str | None = None) -> None:
+        """Write :meth:`to_dict` as strict JSON, atomically (temporary file + ``os.replace``)."""
+        atomic_write_text(path, json.dumps(to_jsonable(self.to_dict(object_name)), indent=1, allow_nan=False))
 
     @classmethod
-    def load(cls, path: str | os.PathLike) -> "AffordanceMixture":
-        """Read a model written by :meth:`save`."""
-        with open(path) as fh:
-            return cls.from_dict(json.load(fh))
+    def load(cls, path: str | os.PathLike, object_name: str | None = None) -> "AffordanceMixture":
+        """Read and validate a model written by :meth:`save` (see :meth:`from_dict`).
+
+        Raises
+        ------
+        InputError
+            Naming ``path``, the field and what is wrong.
+        """
+        d = read_json(path)
+        try:
+            return cls.from_dict(d, object_name)
+        except InputError as exc:
+            raise InputError(exc.reason, path=path, field=exc.field) from None
+
+
+#: Relative tolerance of the symmetry of a stored covariance and of the weights' sum.
+_FILE_RTOL = 1e-6
+
+
+def _field_array(f: dict, name: str, shape: tuple[int, ...]) -> np.ndarray:
+    """``f[name]`` as a finite float array of ``shape``, else :class:`InputError`."""
+    field = f"fitted.{name}"
+    if name not in f:
+        raise InputError("missing", field=field)
+    try:
+        a = np.asarray(f[name], dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"must be numeric, shape {shape}", field=field) from None
+    if a.shape != shape:
+        raise InputError(f"must have shape {shape}, got {a.shape}", field=field)
+    if not np.all(np.isfinite(a)):
+        raise InputError("holds NaN or inf", field=field)
+    return a
+
+
+def _check_fitted_dict(f: Any, n_watson: int, n_girdle: int, version: int) -> None:
+    """Validate the ``fitted`` part of a model dictionary (see :meth:`AffordanceMixture.from_dict`)."""
+    if not isinstance(f, dict):
+        raise InputError(f"must be a dictionary, got {type(f).__name__}", field="fitted")
+    if version >= 2:
+        _field_array(f, "center", (3,))
+        scale = _field_array(f, "scale", ())
+        if not scale > 0:
+            raise InputError(f"must be a positive length, got {float(scale)!r}", field="fitted.scale")
+        if not isinstance(f.get("converged"), bool):
+            raise InputError(f"must be true or false, got {f.get('converged')!r}", field="fitted.converged")
+    m = n_watson + n_girdle
+    w = _field_array(f, "weights", (m,))
+    if np.any(w < 0) or abs(w.sum() - 1.0) > _FILE_RTOL:
+        raise InputError(f"must be {m} non-negative numbers summing to 1, got {w.tolist()}",
+                         field="fitted.weights")
+    want = ["watson"] * n_watson + ["girdle"] * n_girdle
+    if f.get("kinds") != want:
+        raise InputError(f"must be {want} (n_watson={n_watson}, n_girdle={n_girdle}), got {f.get('kinds')!r}",
+                         field="fitted.kinds")
+    _field_array(f, "means", (m, 3))
+    _field_array(f, "offsets", (m, 3))
+    cov = _field_array(f, "covariances", (m, 3, 3))
+    for j, c in enumerate(cov):
+        if not np.allclose(c, c.T, rtol=_FILE_RTOL, atol=0.0):
+            raise InputError(f"component {j} is not symmetric", field="fitted.covariances")
+        try:
+            np.linalg.cholesky(c)
+        except np.linalg.LinAlgError:
+            raise InputError(f"component {j} is not positive definite (eigenvalues "
+                             f"{np.linalg.eigvalsh(c).tolist()})", field="fitted.covariances") from None
+    ori = f.get("orientations")
+    if not isinstance(ori, list) or len(ori) != m:
+        raise InputError(f"must be a list of {m} densities", field="fitted.orientations")
+    for j, (o, kind) in enumerate(zip(ori, want)):
+        if not isinstance(o, dict) or o.get("kind") != kind:
+            got = o.get("kind") if isinstance(o, dict) else type(o).__name__
+            raise InputError(f"component {j} must be a {kind} density (as fitted.kinds says), got {got!r}",
+                             field="fitted.orientations")
+        try:
+            orientation_from_dict(o)
+        except (ValueError, KeyError, TypeError) as exc:
+            raise InputError(f"component {j}: {exc}", field="fitted.orientations") from None
+    n_iter = f.get("n_iter")
+    if isinstance(n_iter, bool) or not isinstance(n_iter, int) or n_iter < 0:
+        raise InputError(f"must be an integer >= 0, got {n_iter!r}", field="fitted.n_iter")
+    for name in ("ell_history", "log_likelihood_history"):
+        h = f.get(name)
+        if not isinstance(h, list) or len(h) != n_iter or not all(
+            v is None or (isinstance(v, (int, float)) and not isinstance(v, bool)) for v in h
+        ):
+            raise InputError(f"must be a list of {n_iter} numbers (one per EM step)", field=f"fitted.{name}")
 
 
 def _param_names() -> list[str]:

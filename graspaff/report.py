@@ -32,7 +32,8 @@ from typing import Any, Iterable
 import numpy as np
 
 from graspaff.metrics import compare_algorithms, summarize, wilson_interval
-from graspaff.results import atomic_write_text, read_json, read_jsonl
+from graspaff.errors import InputError, check_output_dir
+from graspaff.results import atomic_write_text, check_record, format_versions, read_json, read_jsonl
 from graspaff.rotations import quat_to_matrix
 
 ALGORITHMS = ("learned", "fixed")
@@ -238,7 +239,7 @@ def _model_figure(results_dir: Path, rec: dict, path: Path) -> str | None:
     demos_file = demonstrations_path(results_dir, rec["object"])
     if not model_file.exists() or not demos_file.exists():
         return f"model or demonstrations file missing ({model_file.name})"
-    model = AffordanceMixture.from_dict(read_json(model_file))
+    model = AffordanceMixture.load(model_file, object_name=rec["object"])
     demos = load_demonstrations(demos_file)
     idx = draw_indices(demos.labels.shape[0], rec["params"]["draw"], rec["stage_seeds"]["draw"])["train"]
     title = f"{rec['object']}, {rec['algorithm']} offset, run {rec['run']}"
@@ -255,14 +256,76 @@ def _md_table(header: list[str], rows: list[list[str]]) -> str:
     return "\n".join(lines)
 
 
+def _check_summary(s: Any, part: str, path: Path) -> None:
+    """One success summary of a baseline file: ``success``, ``ci``, ``reasons`` (``per_group``)."""
+    if not isinstance(s, dict) or not isinstance(s.get("reasons"), dict):
+        raise InputError("must be a summary with 'success', 'ci' and 'reasons'", path=path, field=part)
+    if not (s.get("success") is None or (isinstance(s["success"], (int, float)) and 0 <= s["success"] <= 1)):
+        raise InputError(f"success must be in [0, 1] or null, got {s.get('success')!r}", path=path, field=part)
+    if not isinstance(s.get("ci"), list) or len(s["ci"]) != 2:
+        raise InputError(f"ci must be [low, high], got {s.get('ci')!r}", path=path, field=part)
+    if "per_group" in s and not isinstance(s["per_group"], list):
+        raise InputError("per_group must be a list", path=path, field=part)
+
+
 def _baselines(results_dir: Path) -> dict[str, dict]:
+    """The cached baselines of the folder, each validated."""
     out = {}
     folder = results_dir / "baselines"
     if folder.is_dir():
         for p in sorted(folder.glob("*.json")):
             b = read_json(p)
+            if not isinstance(b, dict) or not isinstance(b.get("object"), str):
+                raise InputError("must be a dictionary naming its object", path=p, field="object")
+            for part in ("ceiling_auto", "ceiling_own", "floor"):
+                _check_summary(b.get(part), part, p)
+            if "per_group" in b["ceiling_auto"] and not isinstance(b.get("grasp_names"), list):
+                raise InputError("must list the grasp types of ceiling_auto.per_group", path=p, field="grasp_names")
             out[b["object"]] = b
     return out
+
+
+def _check_report_record(rec: dict) -> None:
+    """The fields a report reads from a results line, beyond :func:`check_record`'s."""
+    check_record(rec)
+    timing = rec.get("timing")
+    if not isinstance(timing, dict) or not all(
+        isinstance(timing.get(k), (int, float)) for k in ("select_s", "sim_s", "total_s")
+    ):
+        raise InputError("must hold select_s, sim_s and total_s in seconds", field="timing")
+    match = rec.get("match")
+    if not isinstance(match, dict) or not isinstance(match.get("components"), list):
+        raise InputError("must hold the matched components", field="match")
+    if not isinstance(rec.get("weights"), list) or len(rec["weights"]) != rec["n_watson"] + rec["n_girdle"]:
+        raise InputError(f"must be {rec['n_watson'] + rec['n_girdle']} weights (n_watson + n_girdle)",
+                         field="weights")
+    if not isinstance(rec.get("stage_seeds"), dict) or not isinstance(rec["stage_seeds"].get("draw"), int):
+        raise InputError("must hold the draw's seed", field="stage_seeds")
+    if not isinstance(rec["params"].get("draw"), list):
+        raise InputError("must hold the draw sizes", field="params")
+
+
+def _library_sets(config: dict, records: list[dict]) -> list[str]:
+    """The distinct library-version sets recorded in ``config.json`` and the results lines."""
+    found = {format_versions(v) for v in [config.get("versions")] + [r.get("versions") for r in records] if v}
+    return sorted(found) or [format_versions(None)]
+
+
+def recorded_versions(results_dir: str | os.PathLike) -> list[str]:
+    """The library versions (mujoco, numpy, scipy) an experiment folder was made with.
+
+    One entry per distinct set (more than one only in a folder written under several); an
+    entry ``"unrecorded"`` for results older than the versions record.
+    """
+    src = Path(results_dir)
+    config = read_json(src / "config.json") if (src / "config.json").exists() else {}
+    return _library_sets(config if isinstance(config, dict) else {},
+                         read_jsonl(src / "results.jsonl", check=check_record))
+
+
+def _check_invocation(rec: dict) -> None:
+    if not isinstance(rec.get("wall_s"), (int, float)):
+        raise InputError(f"must be seconds, got {rec.get('wall_s')!r}", field="wall_s")
 
 
 def _reasons(counts: dict) -> str:
@@ -274,21 +337,28 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
 
     Raises
     ------
-    ValueError
-        When ``results_dir`` holds no results.
+    InputError
+        When ``results_dir`` holds no results, or any file it reads (results, config,
+        invocations, baselines, models, demonstrations) is malformed, or ``report_dir``
+        cannot be written.
     """
     t0 = time.perf_counter()
     src, dst = Path(results_dir), Path(report_dir)
-    records = read_jsonl(src / "results.jsonl")
+    records = read_jsonl(src / "results.jsonl", check=_check_report_record)
     if not records:
-        raise ValueError(f"results_dir: no results in {src / 'results.jsonl'}")
+        raise InputError(f"no results in {src / 'results.jsonl'}", field="results_dir")
+    check_output_dir(dst, "out")
     dst.mkdir(parents=True, exist_ok=True)
     records.sort(key=lambda r: (r["object"], r["run"], r["algorithm"]))
     objs = ordered_objects(records)
     stats = aggregate(records)
     baselines = _baselines(src)
-    invocations = read_jsonl(src / "invocations.jsonl")
+    invocations = read_jsonl(src / "invocations.jsonl", check=_check_invocation)
     config = read_json(src / "config.json") if (src / "config.json").exists() else {}
+    if not isinstance(config, dict) or not isinstance(config.get("fingerprint", {}), dict):
+        raise InputError("must be a dictionary with a 'fingerprint' dictionary", path=src / "config.json",
+                         field="fingerprint")
+    library_sets = _library_sets(config, records)
 
     md: list[str] = ["# graspaff experiment report", ""]
     versions = sorted({r["code_version"] for r in records})
@@ -296,6 +366,7 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
     md += [
         f"Results folder: `{src}`  ",
         f"Code version: {', '.join(f'`{v}`' for v in versions)}  ",
+        f"Library versions: {'; '.join(f'`{v}`' for v in library_sets)}  ",
         f"Runs per object: {', '.join(f'{o} {n}' for o, n in n_runs.items())}  ",
         f"Wall time of the invocations: {sum(i['wall_s'] for i in invocations):.1f} s "
         f"({len(invocations)} invocation(s)); task time summed over workers: "

@@ -21,7 +21,7 @@ import subprocess
 import tempfile
 import warnings
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any, Callable, Iterable
 
 import numpy as np
 
@@ -106,36 +106,127 @@ def atomic_write_json(path: str | os.PathLike, obj: Any) -> None:
     atomic_write_text(path, json.dumps(to_jsonable(obj), indent=1, allow_nan=False) + "\n")
 
 
+def _no_constants(name: str) -> None:
+    raise ValueError(f"{name} is not strict JSON")
+
+
 def read_json(path: str | os.PathLike) -> Any:
-    """Read one JSON file."""
-    with open(path, encoding="utf-8") as fh:
-        return json.load(fh)
-
-
-def read_jsonl(path: str | os.PathLike) -> list[dict]:
-    """Read a JSON-lines file; a torn (unparsable) last line is dropped with a warning.
+    """Read one strict-JSON file.
 
     Raises
     ------
-    ValueError
-        When a line other than the last does not parse (the file is corrupt).
+    InputError
+        When the file is missing, unreadable, not UTF-8 or not strict JSON (``NaN`` and
+        ``Infinity`` are refused: every writer here stores non-finite numbers as ``null``).
     """
+    from graspaff.errors import InputError
+
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError("no such file", path=path) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"cannot be read ({exc})", path=path) from None
+    try:
+        return json.loads(text, parse_constant=_no_constants)
+    except ValueError as exc:
+        raise InputError(f"not valid JSON ({exc})", path=path) from None
+
+
+def read_jsonl(path: str | os.PathLike, check: Callable[[dict], None] | None = None) -> list[dict]:
+    """Read a JSON-lines file of objects; a torn (unparsable) last line is dropped with a warning.
+
+    ``check``, when given, validates every record and raises :class:`~graspaff.errors.InputError`;
+    its message gets the file and the line number.
+
+    Raises
+    ------
+    InputError
+        When the file cannot be read, or a line other than the last does not parse, or a line
+        is not a JSON object (the file is corrupt); the message names the line.
+    """
+    from graspaff.errors import InputError
+
     path = Path(path)
     if not path.exists():
         return []
-    lines = path.read_text(encoding="utf-8").splitlines()
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"cannot be read ({exc})", path=path) from None
     records = []
     for i, line in enumerate(lines):
         if not line.strip():
             continue
         try:
-            records.append(json.loads(line))
-        except json.JSONDecodeError as exc:
+            rec = json.loads(line, parse_constant=_no_constants)
+        except ValueError as exc:
             if i == len(lines) - 1:
                 warnings.warn(f"{path}: dropped a torn last line ({exc})", RuntimeWarning, stacklevel=2)
-            else:
-                raise ValueError(f"{path}: line {i + 1} is not valid JSON ({exc})") from None
+                continue
+            raise InputError(f"not valid JSON ({exc})", path=path, field=f"line {i + 1}") from None
+        if not isinstance(rec, dict):
+            raise InputError(f"must be a JSON object, got {type(rec).__name__}", path=path, field=f"line {i + 1}")
+        if check is not None:
+            try:
+                check(rec)
+            except InputError as exc:
+                raise InputError(exc.reason, path=path, field=f"line {i + 1}: {exc.field}") from None
+        records.append(rec)
     return records
+
+
+def _is_int(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _fraction_or_none(v: Any) -> bool:
+    return v is None or (_is_number(v) and 0.0 <= v <= 1.0)
+
+
+#: What each required field of a results line must hold.
+_FIELD_CHECKS: dict[str, tuple[Callable[[Any], bool], str]] = {
+    "object": (lambda v: isinstance(v, str) and bool(v), "an object name"),
+    "run": (lambda v: _is_int(v) and v >= 0, "an integer >= 0"),
+    "algorithm": (lambda v: v in ("learned", "fixed"), "'learned' or 'fixed'"),
+    "tpr": (_fraction_or_none, "a fraction in [0, 1] or null"),
+    "prc": (_fraction_or_none, "a fraction in [0, 1] or null"),
+    "test_cll": (lambda v: v is None or _is_number(v), "a number or null"),
+    "n_watson": (lambda v: _is_int(v) and v >= 0, "an integer >= 0"),
+    "n_girdle": (lambda v: _is_int(v) and v >= 0, "an integer >= 0"),
+    "sim_success": (_fraction_or_none, "a fraction in [0, 1] or null"),
+    "sim_success_ci": (lambda v: v is None or (isinstance(v, list) and len(v) == 2
+                                                and all(_fraction_or_none(x) for x in v)),
+                       "null or [low, high] in [0, 1]"),
+    "model_path": (lambda v: isinstance(v, str) and bool(v) and not os.path.isabs(v)
+                   and ".." not in Path(v).parts, "a path inside the results folder"),
+    "seed": (lambda v: _is_int(v) and v >= 0, "an integer >= 0"),
+    "code_version": (lambda v: isinstance(v, str), "a string"),
+    "params": (lambda v: isinstance(v, dict), "a dictionary"),
+}
+assert set(_FIELD_CHECKS) == set(REQUIRED_FIELDS)
+
+
+def check_record(record: dict) -> None:
+    """Validate the required fields of one results line.
+
+    Raises
+    ------
+    InputError
+        Naming the first missing or malformed field.
+    """
+    from graspaff.errors import InputError
+
+    missing = [f for f in REQUIRED_FIELDS if f not in record]
+    if missing:
+        raise InputError(f"missing required fields {missing}", field="record")
+    for name, (ok, what) in _FIELD_CHECKS.items():
+        if not ok(record[name]):
+            raise InputError(f"must be {what}, got {record[name]!r}", field=name)
 
 
 def record_key(record: dict) -> tuple[str, int, str]:
@@ -154,7 +245,7 @@ class ResultsStore:
 
     def __init__(self, path: str | os.PathLike):
         self.path = Path(path)
-        self._records = read_jsonl(self.path)
+        self._records = read_jsonl(self.path, check=check_record)
 
     def records(self) -> list[dict]:
         """All finished records, in the order they finished."""
@@ -172,9 +263,7 @@ class ResultsStore:
         ValueError
             When a required field is missing or the key is already stored.
         """
-        missing = [f for f in REQUIRED_FIELDS if f not in record]
-        if missing:
-            raise ValueError(f"record: missing required fields {missing}")
+        check_record(to_jsonable(record))
         key = record_key(record)
         if key in self.finished():
             raise ValueError(f"record: {key} is already in {self.path}")
@@ -189,6 +278,54 @@ class ResultsStore:
         """Append several records (one atomic rewrite each)."""
         for r in records:
             self.append(r)
+
+
+#: Libraries whose versions every results, model and demonstrations file records.
+VERSIONED_LIBRARIES = ("mujoco", "numpy", "scipy")
+
+
+def library_versions() -> dict[str, str | None]:
+    """Installed versions of :data:`VERSIONED_LIBRARIES` (``None``: not installed).
+
+    Read from the package metadata, so MuJoCo is never imported here (the library layer does
+    not need it and must not load it).
+    """
+    from importlib.metadata import PackageNotFoundError, version
+
+    out: dict[str, str | None] = {}
+    for name in VERSIONED_LIBRARIES:
+        try:
+            out[name] = version(name)
+        except PackageNotFoundError:
+            out[name] = None
+    return out
+
+
+def format_versions(versions: dict[str, str | None] | None) -> str:
+    """``"mujoco 4.0.1, numpy 2.4.6, scipy 1.17.1"`` (``unrecorded`` when there are none)."""
+    if not versions:
+        return "unrecorded"
+    return ", ".join(f"{k} {v if v is not None else 'absent'}" for k, v in sorted(versions.items()))
+
+
+def check_versions(recorded: Any, path: str | os.PathLike, field: str = "versions") -> None:
+    """Refuse to reuse a file made under other library versions than the ones installed now.
+
+    Raises
+    ------
+    InputError
+        When ``recorded`` is not a versions mapping or differs from :func:`library_versions`;
+        the message names both sets.
+    """
+    from graspaff.errors import InputError
+
+    current = library_versions()
+    if not isinstance(recorded, dict):
+        raise InputError(f"no library versions recorded (this run has {format_versions(current)})",
+                         path=path, field=field)
+    if {k: recorded.get(k) for k in current} != current:
+        raise InputError(f"made with {format_versions(recorded)}, this run has {format_versions(current)}; "
+                         "use the versions it was made with, or another --out folder", path=path, field=field)
 
 
 def code_version() -> str:

@@ -39,7 +39,7 @@ batch, on the chunking or on the number of threads (tests check bitwise equality
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 
 import mujoco
 import numpy as np
@@ -97,6 +97,8 @@ def _check_n_threads(n_threads: int | None) -> int:
 def _check_synergy(synergy: str | Sequence[str], n: int) -> np.ndarray:
     if isinstance(synergy, str):
         names = np.full(n, synergy, dtype=object)
+    elif not isinstance(synergy, Iterable):
+        raise ValueError(f"synergy: must be a closing strategy name or one per posture, got {synergy!r}")
     else:
         names = np.asarray(list(synergy), dtype=object)
         if names.shape != (n,):

@@ -14,6 +14,8 @@ from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Literal, Mapping
 
+from graspaff.errors import InputError
+
 Family = Literal["watson", "girdle"]
 
 
@@ -181,9 +183,9 @@ OBJECTS: Mapping[str, ObjectSpec] = MappingProxyType(
 
 
 def get_object(name: str) -> ObjectSpec:
-    """Return the spec of ``name``; an unknown name raises ``ValueError`` listing the known ones."""
+    """Return the spec of ``name``; an unknown name raises ``InputError`` listing the known ones."""
     try:
         return OBJECTS[name]
     except (KeyError, TypeError):
         known = ", ".join(sorted(OBJECTS))
-        raise ValueError(f"object_name: unknown object {name!r}; known objects: {known}") from None
+        raise InputError(f"unknown object {name!r}; known objects: {known}", field="object_name") from None

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from collections import Counter
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -85,6 +85,20 @@ class GraspResults:
             "wilson_high": high,
             "reasons": {r: counts.get(r, 0) for r in REASONS},
         }
+
+    @classmethod
+    def concatenate(cls, parts: Sequence[GraspResults]) -> GraspResults:
+        """The results of several calls on the same object, in order (``meta`` of the first)."""
+        if not parts:
+            raise ValueError("parts: need at least one GraspResults")
+        names = {r.object_name for r in parts}
+        if len(names) != 1:
+            raise ValueError(f"parts: results of different objects {sorted(names)}")
+        arrays = {
+            f: np.concatenate([getattr(r, f) for r in parts])
+            for f in ("success", "reason", "displacement", "rotation", "n_contact_bodies", "penetration", "synergy")
+        }
+        return cls(object_name=parts[0].object_name, meta=dict(parts[0].meta), **arrays)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-able dict (NaN kept as ``float('nan')``; use :meth:`to_json` for strict JSON)."""

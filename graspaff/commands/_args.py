@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 
 
 class Formatter(argparse.RawDescriptionHelpFormatter):
@@ -36,8 +37,27 @@ def csv_ints(text: str) -> tuple[int, ...]:
 
 
 def csv_floats(text: str) -> tuple[float, ...]:
-    """``"0,0.01,0.05"`` -> ``(0.0, 0.01, 0.05)``."""
+    """``"0,0.01,0.05"`` -> ``(0.0, 0.01, 0.05)`` (finite numbers only)."""
     try:
-        return tuple(float(s) for s in csv_list(text))
+        values = tuple(float(s) for s in csv_list(text))
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
+    if not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(f"expected finite numbers, got {text!r}")
+    return values
+
+
+def check_at_least(args: argparse.Namespace, low: float, *flags: str) -> None:
+    """Refuse (before any work) a flag of ``args`` that is given and below ``low`` or not finite.
+
+    Raises
+    ------
+    InputError
+        Naming the flag (as its ``args`` attribute) and the value.
+    """
+    from graspaff.errors import InputError
+
+    for flag in flags:
+        value = getattr(args, flag)
+        if value is not None and not (math.isfinite(value) and value >= low):
+            raise InputError(f"must be >= {low:g}, got {value!r}", field=flag)

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from graspaff.commands._args import Formatter
+from graspaff.commands._args import Formatter, check_at_least
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -27,25 +27,31 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--seed", type=int, default=0, help="seed of the samples")
     p.add_argument("--threads", type=int, default=None, help="simulation threads (default: all cores)")
     p.add_argument("--out", type=Path, default=None, help="also write the summary as JSON here")
+    p.add_argument("--quiet", action="store_true", help="no progress line per simulated chunk")
     p.set_defaults(func=run)
     return p
 
 
 def run(args: argparse.Namespace) -> int:
+    from graspaff.errors import InputError, check_output_file
     from graspaff.experiment import sample_back
     from graspaff.mixture import AffordanceMixture
-    from graspaff.results import atomic_write_json, to_jsonable
+    from graspaff.results import atomic_write_json, library_versions, to_jsonable
+    from sim.grasp_test import CLOSING_STRATEGIES
     from sim.objects import get_object
 
     get_object(args.object)
-    if not args.model.is_file():
-        raise ValueError(f"model: no such file {args.model}")
-    if args.samples < 1:
-        raise ValueError(f"samples: must be >= 1, got {args.samples}")
-    model = AffordanceMixture.load(args.model)
+    check_at_least(args, 1, "samples", "threads")
+    check_at_least(args, 0, "seed")
+    if args.synergy not in CLOSING_STRATEGIES:
+        raise InputError(f"unknown closing strategy {args.synergy!r}; choose from {list(CLOSING_STRATEGIES)}",
+                         field="synergy")
+    if args.out is not None:
+        check_output_file(args.out, "out")
+    model = AffordanceMixture.load(args.model, object_name=args.object)
     seeds = np.random.SeedSequence(args.seed).generate_state(2)
     summary, _, _ = sample_back(model, args.object, args.samples, int(seeds[0]), int(seeds[1]),
-                                synergy=args.synergy, n_threads=args.threads)
+                                synergy=args.synergy, n_threads=args.threads, progress=not args.quiet)
     lo, hi = summary["ci"]
     print(f"{args.object}: {summary['successes']}/{summary['n']} succeed = {summary['success']:.3f} "
           f"[{lo:.3f}, {hi:.3f}] (Wilson 95%)")
@@ -57,6 +63,7 @@ def run(args: argparse.Namespace) -> int:
     print("failure reasons: " + (", ".join(f"{k} {v}" for k, v in summary["reasons"].items()) or "none"))
     if args.out is not None:
         atomic_write_json(args.out, to_jsonable({"model": str(args.model), "object": args.object,
-                                                 "synergy": args.synergy, "seed": args.seed, **summary}))
+                                                 "synergy": args.synergy, "seed": args.seed,
+                                                 "versions": library_versions(), **summary}))
         print(json.dumps({"written": str(args.out)}))
     return 0

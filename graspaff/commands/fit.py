@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import numpy as np
 
-from graspaff.commands._args import Formatter, csv_floats, csv_ints
+from graspaff.commands._args import Formatter, check_at_least, csv_floats, csv_ints
+from graspaff.results import atomic_write_json
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -43,47 +43,52 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 
 def run(args: argparse.Namespace) -> int:
+    from graspaff.errors import InputError, check_output_file
     from graspaff.experiment import draw_indices, load_demonstrations
     from graspaff.mixture import AffordanceMixture
     from graspaff.selection import select_model
     from sim.objects import get_object
 
-    if not args.demos.is_file():
-        raise ValueError(f"demos: no such file {args.demos}")
     if (args.n_watson is None) != (args.n_girdle is None):
-        raise ValueError("n_watson, n_girdle: give both or neither")
+        raise InputError("give both or neither", field="n_watson, n_girdle")
+    check_at_least(args, 0, "n_watson", "n_girdle", "zeta", "seed")
+    check_at_least(args, 1, "max_components", "attempts", "steps")
+    if args.n_watson is not None and args.n_watson + args.n_girdle < 1:
+        raise InputError(f"need at least one component, got {args.n_watson} + {args.n_girdle}",
+                         field="n_watson, n_girdle")
     if len(args.draw) != 3 or min(args.draw) < 1:
-        raise ValueError(f"draw: need three sizes >= 1 (train, val_a, val_b), got {args.draw}")
-    for flag in ("attempts", "steps"):
-        if getattr(args, flag) < 1:
-            raise ValueError(f"{flag}: must be >= 1, got {getattr(args, flag)}")
+        raise InputError(f"need three sizes >= 1 (train, val_a, val_b), got {args.draw}", field="draw")
+    if args.fixed_offset is not None and len(args.fixed_offset) != 3:
+        raise InputError(f"need three numbers, got {args.fixed_offset}", field="fixed_offset")
+    table_path = args.out.with_suffix(".table.json")
+    check_output_file(args.out, "out")
+    if args.n_watson is None:
+        check_output_file(table_path, "out")
     demos = load_demonstrations(args.demos)
     n = demos.labels.shape[0]
+    if sum(args.draw) > n:
+        raise InputError(f"{sum(args.draw)} samples requested from {args.demos}, which holds {n}", field="draw")
     idx = draw_indices(n, args.draw, np.random.SeedSequence([args.seed, 0]).generate_state(1)[0])
     sets = {k: (demos.obj_p_hand[v], demos.obj_q_hand[v]) for k, v in idx.items()}
     offset = demos.fixed_offset if args.fixed_offset is None else args.fixed_offset
-    if len(offset) != 3:
-        raise ValueError(f"fixed_offset: need three numbers, got {args.fixed_offset}")
     params = dict(offset=args.offset, fixed_offset=np.asarray(offset, dtype=float), n_init=args.attempts,
                   max_iter=args.steps, zeta=args.zeta)
-    args.out.parent.mkdir(parents=True, exist_ok=True)
     if args.n_watson is not None:
         model = AffordanceMixture(args.n_watson, args.n_girdle, random_state=args.seed, **params)
         model.fit(*sets["train"], validation=sets["val_a"])
         print(f"fitted {args.n_watson} Watson + {args.n_girdle} girdle; ICL on validation A "
               f"{model.icl(*sets['val_a']):.1f}")
     else:
-        bound = args.max_components or get_object(demos.object_name).max_components
+        bound = args.max_components if args.max_components is not None else get_object(demos.object_name).max_components
         model, table = select_model(sets["train"], sets["val_a"], sets["val_b"], bound,
                                     random_state=args.seed, **params)
         rows = [r.to_dict() for r in table]
-        table_path = args.out.with_suffix(".table.json")
-        table_path.write_text(json.dumps(rows, indent=1) + "\n")
+        atomic_write_json(table_path, rows)
         print(f"{'n_watson':>8} {'n_girdle':>8} {'ICL val A':>12} {'ICL val B':>12}")
         for r in rows:
             print(f"{r['n_watson']:>8} {r['n_girdle']:>8} {r['icl_val_a']:>12.1f} {r['icl_val_b']:>12.1f}")
         print(f"chosen: {model.n_watson} Watson + {model.n_girdle} girdle (table: {table_path})")
-    model.save(args.out)
+    model.save(args.out, object_name=demos.object_name)
     for j, (kind, w, mu, s) in enumerate(zip(model.kinds_, model.weights_, model.means_, model.offsets_)):
         print(f"  component {j}: {kind:6s} weight {w:.3f} centroid {np.round(mu, 4).tolist()} "
               f"offset {np.round(s, 4).tolist()} kappa {model.orientations_[j].kappa:.1f}")

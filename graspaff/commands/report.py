@@ -23,10 +23,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 
 def run(args: argparse.Namespace) -> int:
-    from graspaff.report import write_report
+    from graspaff.errors import InputError
+    from graspaff.report import recorded_versions, write_report
 
     if not args.dir.is_dir():
-        raise ValueError(f"dir: {args.dir} is not a folder")
+        raise InputError(f"{args.dir} is not a folder", field="dir")
     path = write_report(args.dir, args.out if args.out is not None else args.dir / "report")
+    print(f"library versions: {'; '.join(recorded_versions(args.dir))}")
     print(path)
     return 0

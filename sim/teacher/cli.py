@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
+from pathlib import Path
 
 from sim.objects import OBJECTS
 
@@ -52,12 +52,20 @@ def add_demonstrate_parser(subparsers) -> argparse.ArgumentParser:
 
 def run_demonstrate(args: argparse.Namespace) -> int:
     """Run the sub-command; prints a JSON summary and returns the exit status (0 = success)."""
+    from graspaff.errors import InputError, check_output_file
+    from sim.teacher.demonstrations import npz_path
     from sim.teacher.generate import demonstrate_with_recording
     from sim.teacher.tracker import CableArtefact, write_log
 
-    if args.n_per_type is not None and args.n_per_type < 1:
-        print("error: --n-per-type must be >= 1", file=sys.stderr)
-        return 2
+    for flag, low in (("n_per_type", 1), ("seed", 0), ("threads", 1)):
+        value = getattr(args, flag)
+        if value is not None and value < low:
+            raise InputError(f"must be >= {low}, got {value}", field=flag)
+    out = check_output_file(npz_path(args.out), "out")
+    if args.log:
+        check_output_file(args.log, "log")
+        if Path(args.log).absolute() == out.absolute():
+            raise InputError(f"{args.log} is also the --out file", field="log")
     demo, recording = demonstrate_with_recording(
         args.object,
         args.n_per_type,
@@ -67,12 +75,13 @@ def run_demonstrate(args: argparse.Namespace) -> int:
         artefact=CableArtefact() if args.artefact else None,
         n_threads=args.threads,
     )
-    path = demo.save(args.out)
+    if args.log:  # the log first: a failure there leaves no data set without its log
+        write_log(args.log, recording, units=args.log_units, orientation=args.log_orientation)
+    path = demo.save(out)
     summary = {"out": str(path), "object": demo.object_name, "n": len(demo), "counts": demo.counts()}
     if args.validate_in_sim:
         summary["sim_success_rate"] = dict(zip(demo.grasp_names, demo.sim_success_rate.tolist()))
     if args.log:
-        write_log(args.log, recording, units=args.log_units, orientation=args.log_orientation)
         summary["log"] = args.log
     print(json.dumps(summary))
     return 0

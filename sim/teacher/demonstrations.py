@@ -34,13 +34,16 @@ import io
 import json
 import os
 import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from graspaff.errors import InputError
 from graspaff.results import atomic_write_bytes, to_jsonable
 from graspaff.rotations import as_positions, as_unit_quaternions
+from sim.objects import get_object
 
 __all__ = ["FORMAT", "Demonstrations"]
 
@@ -59,8 +62,16 @@ _KEYS = (
     "synergies", "obj_ref_points", "hand_s_true", "obj_p_hand_true", "obj_q_hand_true", "time",
     "take", "fixed_offset", "sim_success_rate", "params",
 )  # fmt: skip
+# The first bytes of a zip archive (an empty archive starts with the end-of-directory record).
+_ZIP_MAGIC = (b"PK\x03\x04", b"PK\x05\x06")
 # A fixed date for every zip member: same data -> byte-identical file.
 _ZIP_DATE = (1980, 1, 1, 0, 0, 0)
+
+
+def npz_path(path: str | os.PathLike) -> Path:
+    """The file :meth:`Demonstrations.save` writes for ``path`` (``.npz`` appended if missing)."""
+    path = Path(path)
+    return path if path.suffix == ".npz" else path.with_name(path.name + ".npz")
 
 
 @dataclass
@@ -107,6 +118,8 @@ class Demonstrations:
         bad = [f for f in self.families if f not in ("watson", "girdle")]
         if bad:
             raise ValueError(f"families: must be 'watson' or 'girdle', got {bad}")
+        if not isinstance(self.params, dict):
+            raise ValueError(f"params: must be a dictionary, got {type(self.params).__name__}")
         self.labels = np.asarray(self.labels)
         if self.labels.shape != (n,) or not np.issubdtype(self.labels.dtype, np.integer):
             raise ValueError(f"labels: need integer shape ({n},), got {self.labels.dtype} {self.labels.shape}")
@@ -117,12 +130,17 @@ class Demonstrations:
         self.take = np.asarray(self.take).astype(np.int64)
         if self.time.shape != (n,) or self.take.shape != (n,):
             raise ValueError(f"time, take: need shape ({n},), got {self.time.shape}, {self.take.shape}")
+        if not np.all(np.isfinite(self.time)):
+            raise ValueError("time: holds NaN or inf")
         self.fixed_offset = np.asarray(self.fixed_offset, dtype=np.float64)
         if self.fixed_offset.shape != (3,) or not np.all(np.isfinite(self.fixed_offset)):
             raise ValueError(f"fixed_offset: need 3 finite numbers, got {self.fixed_offset!r}")
         self.sim_success_rate = np.asarray(self.sim_success_rate, dtype=np.float64)
         if self.sim_success_rate.shape != (k,):
             raise ValueError(f"sim_success_rate: need shape ({k},), got {self.sim_success_rate.shape}")
+        rate = self.sim_success_rate[~np.isnan(self.sim_success_rate)]
+        if np.any((rate < 0) | (rate > 1)):
+            raise ValueError(f"sim_success_rate: must be fractions in [0, 1] or NaN, got {self.sim_success_rate.tolist()}")
 
     def __len__(self) -> int:
         return int(self.obj_p_hand.shape[0])
@@ -181,9 +199,7 @@ class Demonstrations:
 
         The zip members carry a fixed date, so equal data sets give byte-identical files.
         """
-        path = Path(path)
-        if path.suffix != ".npz":
-            path = path.with_name(path.name + ".npz")
+        path = npz_path(path)
         archive = io.BytesIO()
         with zipfile.ZipFile(archive, mode="w") as zf:
             for key, arr in self._arrays().items():
@@ -198,35 +214,80 @@ class Demonstrations:
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "Demonstrations":
-        """Read a file written by :meth:`save` (validates the format tag and every field)."""
+        """Read a file written by :meth:`save`, validating the archive, the format tag and every field.
+
+        Raises
+        ------
+        InputError
+            One line naming ``path``, the field and what is wrong: a missing, empty, truncated
+            or corrupt file, something that is not an NPZ archive, a missing or unknown format,
+            a missing member, a member of the wrong type, shape or values, invalid ``params``.
+        """
         path = Path(path)
         if not path.is_file():
-            raise ValueError(f"path: no such file {str(path)!r}")
-        with np.load(path, allow_pickle=False) as z:
-            keys = set(z.files)
-            need = set(_KEYS)
-            missing = sorted(need - keys)
+            raise InputError("no such file" if not path.exists() else "is not a file", path=path)
+        with open(path, "rb") as fh:
+            magic = fh.read(4)
+        if not magic:
+            raise InputError("is empty", path=path)
+        if magic not in _ZIP_MAGIC:
+            raise InputError(f"is not an NPZ (zip) archive (it starts with {magic!r})", path=path)
+        try:
+            z = np.load(path, allow_pickle=False)
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+            raise InputError(f"is not a readable NPZ archive ({type(exc).__name__}: {exc})", path=path) from None
+        with z:
+            missing = sorted(set(_KEYS) - set(z.files))
             if missing:
-                raise ValueError(f"path: {path} is not a demonstrations file (missing {missing})")
-            fmt = str(z["format"][()])
-            if fmt != FORMAT:
-                raise ValueError(f"path: {path} has format {fmt!r}, this reader knows {FORMAT!r}")
-            a = {k: z[k] for k in need}
-        return cls(
-            object_name=str(a["object_name"][()]),
-            obj_p_hand=a["obj_p_hand"],
-            obj_q_hand=a["obj_q_hand"],
-            labels=a["labels"],
-            grasp_names=tuple(a["grasp_names"].tolist()),
-            families=tuple(a["families"].tolist()),
-            synergies=tuple(a["synergies"].tolist()),
-            obj_ref_points=a["obj_ref_points"],
-            hand_s_true=a["hand_s_true"],
-            obj_p_hand_true=a["obj_p_hand_true"],
-            obj_q_hand_true=a["obj_q_hand_true"],
-            time=a["time"],
-            take=a["take"],
-            fixed_offset=a["fixed_offset"],
-            sim_success_rate=a["sim_success_rate"],
-            params=json.loads(str(a["params"][0])),
-        )
+                raise InputError(f"is not a demonstrations file (missing {missing})", path=path)
+            a = {}
+            for key in _KEYS:
+                try:
+                    a[key] = z[key]
+                except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
+                    raise InputError(f"cannot be read ({type(exc).__name__}: {exc})", path=path,
+                                     field=key) from None
+        for key in ("format", "object_name"):
+            if a[key].shape != () or a[key].dtype.kind != "U":
+                raise InputError(f"must be one string, got {a[key].dtype} {a[key].shape}", path=path, field=key)
+        fmt = str(a["format"][()])
+        if fmt != FORMAT:
+            raise InputError(f"{fmt!r} is not a format this reader knows ({FORMAT!r})", path=path, field="format")
+        for key in ("grasp_names", "families", "synergies", "params"):
+            if a[key].ndim != 1 or a[key].dtype.kind != "U":
+                raise InputError(f"must be a 1-d string array, got {a[key].dtype} {a[key].shape}",
+                                 path=path, field=key)
+        for key in set(_KEYS) - {"format", "object_name", "grasp_names", "families", "synergies", "params"}:
+            if a[key].dtype.kind not in "iuf":
+                raise InputError(f"must be numeric, got {a[key].dtype}", path=path, field=key)
+        if a["params"].shape != (1,):
+            raise InputError(f"must hold one JSON string, got shape {a['params'].shape}", path=path, field="params")
+        try:
+            params = json.loads(str(a["params"][0]))
+        except ValueError as exc:
+            raise InputError(f"is not valid JSON ({exc})", path=path, field="params") from None
+        if not isinstance(params, dict):
+            raise InputError(f"must be a JSON object, got {type(params).__name__}", path=path, field="params")
+        name = str(a["object_name"][()])
+        try:
+            get_object(name)
+            return cls(
+                object_name=name,
+                obj_p_hand=a["obj_p_hand"],
+                obj_q_hand=a["obj_q_hand"],
+                labels=a["labels"],
+                grasp_names=tuple(a["grasp_names"].tolist()),
+                families=tuple(a["families"].tolist()),
+                synergies=tuple(a["synergies"].tolist()),
+                obj_ref_points=a["obj_ref_points"],
+                hand_s_true=a["hand_s_true"],
+                obj_p_hand_true=a["obj_p_hand_true"],
+                obj_q_hand_true=a["obj_q_hand_true"],
+                time=a["time"],
+                take=a["take"],
+                fixed_offset=a["fixed_offset"],
+                sim_success_rate=a["sim_success_rate"],
+                params=params,
+            )
+        except ValueError as exc:  # the constructor's checks name the field
+            raise InputError(str(exc), path=path) from None

@@ -20,7 +20,8 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from graspaff.results import code_version
+from graspaff.errors import InputError
+from graspaff.results import code_version, library_versions
 from sim.objects import get_object
 from sim.teacher.calibration import calibrate_fixed_offset
 from sim.teacher.demonstrations import FORMAT, Demonstrations
@@ -84,7 +85,10 @@ def demonstrate_with_recording(
     spec = get_object(object_name)
     counts = resolve_counts(spec.name, n_per_type)
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed: must be an integer >= 0, got {seed!r}")
+        raise InputError(f"must be an integer >= 0, got {seed!r}", field="seed")
+    for name, flag in (("noise", noise), ("validate_in_sim", validate_in_sim)):
+        if not isinstance(flag, (bool, np.bool_)):  # "no" is truthy: only a real boolean is unambiguous
+            raise InputError(f"must be True or False, got {flag!r}", field=name)
     variability = Variability() if variability is None else variability
     if not isinstance(variability, Variability):
         raise ValueError(f"variability: must be a Variability, got {type(variability).__name__}")
@@ -140,6 +144,7 @@ def demonstrate_with_recording(
         "format": FORMAT,
         "seed": int(seed),
         "code_version": code_version(),
+        "versions": library_versions(),
         "noise": bool(noise),
         "n_per_type": counts,
         "variability": variability.to_dict(),

@@ -42,6 +42,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from graspaff.errors import InputError
 from graspaff.results import atomic_write_text
 from graspaff.rotations import as_positions, as_unit_quaternions, canonicalize, quat_multiply
 from sim.objects import get_object
@@ -355,6 +356,15 @@ def postures_from_readings(
 
 # --------------------------------------------------------------------------- ASCII log
 
+#: A reading farther than this from the transmitter is refused: the device works within about
+#: 3 m (FASTRAK with the long-range transmitter), so a larger value is a corrupt line or a
+#: wrong unit, never a posture.
+MAX_RANGE_M = 10.0
+#: A sensor mount farther than this from its frame's origin is refused (mounts are on the hand
+#: or the object, centimetres away).
+MAX_MOUNT_M = 1.0
+_LOG_VERSION = re.compile(r"^graspaff tracker log\s+(\S+)$", re.IGNORECASE)
+
 _UNITS = {"cm": 0.01, "in": 0.0254, "inch": 0.0254, "inches": 0.0254}
 _ORIENTATIONS = ("quaternion", "euler")
 _RECORD = re.compile(r"^0?([1-4])$")
@@ -454,6 +464,11 @@ def _parse_mount(text: str, lineno: int) -> tuple[str, tuple, tuple] | None:
         vals = [float(v) for v in m.groups()[1:]]
     except ValueError:
         raise ValueError(f"line {lineno}: mount transform is not numeric: {text!r}") from None
+    if not all(math.isfinite(v) for v in vals):
+        raise ValueError(f"line {lineno}: mount transform holds NaN or inf: {text!r}")
+    if np.linalg.norm(vals[:3]) > MAX_MOUNT_M:
+        raise ValueError(f"line {lineno}: mount position {np.linalg.norm(vals[:3]):.6g} m from the origin "
+                         f"is beyond {MAX_MOUNT_M:g} m")
     q = np.asarray(vals[3:])
     if abs(np.linalg.norm(q) - 1.0) > 1e-3:
         raise ValueError(f"line {lineno}: mount quaternion norm {np.linalg.norm(q):.6g} is not 1")
@@ -492,7 +507,17 @@ def read_log(
         raise ValueError(f"on_error: must be 'raise' or 'skip', got {on_error!r}")
     path = Path(path)
     if not path.is_file():
-        raise ValueError(f"path: no such file {str(path)!r}")
+        raise InputError("no such file", path=path)
+    try:
+        return _read_log(path, on_error, units, orientation, hand_T_sensor, obj_T_sensor)
+    except InputError:
+        raise
+    except ValueError as exc:  # the header's and mounts' checks: their message names the line
+        raise InputError(str(exc), path=path) from None
+
+
+def _read_log(path: Path, on_error: str, units: str | None, orientation: str | None,
+              hand_T_sensor: tuple | None, obj_T_sensor: tuple | None) -> TrackerLog:
     header: dict[str, str] = {}
     mounts: dict[str, tuple] = {}
     skipped: list[tuple[int, str]] = []
@@ -500,6 +525,7 @@ def read_log(
     scale = None
     ncols = None
     last_time = -math.inf
+    last_by_station: dict[int, float] = {}
 
     def resolve() -> None:
         nonlocal scale, ncols, units, orientation
@@ -526,6 +552,10 @@ def read_log(
                 continue
             if line.startswith("#"):
                 body = line[1:].strip()
+                version = _LOG_VERSION.match(body)
+                if version is not None and version.group(1) != "1":
+                    raise ValueError(f"line {lineno}: tracker log version {version.group(1)!r} is unknown "
+                                     "(this reader knows 1)")
                 if ":" in body:
                     key, _, value = body.partition(":")
                     key = key.strip().lower()
@@ -553,24 +583,33 @@ def read_log(
                     raise ValueError("non-finite value")
                 if vals[0] < last_time:
                     raise ValueError(f"time {vals[0]:g} s goes back (previous record {last_time:g} s)")
+                station = int(rec.group(1))
+                if vals[0] <= last_by_station.get(station, -math.inf):
+                    raise ValueError(f"time {vals[0]:g} s repeats station {station}'s previous record "
+                                     f"({last_by_station[station]:g} s)")
+                reach = math.hypot(*vals[1:4]) * scale  # hypot: no overflow to inf
+                if reach > MAX_RANGE_M:
+                    raise ValueError(f"position {reach:.6g} m from the transmitter is beyond the "
+                                     f"tracker's range ({MAX_RANGE_M:g} m)")
                 if orientation == "quaternion":
                     qn = np.linalg.norm(vals[4:8])
                     if abs(qn - 1.0) > 1e-3:
                         raise ValueError(f"quaternion norm {qn:.6g} is not 1")
             except ValueError as exc:
                 if on_error == "raise":
-                    raise ValueError(f"{path}: line {lineno}: {exc}") from None
+                    raise InputError(str(exc), path=path, field=f"line {lineno}") from None
                 skipped.append((lineno, str(exc)))
                 continue
             last_time = vals[0]
+            last_by_station[station] = vals[0]
             times.append(vals[0])
-            stations.append(int(rec.group(1)))
+            stations.append(station)
             poss.append(vals[1:4] * scale)
             oris.append(vals[4:])
     if scale is None:
-        raise ValueError(f"path: {path} holds no data records")
+        raise InputError("holds no data records", path=path)
     if not times:
-        raise ValueError(f"path: {path}: every data record was malformed ({len(skipped)} skipped)")
+        raise InputError(f"every data record was malformed ({len(skipped)} skipped)", path=path)
     ori = np.asarray(oris)
     if orientation == "quaternion":
         q = ori / np.linalg.norm(ori, axis=1, keepdims=True)

@@ -76,5 +76,5 @@ def test_unfitted_and_bad_calls(data):
         model.sample(-3)
     with pytest.raises(ValueError, match="parameter"):
         model.set_params(colour="red")
-    with pytest.raises(ValueError, match="d is not"):
+    with pytest.raises(ValueError, match="not a graspaff.AffordanceMixture model"):
         AffordanceMixture.from_dict({"format": "other"})

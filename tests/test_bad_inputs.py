@@ -1,0 +1,805 @@
+"""Every bad input of docs/bad_inputs.md: refused with one line naming file, field and fault.
+
+Each case builds one bad input (an argument, a file, an experiment folder) from small valid
+artefacts, feeds it through the CLI in-process (``graspaff.cli.main``) or the API, and checks
+the message: one line, exit status 2 on the CLI, the expected words, nothing half-written.
+``docs/bad_inputs.md`` is this list's output, and a test keeps the two equal; rewrite it with
+
+    .venv/bin/python tests/test_bad_inputs.py > docs/bad_inputs.md
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import re
+import shutil
+import sys
+import tempfile
+import zipfile
+from contextlib import redirect_stderr, redirect_stdout
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import pytest
+
+from graspaff.cli import main
+from graspaff.errors import InputError
+from graspaff.results import code_version, format_versions, library_versions
+
+DOC = Path(__file__).resolve().parents[1] / "docs" / "bad_inputs.md"
+#: Sizes of the artefacts every case starts from (no physics anywhere).
+TINY_EXPERIMENT = ["--objects", "hammer", "--runs", "1", "--attempts", "2", "--steps", "3", "--max-components",
+                   "1", "--samples-back", "0", "--n-per-type", "30", "--draw", "24,8,8,12", "--seed", "3",
+                   "--executor", "serial", "--quiet"]
+
+
+@dataclass
+class Ctx:
+    """Valid artefacts (under ``base``) and a fresh folder ``case`` for one case's files."""
+
+    root: Path
+    base: Path
+    case: Path
+
+    @property
+    def demos(self) -> Path:
+        return self.base / "hammer.npz"
+
+    @property
+    def spoon(self) -> Path:
+        return self.base / "spoon.npz"
+
+    @property
+    def model(self) -> Path:
+        return self.base / "hammer.json"
+
+    @property
+    def log(self) -> Path:
+        return self.base / "hammer.log"
+
+    def experiment(self) -> Path:
+        """A fresh copy of a finished tiny experiment folder."""
+        dst = self.case / "exp"
+        shutil.copytree(self.base / "exp", dst)
+        return dst
+
+    def model_dict(self) -> dict:
+        return json.loads(self.model.read_text())
+
+    def write_model(self, d: dict | str) -> Path:
+        path = self.case / "model.json"
+        path.write_text(d if isinstance(d, str) else json.dumps(d))
+        return path
+
+    def npz_members(self) -> dict[str, np.ndarray]:
+        with np.load(self.demos, allow_pickle=False) as z:
+            return {k: z[k] for k in z.files}
+
+    def write_npz(self, members: dict[str, np.ndarray], **changes) -> Path:
+        path = self.case / "demos.npz"
+        np.savez(path, **{**members, **changes})
+        return path
+
+    def log_lines(self) -> list[str]:
+        return self.log.read_text().splitlines()
+
+    def write_log(self, lines: list[str]) -> Path:
+        path = self.case / "s.log"
+        path.write_text("\n".join(lines) + "\n")
+        return path
+
+
+def build(root: Path) -> Ctx:
+    """Write the valid artefacts: hammer and spoon demonstrations, a hammer model, a log, an experiment."""
+    base = root / "base"
+    base.mkdir(parents=True)
+    quiet = io.StringIO()
+    with redirect_stdout(quiet):
+        assert main(["demonstrate", "--object", "hammer", "--out", str(base / "hammer.npz"), "--n-per-type", "30",
+                     "--log", str(base / "hammer.log")]) == 0
+        assert main(["demonstrate", "--object", "spoon", "--out", str(base / "spoon.npz"), "--n-per-type", "30"]) == 0
+        assert main(["fit", str(base / "hammer.npz"), "--out", str(base / "hammer.json"), "--n-watson", "1",
+                     "--n-girdle", "1", "--attempts", "2", "--steps", "3", "--draw", "30,10,10"]) == 0
+        assert main(["experiment", *TINY_EXPERIMENT, "--out", str(base / "exp")]) == 0
+    return Ctx(root=root, base=base, case=root / "case")
+
+
+def cli_error(argv: list[str]) -> str:
+    """Run the CLI; it must exit 2 with exactly one ``graspaff <cmd>: error:`` line on stderr."""
+    err = io.StringIO()
+    with redirect_stderr(err), redirect_stdout(io.StringIO()), pytest.raises(SystemExit) as exc:
+        main([str(a) for a in argv])
+    assert exc.value.code == 2, err.getvalue()
+    lines = err.getvalue().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"graspaff {argv[0]}: error: "), err.getvalue()
+    return lines[0]
+
+
+def api_error(fn: Callable[[], object], kind: type[Exception] = InputError) -> str:
+    """Call ``fn``; it must raise ``kind`` (a subclass of ``ValueError``) with a one-line message."""
+    with pytest.raises(kind) as exc:
+        fn()
+    text = str(exc.value)
+    assert "\n" not in text
+    return text
+
+
+CASES: list[tuple[str, str, str, Callable[[Ctx], str]]] = []
+
+
+def case(name: str, what: str, expect: str):
+    """Register a case: id, the bad input in words, a regex its message must match."""
+
+    def register(fn: Callable[[Ctx], str]) -> Callable[[Ctx], str]:
+        CASES.append((name, what, expect, fn))
+        return fn
+
+    return register
+
+
+# --------------------------------------------------------------------------- arguments
+
+
+@case("experiment-negative-seed", "`experiment --seed -5`", r"seed: must be an integer >= 0, got -5")
+def _(c):
+    out = c.case / "exp"
+    msg = cli_error(["experiment", *TINY_EXPERIMENT, "--seed", "-5", "--out", out])
+    assert not out.exists()  # no config.json: the corrected rerun is not refused
+    assert main(["experiment", *TINY_EXPERIMENT, "--out", str(out)]) == 0
+    return msg
+
+
+@case("experiment-workers-0", "`experiment --workers 0`", r"workers: must be an integer >= 1")
+def _(c):
+    return cli_error(["experiment", *TINY_EXPERIMENT, "--workers", "0", "--out", c.case / "exp"])
+
+
+@case("experiment-executor", "`experiment --executor dask`", r"executor: unknown executor 'dask'")
+def _(c):
+    return cli_error(["experiment", *TINY_EXPERIMENT, "--executor", "dask", "--out", c.case / "exp"])
+
+
+@case("experiment-zeta-nan", "`experiment --zeta nan`", r"zeta: must be finite")
+def _(c):
+    return cli_error(["experiment", *TINY_EXPERIMENT, "--zeta", "nan", "--out", c.case / "exp"])
+
+
+@case("experiment-max-components-0", "`experiment --max-components 0`", r"max_components: must be >= 1")
+def _(c):
+    return cli_error(["experiment", *TINY_EXPERIMENT, "--max-components", "0", "--out", c.case / "exp"])
+
+
+@case("fit-max-components-0", "`fit --max-components 0` (was: exit 0, B = 5)", r"max_components: must be >= 1")
+def _(c):
+    out = c.case / "m.json"
+    msg = cli_error(["fit", c.demos, "--out", out, "--max-components", "0"])
+    assert not out.exists()
+    return msg
+
+
+@case("fit-attempts-0", "`fit --attempts 0`", r"attempts: must be >= 1, got 0")
+def _(c):
+    return cli_error(["fit", c.demos, "--out", c.case / "m.json", "--attempts", "0"])
+
+
+@case("fit-zeta-negative", "`fit --zeta -1`", r"zeta: must be >= 0")
+def _(c):
+    return cli_error(["fit", c.demos, "--out", c.case / "m.json", "--zeta", "-1"])
+
+
+@case("fit-one-kind-count", "`fit --n-watson 1` without `--n-girdle`", r"n_watson, n_girdle: give both")
+def _(c):
+    return cli_error(["fit", c.demos, "--out", c.case / "m.json", "--n-watson", "1"])
+
+
+@case("fit-no-components", "`fit --n-watson 0 --n-girdle 0`", r"need at least one component")
+def _(c):
+    return cli_error(["fit", c.demos, "--out", c.case / "m.json", "--n-watson", "0", "--n-girdle", "0"])
+
+
+@case("fit-draw-too-large", "`fit --draw 5000,250,250` on 60 demonstrations", r"draw: 5500 samples requested")
+def _(c):
+    return cli_error(["fit", c.demos, "--out", c.case / "m.json", "--draw", "5000,250,250"])
+
+
+@case("fit-fixed-offset-2", "`fit --fixed-offset 0.01,0.02`", r"fixed_offset: need three numbers")
+def _(c):
+    return cli_error(["fit", c.demos, "--out", c.case / "m.json", "--fixed-offset", "0.01,0.02"])
+
+
+@case("evaluate-samples-0", "`evaluate --samples 0`", r"samples: must be >= 1, got 0")
+def _(c):
+    return cli_error(["evaluate", c.model, "--object", "hammer", "--samples", "0"])
+
+
+@case("evaluate-unknown-object", "`evaluate --object teapot`", r"object_name: unknown object 'teapot'")
+def _(c):
+    return cli_error(["evaluate", c.model, "--object", "teapot"])
+
+
+@case("evaluate-synergy", "`evaluate --synergy grip`", r"synergy: unknown closing strategy 'grip'")
+def _(c):
+    return cli_error(["evaluate", c.model, "--object", "hammer", "--synergy", "grip"])
+
+
+@case("evaluate-threads-0", "`evaluate --threads 0`", r"threads: must be >= 1")
+def _(c):
+    return cli_error(["evaluate", c.model, "--object", "hammer", "--threads", "0"])
+
+
+@case("demonstrate-n-per-type-0", "`demonstrate --n-per-type 0`", r"n_per_type: must be >= 1")
+def _(c):
+    return cli_error(["demonstrate", "--object", "hammer", "--out", c.case / "d.npz", "--n-per-type", "0"])
+
+
+@case("demonstrate-negative-seed", "`demonstrate --seed -1`", r"seed: must be >= 0")
+def _(c):
+    return cli_error(["demonstrate", "--object", "hammer", "--out", c.case / "d.npz", "--seed", "-1"])
+
+
+@case("tworings-n-0", "`tworings --n-per-ring 0`", r"n_per_ring: must be >= 1")
+def _(c):
+    return cli_error(["tworings", "--n-per-ring", "0"])
+
+
+# --------------------------------------------------------------------------- output locations
+
+
+@case("fit-out-under-file", "`fit --out FILE/m.json` (FILE a regular file)", r"out: .* is a file, not a folder")
+def _(c):
+    (c.case / "plain").write_text("x")
+    return cli_error(["fit", c.demos, "--out", c.case / "plain" / "m.json"])
+
+
+@case("fit-out-unwritable", "`fit --out /sys/graspaff/m.json` (read-only place)", r"out: .* is not writable")
+def _(c):
+    return cli_error(["fit", c.demos, "--out", "/sys/graspaff/m.json"])
+
+
+@case("evaluate-out-folder", "`evaluate --out DIR` (an existing folder)", r"out: .* is a folder, expected a file")
+def _(c):
+    return cli_error(["evaluate", c.model, "--object", "hammer", "--out", c.case])
+
+
+@case("experiment-out-file", "`experiment --out FILE` (a regular file)", r"out: .* exists and is not a folder")
+def _(c):
+    (c.case / "plain").write_text("x")
+    return cli_error(["experiment", *TINY_EXPERIMENT, "--out", c.case / "plain"])
+
+
+@case("demonstrate-log-unwritable", "`demonstrate --log FILE/x.log` (was: NPZ written, then a traceback)",
+      r"log: .* is a file, not a folder")
+def _(c):
+    (c.case / "plain").write_text("x")
+    out = c.case / "d.npz"
+    msg = cli_error(["demonstrate", "--object", "hammer", "--out", out, "--n-per-type", "5",
+                     "--log", c.case / "plain" / "x.log"])
+    assert not out.exists()
+    return msg
+
+
+@case("report-out-under-file", "`report DIR --out FILE/rep`", r"out: .* is a file, not a folder")
+def _(c):
+    (c.case / "plain").write_text("x")
+    return cli_error(["report", c.experiment(), "--out", c.case / "plain" / "rep"])
+
+
+# --------------------------------------------------------------------------- model JSON
+
+
+def _tampered_model(c: Ctx, edit: Callable[[dict], None], object_name: str = "hammer") -> str:
+    d = c.model_dict()
+    edit(d)
+    return cli_error(["evaluate", c.write_model(d), "--object", object_name, "--samples", "1"])
+
+
+@case("model-non-psd", "model: a covariance with a negative eigenvalue (was: numpy RuntimeWarning)",
+      r"fitted.covariances: component 0 is not positive definite")
+def _(c):
+    return _tampered_model(c, lambda d: d["fitted"]["covariances"].__setitem__(
+        0, [[1e-4, 0.0, 0.0], [0.0, 1e-4, 0.0], [0.0, 0.0, -1e-4]]))
+
+
+@case("model-asymmetric", "model: an asymmetric covariance", r"fitted.covariances: component 1 is not symmetric")
+def _(c):
+    return _tampered_model(c, lambda d: d["fitted"]["covariances"][1][0].__setitem__(1, 1e-3))
+
+
+@case("model-weights-5-5", "model: weights `[5, 5]` (was: accepted)", r"fitted.weights: must be 2 non-negative numbers summing to 1")
+def _(c):
+    return _tampered_model(c, lambda d: d["fitted"].__setitem__("weights", [5, 5]))
+
+
+@case("model-weight-negative", "model: weights `[1.5, -0.5]`", r"fitted.weights: must be 2 non-negative")
+def _(c):
+    return _tampered_model(c, lambda d: d["fitted"].__setitem__("weights", [1.5, -0.5]))
+
+
+@case("model-kinds-edited", "model: `kinds` edited to `[girdle, watson]` (was: accepted)",
+      r"fitted.kinds: must be \['watson', 'girdle'\]")
+def _(c):
+    return _tampered_model(c, lambda d: d["fitted"].__setitem__("kinds", ["girdle", "watson"]))
+
+
+@case("model-orientation-kind", "model: a Watson density where `kinds` says girdle",
+      r"fitted.orientations: component 1 must be a girdle density")
+def _(c):
+    return _tampered_model(c, lambda d: d["fitted"]["orientations"].__setitem__(1, d["fitted"]["orientations"][0]))
+
+
+@case("model-means-one-row", "model: means cut to one row (was: IndexError traceback)",
+      r"fitted.means: must have shape \(2, 3\), got \(1, 3\)")
+def _(c):
+    return _tampered_model(c, lambda d: d["fitted"].__setitem__("means", d["fitted"]["means"][:1]))
+
+
+@case("model-null-offset", "model: a `null` in the offsets", r"fitted.offsets: holds NaN or inf")
+def _(c):
+    return _tampered_model(c, lambda d: d["fitted"]["offsets"][0].__setitem__(2, None))
+
+
+@case("model-nan-constant", "model: a bare `NaN` (not strict JSON)", r"not valid JSON \(NaN is not strict JSON\)")
+def _(c):
+    text = c.model.read_text().replace('"weights": [', '"weights": [NaN, ', 1)
+    return cli_error(["evaluate", c.write_model(text), "--object", "hammer"])
+
+
+@case("model-truncated", "model: the file cut in half", r"model.json: not valid JSON")
+def _(c):
+    text = c.model.read_text()
+    return cli_error(["evaluate", c.write_model(text[: len(text) // 2]), "--object", "hammer"])
+
+
+@case("model-missing", "model: no such file", r"model.json: no such file")
+def _(c):
+    return cli_error(["evaluate", c.case / "model.json", "--object", "hammer"])
+
+
+@case("model-version-3", "model: format version 3", r"version: version 3 is unknown")
+def _(c):
+    return _tampered_model(c, lambda d: d.__setitem__("version", 3))
+
+
+@case("model-bad-params", "model: `params.n_watson = -1`", r"params: n_watson must be a non-negative int")
+def _(c):
+    return _tampered_model(c, lambda d: d["params"].__setitem__("n_watson", -1))
+
+
+@case("model-unknown-param", "model: an unknown parameter `colour`", r"params: unknown parameters \['colour'\]")
+def _(c):
+    return _tampered_model(c, lambda d: d["params"].__setitem__("colour", "red"))
+
+
+@case("model-history-length", "model: `ell_history` shorter than `n_iter`",
+      r"fitted.ell_history: must be a list of 3 numbers")
+def _(c):
+    return _tampered_model(c, lambda d: d["fitted"].__setitem__("ell_history", [1.0]))
+
+
+@case("model-other-object", "a hammer model evaluated with `--object spoon` (was: ran)",
+      r"object: the model was learned for 'hammer', not 'spoon'")
+def _(c):
+    return cli_error(["evaluate", c.model, "--object", "spoon", "--samples", "1"])
+
+
+@case("model-v1-no-object", "a format-1 model (no object name) evaluated with `--object hammer`",
+      r"object: format version 1 records no object")
+def _(c):
+    def v1(d):
+        d["version"] = 1
+        del d["object"], d["versions"]
+
+    return _tampered_model(c, v1)
+
+
+# --------------------------------------------------------------------------- demonstrations NPZ
+
+
+def _fit_error(path: Path, c: Ctx) -> str:
+    out = c.case / "m.json"
+    msg = cli_error(["fit", path, "--out", out, "--draw", "10,5,5", "--max-components", "1"])
+    assert not out.exists()
+    return msg
+
+
+@case("npz-empty", "NPZ: an empty file (was: EOFError traceback)", r"demos.npz: is empty")
+def _(c):
+    (c.case / "demos.npz").write_bytes(b"")
+    return _fit_error(c.case / "demos.npz", c)
+
+
+@case("npz-text", "NPZ: a text file named `.npz` (was: reported as pickled data)",
+      r"demos.npz: is not an NPZ \(zip\) archive \(it starts with b'hell'\)")
+def _(c):
+    (c.case / "demos.npz").write_text("hello, I am text")
+    return _fit_error(c.case / "demos.npz", c)
+
+
+@case("npz-truncated", "NPZ: cut in half (was: BadZipFile traceback)", r"demos.npz: is not a readable NPZ archive")
+def _(c):
+    data = c.demos.read_bytes()
+    (c.case / "demos.npz").write_bytes(data[: len(data) // 2])
+    return _fit_error(c.case / "demos.npz", c)
+
+
+@case("npz-corrupt-member", "NPZ: bytes of one member flipped (CRC error)", r"demos.npz: obj_p_hand: cannot be read")
+def _(c):
+    path = c.write_npz(c.npz_members())
+    with zipfile.ZipFile(path) as zf:
+        info = zf.getinfo("obj_p_hand.npy")
+    data = bytearray(path.read_bytes())
+    start = info.header_offset + 30 + len(info.filename) + len(info.extra) + 200
+    data[start:start + 16] = bytes(16)
+    path.write_bytes(bytes(data))
+    return _fit_error(path, c)
+
+
+@case("npz-missing-member", "NPZ: `labels` missing", r"is not a demonstrations file \(missing \['labels'\]\)")
+def _(c):
+    m = c.npz_members()
+    del m["labels"]
+    return _fit_error(c.write_npz(m), c)
+
+
+@case("npz-bad-params", "NPZ: `params` not JSON (was: bare JSON error naming neither)",
+      r"demos.npz: params: is not valid JSON")
+def _(c):
+    return _fit_error(c.write_npz(c.npz_members(), params=np.array(["{seed: 0"])), c)
+
+
+@case("npz-format", "NPZ: format tag `graspaff-demonstrations/9`", r"format: 'graspaff-demonstrations/9' is not a format")
+def _(c):
+    return _fit_error(c.write_npz(c.npz_members(), format=np.array("graspaff-demonstrations/9")), c)
+
+
+@case("npz-nan-position", "NPZ: a NaN in `obj_p_hand`", r"obj_p_hand contains NaN or inf in 1 row \(first: 4\)")
+def _(c):
+    m = c.npz_members()
+    p = m["obj_p_hand"].copy()
+    p[4, 1] = np.nan
+    return _fit_error(c.write_npz(m, obj_p_hand=p), c)
+
+
+@case("npz-non-unit-quaternion", "NPZ: a quaternion of norm 2", r"obj_q_hand must hold unit quaternions")
+def _(c):
+    m = c.npz_members()
+    q = m["obj_q_hand"].copy()
+    q[0] *= 2
+    return _fit_error(c.write_npz(m, obj_q_hand=q), c)
+
+
+@case("npz-label-range", "NPZ: a label beyond the grasp types", r"labels: must index grasp_names \(0..1\)")
+def _(c):
+    m = c.npz_members()
+    labels = m["labels"].copy()
+    labels[0] = 7
+    return _fit_error(c.write_npz(m, labels=labels), c)
+
+
+@case("npz-unknown-object", "NPZ: `object_name` `teapot`", r"demos.npz: object_name: unknown object 'teapot'")
+def _(c):
+    return _fit_error(c.write_npz(c.npz_members(), object_name=np.array("teapot")), c)
+
+
+@case("npz-string-labels", "NPZ: `labels` stored as strings", r"labels: must be numeric, got <U\d+")
+def _(c):
+    m = c.npz_members()
+    return _fit_error(c.write_npz(m, labels=m["labels"].astype(str)), c)
+
+
+@case("npz-object-array", "NPZ: a pickled object array as `time`", r"demos.npz: time: cannot be read \(ValueError")
+def _(c):
+    m = c.npz_members()
+    return _fit_error(c.write_npz(m, time=np.array([None] * len(m["time"]), dtype=object)), c)
+
+
+# --------------------------------------------------------------------------- tracker log
+
+
+def _log_error(path: Path) -> str:
+    from sim.teacher import read_log
+
+    return api_error(lambda: read_log(path))
+
+
+@case("log-mount-nan", "tracker log: `nan` in a mount (was: every posture NaN)", r"mount transform holds NaN or inf")
+def _(c):
+    lines = [re.sub(r"p_m \S+", "p_m nan", ln) if ln.startswith("# station 1") else ln for ln in c.log_lines()]
+    return _log_error(c.write_log(lines))
+
+
+@case("log-mount-far", "tracker log: a mount 5 m from the hand", r"mount position 5 m from the origin")
+def _(c):
+    lines = [re.sub(r"p_m \S+ \S+ \S+", "p_m 5 0 0", ln) if ln.startswith("# station 1") else ln
+             for ln in c.log_lines()]
+    return _log_error(c.write_log(lines))
+
+
+@case("log-equal-times", "tracker log: every time stamp equal (was: accepted)",
+      r"line \d+: time 0 s repeats station 1's previous record")
+def _(c):
+    lines = [ln if ln.startswith("#") else "0.000000 " + ln.split(maxsplit=1)[1] for ln in c.log_lines()]
+    return _log_error(c.write_log(lines))
+
+
+@case("log-huge-position", "tracker log: a position of 1e300 (was: accepted)", r"beyond the tracker's range")
+def _(c):
+    lines = c.log_lines()
+    i = next(k for k, ln in enumerate(lines) if not ln.startswith("#")) + 3
+    f = lines[i].split()
+    f[2] = "1e300"
+    lines[i] = " ".join(f)
+    return _log_error(c.write_log(lines))
+
+
+@case("log-version", "tracker log: header `graspaff tracker log 2`", r"tracker log version '2' is unknown")
+def _(c):
+    lines = ["# graspaff tracker log 2" if ln.startswith("# graspaff tracker log") else ln for ln in c.log_lines()]
+    return _log_error(c.write_log(lines))
+
+
+@case("log-no-data", "tracker log: header only", r"s.log: holds no data records")
+def _(c):
+    return _log_error(c.write_log([ln for ln in c.log_lines() if ln.startswith("#")]))
+
+
+# --------------------------------------------------------------------------- experiment folders
+
+
+@case("resume-no-config", "resume: `config.json` deleted, rerun with other `--seed`/`--attempts` (was: exit 0)",
+      r"out: .* holds results.jsonl, demonstrations, models but no config.json")
+def _(c):
+    exp = c.experiment()
+    (exp / "config.json").unlink()
+    before = (exp / "results.jsonl").read_bytes()
+    argv = ["experiment", *TINY_EXPERIMENT, "--out", exp, "--seed", "4", "--attempts", "3"]
+    msg = cli_error(argv)
+    assert (exp / "results.jsonl").read_bytes() == before and not (exp / "config.json").exists()
+    return msg
+
+
+@case("resume-spoon-in-hammer-slot", "resume: the spoon's demonstrations copied into the hammer's cache slot "
+      "(was: used, recorded as hammer)", r"hammer.npz: object_name: holds demonstrations of 'spoon', not 'hammer'")
+def _(c):
+    exp = c.experiment()
+    shutil.copy(c.spoon, exp / "demonstrations" / "hammer.npz")
+    return cli_error(["experiment", *TINY_EXPERIMENT, "--out", exp])
+
+
+@case("resume-foreign-demos", "resume: cached demonstrations of another seed", r"hammer.npz: params: seed is 0")
+def _(c):
+    exp = c.experiment()
+    shutil.copy(c.demos, exp / "demonstrations" / "hammer.npz")
+    return cli_error(["experiment", *TINY_EXPERIMENT, "--out", exp])
+
+
+@case("resume-corrupt-demos", "resume: the cached demonstrations overwritten with garbage (was: traceback)",
+      r"hammer.npz: is not an NPZ \(zip\) archive")
+def _(c):
+    exp = c.experiment()
+    (exp / "demonstrations" / "hammer.npz").write_bytes(b"\x00garbage")
+    return cli_error(["experiment", *TINY_EXPERIMENT, "--out", exp])
+
+
+@case("resume-corrupt-config", "resume: `config.json` cut short (was: traceback)", r"config.json: not valid JSON")
+def _(c):
+    exp = c.experiment()
+    (exp / "config.json").write_text('{"fingerprint": {')
+    return cli_error(["experiment", *TINY_EXPERIMENT, "--out", exp])
+
+
+@case("resume-other-versions", "resume: `config.json` made under other library versions",
+      r"config.json: versions: made with mujoco 0.0.1, numpy 0.0.2, scipy 0.0.3, this run has ")
+def _(c):
+    exp = c.experiment()
+    cfg = json.loads((exp / "config.json").read_text())
+    cfg["versions"] = {"mujoco": "0.0.1", "numpy": "0.0.2", "scipy": "0.0.3"}
+    (exp / "config.json").write_text(json.dumps(cfg))
+    return cli_error(["experiment", *TINY_EXPERIMENT, "--out", exp])
+
+
+@case("resume-other-code", "resume: `config.json` made by another code version", r"config.json: code_version: made by code version 'v0'")
+def _(c):
+    exp = c.experiment()
+    cfg = json.loads((exp / "config.json").read_text())
+    cfg["code_version"] = "v0"
+    (exp / "config.json").write_text(json.dumps(cfg))
+    return cli_error(["experiment", *TINY_EXPERIMENT, "--out", exp])
+
+
+def _edit_record(exp: Path, edit: Callable[[dict], None]) -> None:
+    path = exp / "results.jsonl"
+    recs = [json.loads(ln) for ln in path.read_text().splitlines()]
+    edit(recs[0])
+    path.write_text("".join(json.dumps(r) + "\n" for r in recs))
+
+
+@case("resume-record-seed", "resume: a results line's seed edited", r"record 1 \(hammer, run 0, \w+\): record: seed is 99, this run has 3")
+def _(c):
+    exp = c.experiment()
+    _edit_record(exp, lambda r: r.__setitem__("seed", 99))
+    return cli_error(["experiment", *TINY_EXPERIMENT, "--out", exp])
+
+
+@case("resume-record-params", "resume: a results line's `params.attempts` edited",
+      r"record: params differ in \['attempts'\]: \[9\] here, this run has \[2\]")
+def _(c):
+    exp = c.experiment()
+    _edit_record(exp, lambda r: r["params"].__setitem__("attempts", 9))
+    return cli_error(["experiment", *TINY_EXPERIMENT, "--out", exp])
+
+
+@case("resume-record-versions", "resume: a results line without library versions",
+      r"record: versions: no library versions recorded")
+def _(c):
+    exp = c.experiment()
+    _edit_record(exp, lambda r: r.pop("versions"))
+    return cli_error(["experiment", *TINY_EXPERIMENT, "--out", exp])
+
+
+@case("resume-model-missing", "resume: a finished record's model file deleted", r"run000_\w+.json: no such file")
+def _(c):
+    exp = c.experiment()
+    for p in (exp / "models" / "hammer").glob("*.json"):
+        p.unlink()
+    return cli_error(["experiment", *TINY_EXPERIMENT, "--out", exp])
+
+
+@case("report-bad-line", "report: a results line `{\"a\": 1}` (was: KeyError: 'object')",
+      r"results.jsonl: line 1: record: missing required fields \['object'")
+def _(c):
+    exp = c.experiment()
+    text = (exp / "results.jsonl").read_text()
+    (exp / "results.jsonl").write_text('{"a": 1}\n' + text)
+    return cli_error(["report", exp])
+
+
+@case("report-torn-middle", "report: an unparsable results line before the last", r"results.jsonl: line 1: not valid JSON")
+def _(c):
+    exp = c.experiment()
+    text = (exp / "results.jsonl").read_text()
+    (exp / "results.jsonl").write_text('{"object": \n' + text)
+    return cli_error(["report", exp])
+
+
+@case("report-tpr-range", "report: a results line with `tpr` 1.5", r"line 1: tpr: must be a fraction in \[0, 1\] or null, got 1.5")
+def _(c):
+    exp = c.experiment()
+    _edit_record(exp, lambda r: r.__setitem__("tpr", 1.5))
+    return cli_error(["report", exp])
+
+
+@case("report-model-path-escapes", "report: a results line whose `model_path` leaves the folder",
+      r"model_path: must be a path inside the results folder")
+def _(c):
+    exp = c.experiment()
+    _edit_record(exp, lambda r: r.__setitem__("model_path", "../../etc/passwd"))
+    return cli_error(["report", exp])
+
+
+@case("report-bad-baseline", "report: a baseline whose `floor` is a string", r"baselines/hammer.json: floor: must be a summary")
+def _(c):
+    exp = c.experiment()
+    (exp / "baselines").mkdir()
+    (exp / "baselines" / "hammer.json").write_text(json.dumps(
+        {"object": "hammer", "ceiling_auto": {"success": 1, "ci": [0, 1], "reasons": {}},
+         "ceiling_own": {"success": 1, "ci": [0, 1], "reasons": {}}, "floor": "none"}))
+    return cli_error(["report", exp])
+
+
+@case("report-bad-invocation", "report: an invocation line with `wall_s` a string", r"invocations.jsonl: line 1: wall_s")
+def _(c):
+    exp = c.experiment()
+    (exp / "invocations.jsonl").write_text('{"wall_s": "long"}\n')
+    return cli_error(["report", exp])
+
+
+@case("report-not-folder", "`report FILE`", r"dir: .* is not a folder")
+def _(c):
+    (c.case / "plain").write_text("x")
+    return cli_error(["report", c.case / "plain"])
+
+
+# --------------------------------------------------------------------------- API
+
+
+@case("api-noise-string", "`demonstrate('hammer', noise='no')` (was: noise on)", r"noise: must be True or False, got 'no'")
+def _(c):
+    from sim.teacher import demonstrate
+
+    return api_error(lambda: demonstrate("hammer", 5, noise="no"))
+
+
+@case("api-synergy-none", "`evaluate_postures(..., synergy=None)` (was: TypeError)", r"synergy: must be a closing strategy")
+def _(c):
+    from sim.grasp_test import evaluate_postures
+
+    return api_error(lambda: evaluate_postures("hammer", np.zeros(3), np.array([1.0, 0, 0, 0]), synergy=None),
+                     ValueError)
+
+
+@case("api-config-seed", "`ExperimentConfig(seed=-5).validate()`", r"seed: must be an integer >= 0, got -5")
+def _(c):
+    from graspaff.experiment import ExperimentConfig
+
+    return api_error(lambda: ExperimentConfig(objects=("hammer",), seed=-5).validate())
+
+
+@case("api-model-object", "`AffordanceMixture.load(hammer_model, object_name='plate')`",
+      r"hammer.json: object: the model was learned for 'hammer', not 'plate'")
+def _(c):
+    from graspaff.mixture import AffordanceMixture
+
+    return api_error(lambda: AffordanceMixture.load(c.model, object_name="plate"))
+
+
+@case("api-jsonl-not-object", "`read_jsonl` of a line `[1, 2]`", r"x.jsonl: line 1: must be a JSON object, got list")
+def _(c):
+    from graspaff.results import read_jsonl
+
+    (c.case / "x.jsonl").write_text("[1, 2]\n{}\n")
+    return api_error(lambda: read_jsonl(c.case / "x.jsonl"))
+
+
+# --------------------------------------------------------------------------- runner
+
+
+def run_case(ctx: Ctx, fn: Callable[[Ctx], str]) -> str:
+    """Run one case in a fresh ``case`` folder; its message with machine-specific parts replaced."""
+    shutil.rmtree(ctx.case, ignore_errors=True)
+    ctx.case.mkdir()
+    msg = fn(ctx)
+    return (msg.replace(str(ctx.root), "<tmp>").replace(format_versions(library_versions()), "<installed versions>")
+            .replace(repr(code_version()), "'<code version>'"))
+
+
+def table(ctx: Ctx) -> str:
+    """``docs/bad_inputs.md``: every case with the message it produces."""
+    rows = []
+    for name, what, _, fn in CASES:
+        msg = run_case(ctx, fn).replace("|", "\\|")
+        rows.append(f"| `{name}` | {what} | `{msg}` |")
+    return "\n".join([
+        "# Bad inputs and how they are refused",
+        "",
+        "Every file graspaff reads and every argument is validated before it is used; a bad one is "
+        "refused with one line naming the file, the field and what is wrong (on the command line: "
+        "`graspaff <command>: error: ...`, exit status 2, nothing written). The rows below are the "
+        "output of `tests/test_bad_inputs.py`, which checks each message (`<tmp>`: the test's "
+        "folder; `<installed versions>`: mujoco, numpy and scipy as installed; `<code version>`: "
+        "`git describe` of the checkout). Regenerate with "
+        "`.venv/bin/python tests/test_bad_inputs.py > docs/bad_inputs.md`.",
+        "",
+        f"{len(rows)} bad inputs.",
+        "",
+        "| case | bad input | message |",
+        "| --- | --- | --- |",
+        *rows,
+        "",
+    ])
+
+
+@pytest.fixture(scope="module")
+def ctx(tmp_path_factory) -> Ctx:
+    return build(tmp_path_factory.mktemp("bad"))
+
+
+@pytest.mark.parametrize("name, what, expect, fn", CASES, ids=[c[0] for c in CASES])
+def test_bad_input_is_refused(ctx, name, what, expect, fn):
+    msg = run_case(ctx, fn)
+    assert re.search(expect, msg), msg
+    documented = {m.group(1): m.group(2) for m in re.finditer(r"^\| `([^`]+)` \| .* \| `(.*)` \|$",
+                                                               DOC.read_text(), re.MULTILINE)}
+    assert documented.get(name) == msg.replace("|", "\\|"), "docs/bad_inputs.md is stale: regenerate it"
+
+
+def test_at_least_forty_cases_are_documented():
+    assert len(CASES) >= 40 and len({c[0] for c in CASES}) == len(CASES)
+
+
+if __name__ == "__main__":
+    with tempfile.TemporaryDirectory() as tmp:
+        sys.stdout.write(table(build(Path(tmp))))
