@@ -43,22 +43,10 @@ class Ctx:
     root: Path
     base: Path
     case: Path
-
-    @property
-    def demos(self) -> Path:
-        return self.base / "hammer.npz"
-
-    @property
-    def spoon(self) -> Path:
-        return self.base / "spoon.npz"
-
-    @property
-    def model(self) -> Path:
-        return self.base / "hammer.json"
-
-    @property
-    def log(self) -> Path:
-        return self.base / "hammer.log"
+    demos: Path
+    spoon: Path
+    model: Path
+    log: Path
 
     def experiment(self) -> Path:
         """A fresh copy of a finished tiny experiment folder."""
@@ -104,7 +92,8 @@ def build(root: Path) -> Ctx:
         assert main(["fit", str(base / "hammer.npz"), "--out", str(base / "hammer.json"), "--n-watson", "1",
                      "--n-girdle", "1", "--attempts", "2", "--steps", "3", "--draw", "30,10,10"]) == 0
         assert main(["experiment", *TINY_EXPERIMENT, "--out", str(base / "exp")]) == 0
-    return Ctx(root=root, base=base, case=root / "case")
+    return Ctx(root=root, base=base, case=root / "case", demos=base / "hammer.npz", spoon=base / "spoon.npz",
+               model=base / "hammer.json", log=base / "hammer.log")
 
 
 def cli_error(argv: list[str]) -> str:
@@ -140,6 +129,11 @@ def case(name: str, what: str, expect: str):
     return register
 
 
+def cli_case(name: str, what: str, expect: str, argv: Callable[[Ctx], list]) -> None:
+    """Register a case that is one command line (built from the context)."""
+    case(name, what, expect)(lambda c: cli_error(argv(c)))
+
+
 # --------------------------------------------------------------------------- arguments
 
 
@@ -152,24 +146,20 @@ def _(c):
     return msg
 
 
-@case("experiment-workers-0", "`experiment --workers 0`", r"workers: must be an integer >= 1")
-def _(c):
-    return cli_error(["experiment", *TINY_EXPERIMENT, "--workers", "0", "--out", c.case / "exp"])
+cli_case("experiment-workers-0", "`experiment --workers 0`", r"workers: must be an integer >= 1",
+         lambda c: ["experiment", *TINY_EXPERIMENT, "--workers", "0", "--out", c.case / "exp"])
 
 
-@case("experiment-executor", "`experiment --executor dask`", r"executor: unknown executor 'dask'")
-def _(c):
-    return cli_error(["experiment", *TINY_EXPERIMENT, "--executor", "dask", "--out", c.case / "exp"])
+cli_case("experiment-executor", "`experiment --executor dask`", r"executor: unknown executor 'dask'",
+         lambda c: ["experiment", *TINY_EXPERIMENT, "--executor", "dask", "--out", c.case / "exp"])
 
 
-@case("experiment-zeta-nan", "`experiment --zeta nan`", r"zeta: must be finite")
-def _(c):
-    return cli_error(["experiment", *TINY_EXPERIMENT, "--zeta", "nan", "--out", c.case / "exp"])
+cli_case("experiment-zeta-nan", "`experiment --zeta nan`", r"zeta: must be finite",
+         lambda c: ["experiment", *TINY_EXPERIMENT, "--zeta", "nan", "--out", c.case / "exp"])
 
 
-@case("experiment-max-components-0", "`experiment --max-components 0`", r"max_components: must be >= 1")
-def _(c):
-    return cli_error(["experiment", *TINY_EXPERIMENT, "--max-components", "0", "--out", c.case / "exp"])
+cli_case("experiment-max-components-0", "`experiment --max-components 0`", r"max_components: must be >= 1",
+         lambda c: ["experiment", *TINY_EXPERIMENT, "--max-components", "0", "--out", c.case / "exp"])
 
 
 @case("fit-max-components-0", "`fit --max-components 0` (was: exit 0, B = 5)", r"max_components: must be >= 1")
@@ -180,69 +170,56 @@ def _(c):
     return msg
 
 
-@case("fit-attempts-0", "`fit --attempts 0`", r"attempts: must be >= 1, got 0")
-def _(c):
-    return cli_error(["fit", c.demos, "--out", c.case / "m.json", "--attempts", "0"])
+cli_case("fit-attempts-0", "`fit --attempts 0`", r"attempts: must be >= 1, got 0",
+         lambda c: ["fit", c.demos, "--out", c.case / "m.json", "--attempts", "0"])
 
 
-@case("fit-zeta-negative", "`fit --zeta -1`", r"zeta: must be >= 0")
-def _(c):
-    return cli_error(["fit", c.demos, "--out", c.case / "m.json", "--zeta", "-1"])
+cli_case("fit-zeta-negative", "`fit --zeta -1`", r"zeta: must be >= 0",
+         lambda c: ["fit", c.demos, "--out", c.case / "m.json", "--zeta", "-1"])
 
 
-@case("fit-one-kind-count", "`fit --n-watson 1` without `--n-girdle`", r"n_watson, n_girdle: give both")
-def _(c):
-    return cli_error(["fit", c.demos, "--out", c.case / "m.json", "--n-watson", "1"])
+cli_case("fit-one-kind-count", "`fit --n-watson 1` without `--n-girdle`", r"n_watson, n_girdle: give both",
+         lambda c: ["fit", c.demos, "--out", c.case / "m.json", "--n-watson", "1"])
 
 
-@case("fit-no-components", "`fit --n-watson 0 --n-girdle 0`", r"need at least one component")
-def _(c):
-    return cli_error(["fit", c.demos, "--out", c.case / "m.json", "--n-watson", "0", "--n-girdle", "0"])
+cli_case("fit-no-components", "`fit --n-watson 0 --n-girdle 0`", r"need at least one component",
+         lambda c: ["fit", c.demos, "--out", c.case / "m.json", "--n-watson", "0", "--n-girdle", "0"])
 
 
-@case("fit-draw-too-large", "`fit --draw 5000,250,250` on 60 demonstrations", r"draw: 5500 samples requested")
-def _(c):
-    return cli_error(["fit", c.demos, "--out", c.case / "m.json", "--draw", "5000,250,250"])
+cli_case("fit-draw-too-large", "`fit --draw 5000,250,250` on 60 demonstrations", r"draw: 5500 samples requested",
+         lambda c: ["fit", c.demos, "--out", c.case / "m.json", "--draw", "5000,250,250"])
 
 
-@case("fit-fixed-offset-2", "`fit --fixed-offset 0.01,0.02`", r"fixed_offset: need three numbers")
-def _(c):
-    return cli_error(["fit", c.demos, "--out", c.case / "m.json", "--fixed-offset", "0.01,0.02"])
+cli_case("fit-fixed-offset-2", "`fit --fixed-offset 0.01,0.02`", r"fixed_offset: need three numbers",
+         lambda c: ["fit", c.demos, "--out", c.case / "m.json", "--fixed-offset", "0.01,0.02"])
 
 
-@case("evaluate-samples-0", "`evaluate --samples 0`", r"samples: must be >= 1, got 0")
-def _(c):
-    return cli_error(["evaluate", c.model, "--object", "hammer", "--samples", "0"])
+cli_case("evaluate-samples-0", "`evaluate --samples 0`", r"samples: must be >= 1, got 0",
+         lambda c: ["evaluate", c.model, "--object", "hammer", "--samples", "0"])
 
 
-@case("evaluate-unknown-object", "`evaluate --object teapot`", r"object_name: unknown object 'teapot'")
-def _(c):
-    return cli_error(["evaluate", c.model, "--object", "teapot"])
+cli_case("evaluate-unknown-object", "`evaluate --object teapot`", r"object_name: unknown object 'teapot'",
+         lambda c: ["evaluate", c.model, "--object", "teapot"])
 
 
-@case("evaluate-synergy", "`evaluate --synergy grip`", r"synergy: unknown closing strategy 'grip'")
-def _(c):
-    return cli_error(["evaluate", c.model, "--object", "hammer", "--synergy", "grip"])
+cli_case("evaluate-synergy", "`evaluate --synergy grip`", r"synergy: unknown closing strategy 'grip'",
+         lambda c: ["evaluate", c.model, "--object", "hammer", "--synergy", "grip"])
 
 
-@case("evaluate-threads-0", "`evaluate --threads 0`", r"threads: must be >= 1")
-def _(c):
-    return cli_error(["evaluate", c.model, "--object", "hammer", "--threads", "0"])
+cli_case("evaluate-threads-0", "`evaluate --threads 0`", r"threads: must be >= 1",
+         lambda c: ["evaluate", c.model, "--object", "hammer", "--threads", "0"])
 
 
-@case("demonstrate-n-per-type-0", "`demonstrate --n-per-type 0`", r"n_per_type: must be >= 1")
-def _(c):
-    return cli_error(["demonstrate", "--object", "hammer", "--out", c.case / "d.npz", "--n-per-type", "0"])
+cli_case("demonstrate-n-per-type-0", "`demonstrate --n-per-type 0`", r"n_per_type: must be >= 1",
+         lambda c: ["demonstrate", "--object", "hammer", "--out", c.case / "d.npz", "--n-per-type", "0"])
 
 
-@case("demonstrate-negative-seed", "`demonstrate --seed -1`", r"seed: must be >= 0")
-def _(c):
-    return cli_error(["demonstrate", "--object", "hammer", "--out", c.case / "d.npz", "--seed", "-1"])
+cli_case("demonstrate-negative-seed", "`demonstrate --seed -1`", r"seed: must be >= 0",
+         lambda c: ["demonstrate", "--object", "hammer", "--out", c.case / "d.npz", "--seed", "-1"])
 
 
-@case("tworings-n-0", "`tworings --n-per-ring 0`", r"n_per_ring: must be >= 1")
-def _(c):
-    return cli_error(["tworings", "--n-per-ring", "0"])
+cli_case("tworings-n-0", "`tworings --n-per-ring 0`", r"n_per_ring: must be >= 1",
+         lambda c: ["tworings", "--n-per-ring", "0"])
 
 
 # --------------------------------------------------------------------------- output locations
@@ -254,14 +231,12 @@ def _(c):
     return cli_error(["fit", c.demos, "--out", c.case / "plain" / "m.json"])
 
 
-@case("fit-out-unwritable", "`fit --out /sys/graspaff/m.json` (read-only place)", r"out: .* is not writable")
-def _(c):
-    return cli_error(["fit", c.demos, "--out", "/sys/graspaff/m.json"])
+cli_case("fit-out-unwritable", "`fit --out /sys/graspaff/m.json` (read-only place)", r"out: .* is not writable",
+         lambda c: ["fit", c.demos, "--out", "/sys/graspaff/m.json"])
 
 
-@case("evaluate-out-folder", "`evaluate --out DIR` (an existing folder)", r"out: .* is a folder, expected a file")
-def _(c):
-    return cli_error(["evaluate", c.model, "--object", "hammer", "--out", c.case])
+cli_case("evaluate-out-folder", "`evaluate --out DIR` (an existing folder)", r"out: .* is a folder, expected a file",
+         lambda c: ["evaluate", c.model, "--object", "hammer", "--out", c.case])
 
 
 @case("experiment-out-file", "`experiment --out FILE` (a regular file)", r"out: .* exists and is not a folder")
@@ -353,9 +328,8 @@ def _(c):
     return cli_error(["evaluate", c.write_model(text[: len(text) // 2]), "--object", "hammer"])
 
 
-@case("model-missing", "model: no such file", r"model.json: no such file")
-def _(c):
-    return cli_error(["evaluate", c.case / "model.json", "--object", "hammer"])
+cli_case("model-missing", "model: no such file", r"model.json: no such file",
+         lambda c: ["evaluate", c.case / "model.json", "--object", "hammer"])
 
 
 @case("model-version-3", "model: format version 3", r"version: version 3 is unknown")
@@ -379,10 +353,9 @@ def _(c):
     return _tampered_model(c, lambda d: d["fitted"].__setitem__("ell_history", [1.0]))
 
 
-@case("model-other-object", "a hammer model evaluated with `--object spoon` (was: ran)",
-      r"object: the model was learned for 'hammer', not 'spoon'")
-def _(c):
-    return cli_error(["evaluate", c.model, "--object", "spoon", "--samples", "1"])
+cli_case("model-other-object", "a hammer model evaluated with `--object spoon` (was: ran)",
+      r"object: the model was learned for 'hammer', not 'spoon'",
+         lambda c: ["evaluate", c.model, "--object", "spoon", "--samples", "1"])
 
 
 @case("model-v1-no-object", "a format-1 model (no object name) evaluated with `--object hammer`",
@@ -444,56 +417,33 @@ def _(c):
     return _fit_error(c.write_npz(m), c)
 
 
-@case("npz-bad-params", "NPZ: `params` not JSON (was: bare JSON error naming neither)",
-      r"demos.npz: params: is not valid JSON")
-def _(c):
-    return _fit_error(c.write_npz(c.npz_members(), params=np.array(["{seed: 0"])), c)
+def npz_case(name: str, what: str, expect: str, change: Callable[[dict], dict]) -> None:
+    """Register a case: the demonstrations with the members ``change(members)`` returns replaced, fitted."""
+    case(name, what, expect)(lambda c: _fit_error(c.write_npz(c.npz_members(), **change(c.npz_members())), c))
 
 
-@case("npz-format", "NPZ: format tag `graspaff-demonstrations/9`", r"format: 'graspaff-demonstrations/9' is not a format")
-def _(c):
-    return _fit_error(c.write_npz(c.npz_members(), format=np.array("graspaff-demonstrations/9")), c)
+def _with(array: np.ndarray, index, value) -> np.ndarray:
+    out = array.copy()
+    out[index] = value
+    return out
 
 
-@case("npz-nan-position", "NPZ: a NaN in `obj_p_hand`", r"obj_p_hand contains NaN or inf in 1 row \(first: 4\)")
-def _(c):
-    m = c.npz_members()
-    p = m["obj_p_hand"].copy()
-    p[4, 1] = np.nan
-    return _fit_error(c.write_npz(m, obj_p_hand=p), c)
-
-
-@case("npz-non-unit-quaternion", "NPZ: a quaternion of norm 2", r"obj_q_hand must hold unit quaternions")
-def _(c):
-    m = c.npz_members()
-    q = m["obj_q_hand"].copy()
-    q[0] *= 2
-    return _fit_error(c.write_npz(m, obj_q_hand=q), c)
-
-
-@case("npz-label-range", "NPZ: a label beyond the grasp types", r"labels: must index grasp_names \(0..1\)")
-def _(c):
-    m = c.npz_members()
-    labels = m["labels"].copy()
-    labels[0] = 7
-    return _fit_error(c.write_npz(m, labels=labels), c)
-
-
-@case("npz-unknown-object", "NPZ: `object_name` `teapot`", r"demos.npz: object_name: unknown object 'teapot'")
-def _(c):
-    return _fit_error(c.write_npz(c.npz_members(), object_name=np.array("teapot")), c)
-
-
-@case("npz-string-labels", "NPZ: `labels` stored as strings", r"labels: must be numeric, got <U\d+")
-def _(c):
-    m = c.npz_members()
-    return _fit_error(c.write_npz(m, labels=m["labels"].astype(str)), c)
-
-
-@case("npz-object-array", "NPZ: a pickled object array as `time`", r"demos.npz: time: cannot be read \(ValueError")
-def _(c):
-    m = c.npz_members()
-    return _fit_error(c.write_npz(m, time=np.array([None] * len(m["time"]), dtype=object)), c)
+npz_case("npz-bad-params", "NPZ: `params` not JSON (was: bare JSON error naming neither)",
+         r"demos.npz: params: is not valid JSON", lambda m: {"params": np.array(["{seed: 0"])})
+npz_case("npz-format", "NPZ: format tag `graspaff-demonstrations/9`", r"format: 'graspaff-demonstrations/9' is not a format",
+         lambda m: {"format": np.array("graspaff-demonstrations/9")})
+npz_case("npz-nan-position", "NPZ: a NaN in `obj_p_hand`", r"obj_p_hand contains NaN or inf in 1 row \(first: 4\)",
+         lambda m: {"obj_p_hand": _with(m["obj_p_hand"], (4, 1), np.nan)})
+npz_case("npz-non-unit-quaternion", "NPZ: a quaternion of norm 2", r"obj_q_hand must hold unit quaternions",
+         lambda m: {"obj_q_hand": _with(m["obj_q_hand"], 0, 2 * m["obj_q_hand"][0])})
+npz_case("npz-label-range", "NPZ: a label beyond the grasp types", r"labels: must index grasp_names \(0..1\)",
+         lambda m: {"labels": _with(m["labels"], 0, 7)})
+npz_case("npz-unknown-object", "NPZ: `object_name` `teapot`", r"demos.npz: object_name: unknown object 'teapot'",
+         lambda m: {"object_name": np.array("teapot")})
+npz_case("npz-string-labels", "NPZ: `labels` stored as strings", r"labels: must be numeric, got <U\d+",
+         lambda m: {"labels": m["labels"].astype(str)})
+npz_case("npz-object-array", "NPZ: a pickled object array as `time`", r"demos.npz: time: cannot be read \(ValueError",
+         lambda m: {"time": np.array([None] * len(m["time"]), dtype=object)})
 
 
 # --------------------------------------------------------------------------- tracker log
@@ -610,34 +560,32 @@ def _(c):
     return cli_error(["experiment", *TINY_EXPERIMENT, "--out", exp])
 
 
-def _edit_record(exp: Path, edit: Callable[[dict], None]) -> None:
-    path = exp / "results.jsonl"
-    recs = [json.loads(ln) for ln in path.read_text().splitlines()]
-    edit(recs[0])
-    path.write_text("".join(json.dumps(r) + "\n" for r in recs))
+def record_case(name: str, what: str, expect: str, command: str, edit: Callable[[dict], None]) -> None:
+    """Register a case: the first results line of the experiment edited, then ``command`` on the folder."""
+
+    def run(c: Ctx) -> str:
+        exp = c.experiment()
+        path = exp / "results.jsonl"
+        recs = [json.loads(ln) for ln in path.read_text().splitlines()]
+        edit(recs[0])
+        path.write_text("".join(json.dumps(r) + "\n" for r in recs))
+        return cli_error([command, exp] if command == "report" else [command, *TINY_EXPERIMENT, "--out", exp])
+
+    case(name, what, expect)(run)
 
 
-@case("resume-record-seed", "resume: a results line's seed edited", r"record 1 \(hammer, run 0, \w+\): record: seed is 99, this run has 3")
-def _(c):
-    exp = c.experiment()
-    _edit_record(exp, lambda r: r.__setitem__("seed", 99))
-    return cli_error(["experiment", *TINY_EXPERIMENT, "--out", exp])
+record_case("resume-record-seed", "resume: a results line's seed edited", r"record 1 \(hammer, run 0, \w+\): record: seed is 99, this run has 3",
+            "experiment", lambda r: r.__setitem__("seed", 99))
 
 
-@case("resume-record-params", "resume: a results line's `params.attempts` edited",
-      r"record: params differ in \['attempts'\]: \[9\] here, this run has \[2\]")
-def _(c):
-    exp = c.experiment()
-    _edit_record(exp, lambda r: r["params"].__setitem__("attempts", 9))
-    return cli_error(["experiment", *TINY_EXPERIMENT, "--out", exp])
+record_case("resume-record-params", "resume: a results line's `params.attempts` edited",
+      r"record: params differ in \['attempts'\]: \[9\] here, this run has \[2\]",
+            "experiment", lambda r: r["params"].__setitem__("attempts", 9))
 
 
-@case("resume-record-versions", "resume: a results line without library versions",
-      r"record: versions: no library versions recorded")
-def _(c):
-    exp = c.experiment()
-    _edit_record(exp, lambda r: r.pop("versions"))
-    return cli_error(["experiment", *TINY_EXPERIMENT, "--out", exp])
+record_case("resume-record-versions", "resume: a results line without library versions",
+      r"record: versions: no library versions recorded",
+            "experiment", lambda r: r.pop("versions"))
 
 
 @case("resume-model-missing", "resume: a finished record's model file deleted", r"run000_\w+.json: no such file")
@@ -665,19 +613,13 @@ def _(c):
     return cli_error(["report", exp])
 
 
-@case("report-tpr-range", "report: a results line with `tpr` 1.5", r"line 1: tpr: must be a fraction in \[0, 1\] or null, got 1.5")
-def _(c):
-    exp = c.experiment()
-    _edit_record(exp, lambda r: r.__setitem__("tpr", 1.5))
-    return cli_error(["report", exp])
+record_case("report-tpr-range", "report: a results line with `tpr` 1.5", r"line 1: tpr: must be a fraction in \[0, 1\] or null, got 1.5",
+            "report", lambda r: r.__setitem__("tpr", 1.5))
 
 
-@case("report-model-path-escapes", "report: a results line whose `model_path` leaves the folder",
-      r"model_path: must be a path inside the results folder")
-def _(c):
-    exp = c.experiment()
-    _edit_record(exp, lambda r: r.__setitem__("model_path", "../../etc/passwd"))
-    return cli_error(["report", exp])
+record_case("report-model-path-escapes", "report: a results line whose `model_path` leaves the folder",
+      r"model_path: must be a path inside the results folder",
+            "report", lambda r: r.__setitem__("model_path", "../../etc/passwd"))
 
 
 @case("report-bad-baseline", "report: a baseline whose `floor` is a string", r"baselines/hammer.json: floor: must be a summary")

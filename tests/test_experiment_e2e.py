@@ -172,3 +172,82 @@ def test_fit_and_evaluate_commands(full_run, tmp_path, capsys):
     with pytest.raises(SystemExit):
         cli(["evaluate", str(model), "--object", "teapot"])
     assert "teapot" in capsys.readouterr().err
+    res = json.loads(out.read_text())
+    assert res["versions"]["numpy"] == np.__version__
+    assert json.loads(model.read_text())["object"] == "hammer"
+
+
+def test_every_file_records_the_library_versions(full_run, tmp_path, capsys):
+    from graspaff.results import format_versions, library_versions
+
+    installed = library_versions()
+    assert set(installed) == {"mujoco", "numpy", "scipy"} and installed["numpy"] == np.__version__
+    assert json.loads((full_run / "config.json").read_text())["versions"] == installed
+    for r in read_jsonl(full_run / "results.jsonl"):
+        assert r["versions"] == installed
+        model = json.loads((full_run / r["model_path"]).read_text())
+        assert model["versions"] == installed and model["object"] == r["object"] and model["version"] == 2
+    for obj in ("hammer", "spoon"):
+        assert json.loads((full_run / "baselines" / f"{obj}.json").read_text())["versions"] == installed
+        from sim.teacher import Demonstrations
+
+        assert Demonstrations.load(full_run / "demonstrations" / f"{obj}.npz").params["versions"] == installed
+    assert cli(["report", str(full_run), "--out", str(tmp_path / "rep")]) == 0
+    assert f"library versions: {format_versions(installed)}" in capsys.readouterr().out
+    assert f"Library versions: `{format_versions(installed)}`" in (tmp_path / "rep" / "report.md").read_text()
+
+
+def _tampered_copy(full_run, tmp_path, edit):
+    import shutil
+
+    out = tmp_path / "copy"
+    shutil.copytree(full_run, out)
+    path = out / "baselines" / "hammer.json"
+    b = json.loads(path.read_text())
+    edit(b)
+    path.write_text(json.dumps(b))
+    return out
+
+
+@pytest.mark.parametrize("edit, match", [
+    (lambda b: b.__setitem__("samples", 7), r"hammer.json: baseline: samples is 7, this run has 6"),
+    (lambda b: b.__setitem__("object", "spoon"), r"hammer.json: baseline: object is 'spoon', this run has 'hammer'"),
+    (lambda b: b["versions"].__setitem__("scipy", "0.1"), r"hammer.json: baseline: versions: made with .*scipy 0.1"),
+    (lambda b: b["floor"].__setitem__("n", 3), r"hammer.json: floor: must be the summary of 6 postures"),
+])
+def test_resume_refuses_a_tampered_baseline(full_run, tmp_path, capsys, edit, match):
+    out = _tampered_copy(full_run, tmp_path, edit)
+    before = (out / "results.jsonl").read_bytes()
+    with pytest.raises(SystemExit) as exc:
+        cli(["experiment", *TINY, "--out", str(out)])
+    assert exc.value.code == 2
+    assert re.search(match, capsys.readouterr().err)
+    assert (out / "results.jsonl").read_bytes() == before
+
+
+def test_resume_of_a_finished_folder_recomputes_nothing(full_run, tmp_path):
+    import shutil
+
+    out = tmp_path / "again"
+    shutil.copytree(full_run, out)
+    before = {p: p.read_bytes() for p in out.rglob("*") if p.is_file() and p.name != "invocations.jsonl"}
+    assert cli(["experiment", *TINY, "--out", str(out)]) == 0
+    assert {p: p.read_bytes() for p in before} == before
+
+
+def test_long_evaluations_are_simulated_in_chunks(full_run, monkeypatch, capsys):
+    import graspaff.experiment as experiment
+    from graspaff.mixture import AffordanceMixture
+
+    model = AffordanceMixture.load(full_run / "models" / "hammer" / "run000_learned.json", object_name="hammer")
+    whole, labels, success = experiment.sample_back(model, "hammer", 5, 11, 12)
+    sizes = []
+    evaluate = experiment._evaluate
+    monkeypatch.setattr(experiment, "_evaluate", lambda o, p, q, *a: sizes.append(len(p)) or evaluate(o, p, q, *a))
+    chunked, labels2, success2 = experiment.sample_back(model, "hammer", 5, 11, 12, chunk=2, progress=True)
+    assert sizes == [2, 2, 1]
+    assert chunked == whole
+    np.testing.assert_array_equal(labels, labels2)
+    np.testing.assert_array_equal(success, success2)
+    err = capsys.readouterr().err
+    assert "hammer grasp test" in err and "postures 5/5" in err
