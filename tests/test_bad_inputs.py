@@ -142,7 +142,8 @@ def _(c):
     out = c.case / "exp"
     msg = cli_error(["experiment", *TINY_EXPERIMENT, "--seed", "-5", "--out", out])
     assert not out.exists()  # no config.json: the corrected rerun is not refused
-    assert main(["experiment", *TINY_EXPERIMENT, "--out", str(out)]) == 0
+    with redirect_stdout(io.StringIO()):
+        assert main(["experiment", *TINY_EXPERIMENT, "--out", str(out)]) == 0
     return msg
 
 
@@ -733,8 +734,10 @@ def ctx(tmp_path_factory) -> Ctx:
 def test_bad_input_is_refused(ctx, name, what, expect, fn):
     msg = run_case(ctx, fn)
     assert re.search(expect, msg), msg
+    text = DOC.read_text()
+    assert text.startswith("# Bad inputs"), "docs/bad_inputs.md has stray output: regenerate it"
     documented = {m.group(1): m.group(2) for m in re.finditer(r"^\| `([^`]+)` \| .* \| `(.*)` \|$",
-                                                               DOC.read_text(), re.MULTILINE)}
+                                                               text, re.MULTILINE)}
     assert documented.get(name) == msg.replace("|", "\\|"), "docs/bad_inputs.md is stale: regenerate it"
 
 
