@@ -249,8 +249,9 @@ def _evaluate(object_name: str, p: np.ndarray, q: np.ndarray, synergy, seed: int
 
 
 #: Postures simulated per call of the grasp test in :func:`sample_back`: bounds the memory of
-#: a long evaluation (the grasp test holds a full physics state per posture it is given).
-SIM_CHUNK = 1000
+#: a long evaluation (the grasp test holds a full physics state per posture it is given) and
+#: spaces its progress lines about a minute apart on two cores (~0.25 s per posture).
+SIM_CHUNK = 256
 
 
 def sample_back(model, object_name: str, n: int, sample_seed: int, sim_seed: int, *,

@@ -333,9 +333,14 @@ cli_case("model-missing", "model: no such file", r"model.json: no such file",
          lambda c: ["evaluate", c.case / "model.json", "--object", "hammer"])
 
 
-@case("model-version-3", "model: format version 3", r"version: version 3 is unknown")
+@case("model-version-4", "model: format version 4", r"version: version 4 is unknown")
 def _(c):
-    return _tampered_model(c, lambda d: d.__setitem__("version", 3))
+    return _tampered_model(c, lambda d: d.__setitem__("version", 4))
+
+
+@case("model-scale-negative", "model: `fitted.scale` -1", r"fitted.scale: must be a positive length, got -1.0")
+def _(c):
+    return _tampered_model(c, lambda d: d["fitted"].__setitem__("scale", -1))
 
 
 @case("model-bad-params", "model: `params.n_watson = -1`", r"params: n_watson must be a non-negative int")

@@ -186,7 +186,7 @@ def test_every_file_records_the_library_versions(full_run, tmp_path, capsys):
     for r in read_jsonl(full_run / "results.jsonl"):
         assert r["versions"] == installed
         model = json.loads((full_run / r["model_path"]).read_text())
-        assert model["versions"] == installed and model["object"] == r["object"] and model["version"] == 2
+        assert model["versions"] == installed and model["object"] == r["object"] and model["version"] == 3
     for obj in ("hammer", "spoon"):
         assert json.loads((full_run / "baselines" / f"{obj}.json").read_text())["versions"] == installed
         from sim.teacher import Demonstrations

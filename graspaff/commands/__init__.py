@@ -1,8 +1,9 @@
 """Subcommands of the ``graspaff`` console script (wired into :mod:`graspaff.cli`).
 
 Every module here has ``add_parser(subparsers)``, which adds its subcommand and sets
-``func=run`` as the parser default, and ``run(args) -> int``. Bad arguments raise ``ValueError``
-(the message names the flag); the CLI turns that into ``error: ...`` and exit status 2.
+``func=run`` as the parser default, and ``run(args) -> int``. Bad arguments and bad input files
+raise :class:`graspaff.errors.InputError` (the message names the flag, or the file and its field)
+before anything is written; the CLI turns that into one line ``error: ...`` and exit status 2.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Model file format 2 (object, versions), the reader of format 1, versions without MuJoCo."""
+"""Model file format 3 (object, versions), the readers of formats 1 and 2, versions without MuJoCo."""
 
 import json
 import subprocess
@@ -19,27 +19,32 @@ def model():
     return AffordanceMixture(0, 2, n_init=2, max_iter=4, random_state=0).fit(data.obj_p_hand, data.obj_q_hand), data
 
 
-def test_format_2_round_trip_records_object_and_versions(model, tmp_path):
+def test_format_3_round_trip_records_object_and_versions(model, tmp_path):
     m, data = model
     m.save(tmp_path / "m.json", object_name="plate")
     d = json.loads((tmp_path / "m.json").read_text())
-    assert d["version"] == 2 and d["object"] == "plate" and d["versions"] == library_versions()
+    assert d["version"] == 3 and d["object"] == "plate" and d["versions"] == library_versions()
     back = AffordanceMixture.load(tmp_path / "m.json", object_name="plate")
     np.testing.assert_array_equal(back.score_samples(data.obj_p_hand, data.obj_q_hand),
                                   m.score_samples(data.obj_p_hand, data.obj_q_hand))
 
 
-def test_format_1_is_still_read_where_no_object_is_asked_for(model, tmp_path):
+@pytest.mark.parametrize("version", [1, 2])
+def test_older_formats_are_still_read_where_no_object_is_asked_for(model, tmp_path, version):
     m, data = model
     d = m.to_dict("plate")
-    d["version"] = 1
+    d["version"] = version
     del d["object"], d["versions"]
-    (tmp_path / "v1.json").write_text(json.dumps(d))
-    back = AffordanceMixture.load(tmp_path / "v1.json")
+    if version == 1:
+        for key in ("converged", "center", "scale"):
+            del d["fitted"][key]
+    (tmp_path / "old.json").write_text(json.dumps(d))
+    back = AffordanceMixture.load(tmp_path / "old.json")
     np.testing.assert_array_equal(back.predict(data.obj_p_hand, data.obj_q_hand),
                                   m.predict(data.obj_p_hand, data.obj_q_hand))
-    with pytest.raises(InputError, match="format version 1 records no object"):
-        AffordanceMixture.load(tmp_path / "v1.json", object_name="plate")
+    assert hasattr(back, "center_") == (version == 2)
+    with pytest.raises(InputError, match=f"format version {version} records no object"):
+        AffordanceMixture.load(tmp_path / "old.json", object_name="plate")
 
 
 def test_input_error_carries_file_and_field():
