@@ -9,7 +9,7 @@ The learning library (numpy/scipy only). Main entry points:
 * :func:`two_rings` -- the synthetic two-ring data set with known offsets.
 """
 
-from graspaff.exceptions import NotFittedError
+from graspaff.exceptions import InputError, NotFittedError
 from graspaff.mixture import AffordanceMixture
 from graspaff.orientation import DimrothWatson, Girdle, orientation_from_dict
 from graspaff.selection import SelectionRow, combinations, select_model
@@ -19,6 +19,7 @@ __all__ = [
     "AffordanceMixture",
     "DimrothWatson",
     "Girdle",
+    "InputError",
     "NotFittedError",
     "SelectionRow",
     "TwoRings",

@@ -27,8 +27,8 @@ import numpy as np
 
 def _tworings(args: argparse.Namespace) -> int:
     from graspaff.commands._args import check_at_least
-    from graspaff.errors import check_output_file
     from graspaff.mixture import AffordanceMixture
+    from graspaff.results import check_output_file
     from graspaff.synthetic import two_rings
 
     check_at_least(args, 1, "n_per_ring", "n_init")
@@ -113,11 +113,11 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status.
 
-    A bad argument or input file (:class:`graspaff.errors.InputError`) ends the command with
+    A bad argument or input file (:class:`graspaff.exceptions.InputError`) ends the command with
     one line ``graspaff <command>: error: <message>`` on stderr and exit status 2, as argparse
     does for malformed flags. Any other exception is a bug and keeps its traceback.
     """
-    from graspaff.errors import InputError
+    from graspaff.exceptions import InputError
 
     parser = build_parser()
     args = parser.parse_args(argv)

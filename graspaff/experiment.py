@@ -38,7 +38,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from graspaff.errors import InputError, check_output_dir
+from graspaff.exceptions import InputError
 from graspaff.executors import check_executor_spec, check_workers, make_executor
 from graspaff.metrics import match_components, physical_judgement
 from graspaff.progress import Progress
@@ -46,8 +46,9 @@ from graspaff.results import (
     ResultsStore,
     atomic_write_json,
     atomic_write_text,
-    code_version,
+    check_output_dir,
     check_versions,
+    code_version,
     library_versions,
     read_json,
     read_jsonl,
@@ -549,6 +550,7 @@ def run_experiment(
     _check_config_file(out, config, version, versions)
     store = ResultsStore(out / "results.jsonl")
     _check_records(out, store, config, version, versions)
+    read_invocations(out)  # appended to below: a corrupt log is refused now, not carried on
     demo_tasks = []
     for o in config.objects:
         path = demonstrations_path(out, o)
@@ -637,9 +639,14 @@ def _log_invocation(out: Path, t_start: float, n_done: int, executor: str, worke
     atomic_write_text(path, old + line + "\n")
 
 
+def _check_invocation(rec: dict) -> None:
+    if not isinstance(rec.get("wall_s"), (int, float)) or isinstance(rec.get("wall_s"), bool):
+        raise InputError(f"must be seconds, got {rec.get('wall_s')!r}", field="wall_s")
+
+
 def read_invocations(out_dir: str | os.PathLike) -> list[dict]:
-    """Wall times of the invocations that produced ``out_dir``."""
-    return read_jsonl(Path(out_dir) / "invocations.jsonl")
+    """Wall times of the invocations that produced ``out_dir`` (each line validated)."""
+    return read_jsonl(Path(out_dir) / "invocations.jsonl", check=_check_invocation)
 
 
 def summary_table(records: list[dict]) -> str:

@@ -45,7 +45,7 @@ from graspaff.position import (
     qq_from_z,
     update_offset_gaussian,
 )
-from graspaff.errors import InputError
+from graspaff.exceptions import InputError
 from graspaff.results import atomic_write_text, library_versions, read_json, to_jsonable
 from graspaff.rotations import as_positions, as_unit_quaternions, quat_to_matrix
 

@@ -31,9 +31,16 @@ from typing import Any, Iterable
 
 import numpy as np
 
+from graspaff.exceptions import InputError
 from graspaff.metrics import compare_algorithms, summarize, wilson_interval
-from graspaff.errors import InputError, check_output_dir
-from graspaff.results import atomic_write_text, check_record, format_versions, read_json, read_jsonl
+from graspaff.results import (
+    atomic_write_text,
+    check_output_dir,
+    check_record,
+    format_versions,
+    read_json,
+    read_jsonl,
+)
 from graspaff.rotations import quat_to_matrix
 
 ALGORITHMS = ("learned", "fixed")
@@ -323,11 +330,6 @@ def recorded_versions(results_dir: str | os.PathLike) -> list[str]:
                          read_jsonl(src / "results.jsonl", check=check_record))
 
 
-def _check_invocation(rec: dict) -> None:
-    if not isinstance(rec.get("wall_s"), (int, float)):
-        raise InputError(f"must be seconds, got {rec.get('wall_s')!r}", field="wall_s")
-
-
 def _reasons(counts: dict) -> str:
     return ", ".join(f"{k} {v}" for k, v in sorted(counts.items(), key=lambda kv: -kv[1])) or "none"
 
@@ -342,6 +344,8 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
         invocations, baselines, models, demonstrations) is malformed, or ``report_dir``
         cannot be written.
     """
+    from graspaff.experiment import read_invocations
+
     t0 = time.perf_counter()
     src, dst = Path(results_dir), Path(report_dir)
     records = read_jsonl(src / "results.jsonl", check=_check_report_record)
@@ -353,7 +357,7 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
     objs = ordered_objects(records)
     stats = aggregate(records)
     baselines = _baselines(src)
-    invocations = read_jsonl(src / "invocations.jsonl", check=_check_invocation)
+    invocations = read_invocations(src)
     config = read_json(src / "config.json") if (src / "config.json").exists() else {}
     if not isinstance(config, dict) or not isinstance(config.get("fingerprint", {}), dict):
         raise InputError("must be a dictionary with a 'fingerprint' dictionary", path=src / "config.json",

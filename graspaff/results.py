@@ -6,7 +6,12 @@ killed writer) only ever sees the old complete file or the new complete file, ne
 The file is small (one line per task, a few hundred at most), so rewriting it costs nothing.
 The reader is still tolerant: a last line that does not parse (a file appended to by another
 tool, a copy cut short) is dropped with a warning; a broken line *before* the last is corruption
-and raises ``ValueError``.
+and raises ``InputError``.
+
+Reading: every reader here validates what it reads and raises
+:class:`~graspaff.exceptions.InputError` naming the file, the line or field, and the fault;
+:func:`check_output_file` and :func:`check_output_dir` check, before any work, that an output
+can be written.
 
 Resume: :meth:`ResultsStore.finished` gives the keys already done; the experiment runner skips
 them. One process (the runner's parent) writes; workers only return records.
@@ -24,6 +29,8 @@ from pathlib import Path
 from typing import Any, Callable, Iterable
 
 import numpy as np
+
+from graspaff.exceptions import InputError
 
 #: Fields every results line holds (the issue's minimum).
 REQUIRED_FIELDS = (
@@ -106,6 +113,66 @@ def atomic_write_json(path: str | os.PathLike, obj: Any) -> None:
     atomic_write_text(path, json.dumps(to_jsonable(obj), indent=1, allow_nan=False) + "\n")
 
 
+def _existing_ancestor(path: Path) -> Path:
+    """The nearest of ``path``'s ancestors (or ``path`` itself) that exists."""
+    p = path.absolute()
+    while not p.exists() and p != p.parent:
+        p = p.parent
+    return p
+
+
+def _check_creatable(path: Path, folder: Path, flag: str) -> None:
+    """``folder`` (where ``path`` goes) exists writable, or can be created: its nearest existing
+    ancestor is a writable folder."""
+    base = _existing_ancestor(folder)
+    if not base.is_dir():
+        raise InputError(f"{path} cannot be created: {base} is a file, not a folder", field=flag)
+    try:  # a probe, not os.access: it also answers for root and read-only mounts
+        with tempfile.TemporaryFile(dir=base):
+            pass
+    except OSError as exc:
+        raise InputError(f"{path} cannot be written: {base} is not writable ({exc.strerror})",
+                         field=flag) from None
+
+
+def check_output_file(path: str | os.PathLike, flag: str) -> Path:
+    """Check, before any work, that the file ``path`` can be written (or overwritten).
+
+    Parameters
+    ----------
+    path : path-like
+        The file to write.
+    flag : str
+        The argument named in the message (e.g. ``"out"``).
+
+    Raises
+    ------
+    InputError
+        When ``path`` is a folder, lies under a regular file, or its folder is not writable.
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise InputError(f"{path} is a folder, expected a file name", field=flag)
+    _check_creatable(path, path.parent, flag)
+    return path
+
+
+def check_output_dir(path: str | os.PathLike, flag: str) -> Path:
+    """Check, before any work, that the folder ``path`` exists writable or can be created.
+
+    Raises
+    ------
+    InputError
+        When ``path`` is a regular file, lies under one, or is (or would be) in a place
+        without write permission.
+    """
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise InputError(f"{path} exists and is not a folder", field=flag)
+    _check_creatable(path, path, flag)
+    return path
+
+
 def _no_constants(name: str) -> None:
     raise ValueError(f"{name} is not strict JSON")
 
@@ -119,8 +186,6 @@ def read_json(path: str | os.PathLike) -> Any:
         When the file is missing, unreadable, not UTF-8 or not strict JSON (``NaN`` and
         ``Infinity`` are refused: every writer here stores non-finite numbers as ``null``).
     """
-    from graspaff.errors import InputError
-
     try:
         text = Path(path).read_text(encoding="utf-8")
     except FileNotFoundError:
@@ -136,7 +201,7 @@ def read_json(path: str | os.PathLike) -> Any:
 def read_jsonl(path: str | os.PathLike, check: Callable[[dict], None] | None = None) -> list[dict]:
     """Read a JSON-lines file of objects; a torn (unparsable) last line is dropped with a warning.
 
-    ``check``, when given, validates every record and raises :class:`~graspaff.errors.InputError`;
+    ``check``, when given, validates every record and raises :class:`~graspaff.exceptions.InputError`;
     its message gets the file and the line number.
 
     Raises
@@ -145,8 +210,6 @@ def read_jsonl(path: str | os.PathLike, check: Callable[[dict], None] | None = N
         When the file cannot be read, or a line other than the last does not parse, or a line
         is not a JSON object (the file is corrupt); the message names the line.
     """
-    from graspaff.errors import InputError
-
     path = Path(path)
     if not path.exists():
         return []
@@ -219,8 +282,6 @@ def check_record(record: dict) -> None:
     InputError
         Naming the first missing or malformed field.
     """
-    from graspaff.errors import InputError
-
     missing = [f for f in REQUIRED_FIELDS if f not in record]
     if missing:
         raise InputError(f"missing required fields {missing}", field="record")
@@ -317,8 +378,6 @@ def check_versions(recorded: Any, path: str | os.PathLike, field: str = "version
         When ``recorded`` is not a versions mapping or differs from :func:`library_versions`;
         the message names both sets.
     """
-    from graspaff.errors import InputError
-
     current = library_versions()
     if not isinstance(recorded, dict):
         raise InputError(f"no library versions recorded (this run has {format_versions(current)})",

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Literal, Mapping
 
-from graspaff.errors import InputError
+from graspaff.exceptions import InputError
 
 Family = Literal["watson", "girdle"]
 

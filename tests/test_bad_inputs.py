@@ -26,7 +26,7 @@ import numpy as np
 import pytest
 
 from graspaff.cli import main
-from graspaff.errors import InputError
+from graspaff.exceptions import InputError
 from graspaff.results import code_version, format_versions, library_versions
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "bad_inputs.md"
@@ -517,132 +517,103 @@ def _(c):
     return msg
 
 
-@case("resume-spoon-in-hammer-slot", "resume: the spoon's demonstrations copied into the hammer's cache slot "
-      "(was: used, recorded as hammer)", r"hammer.npz: object_name: holds demonstrations of 'spoon', not 'hammer'")
-def _(c):
-    exp = c.experiment()
-    shutil.copy(c.spoon, exp / "demonstrations" / "hammer.npz")
-    return cli_error(["experiment", *TINY_EXPERIMENT, "--out", exp])
-
-
-@case("resume-foreign-demos", "resume: cached demonstrations of another seed", r"hammer.npz: params: seed is 0")
-def _(c):
-    exp = c.experiment()
-    shutil.copy(c.demos, exp / "demonstrations" / "hammer.npz")
-    return cli_error(["experiment", *TINY_EXPERIMENT, "--out", exp])
-
-
-@case("resume-corrupt-demos", "resume: the cached demonstrations overwritten with garbage (was: traceback)",
-      r"hammer.npz: is not an NPZ \(zip\) archive")
-def _(c):
-    exp = c.experiment()
-    (exp / "demonstrations" / "hammer.npz").write_bytes(b"\x00garbage")
-    return cli_error(["experiment", *TINY_EXPERIMENT, "--out", exp])
-
-
-@case("resume-corrupt-config", "resume: `config.json` cut short (was: traceback)", r"config.json: not valid JSON")
-def _(c):
-    exp = c.experiment()
-    (exp / "config.json").write_text('{"fingerprint": {')
-    return cli_error(["experiment", *TINY_EXPERIMENT, "--out", exp])
-
-
-@case("resume-other-versions", "resume: `config.json` made under other library versions",
-      r"config.json: versions: made with mujoco 0.0.1, numpy 0.0.2, scipy 0.0.3, this run has ")
-def _(c):
-    exp = c.experiment()
-    cfg = json.loads((exp / "config.json").read_text())
-    cfg["versions"] = {"mujoco": "0.0.1", "numpy": "0.0.2", "scipy": "0.0.3"}
-    (exp / "config.json").write_text(json.dumps(cfg))
-    return cli_error(["experiment", *TINY_EXPERIMENT, "--out", exp])
-
-
-@case("resume-other-code", "resume: `config.json` made by another code version", r"config.json: code_version: made by code version 'v0'")
-def _(c):
-    exp = c.experiment()
-    cfg = json.loads((exp / "config.json").read_text())
-    cfg["code_version"] = "v0"
-    (exp / "config.json").write_text(json.dumps(cfg))
-    return cli_error(["experiment", *TINY_EXPERIMENT, "--out", exp])
-
-
-def record_case(name: str, what: str, expect: str, command: str, edit: Callable[[dict], None]) -> None:
-    """Register a case: the first results line of the experiment edited, then ``command`` on the folder."""
+def folder_case(name: str, what: str, expect: str, command: str, edit: Callable[[Ctx, Path], None]) -> None:
+    """Register a case: a copy of the tiny experiment, ``edit(ctx, folder)``, then ``command`` on it
+    (``experiment`` resumes it with its own arguments, ``report`` reports it)."""
 
     def run(c: Ctx) -> str:
         exp = c.experiment()
-        path = exp / "results.jsonl"
-        recs = [json.loads(ln) for ln in path.read_text().splitlines()]
-        edit(recs[0])
-        path.write_text("".join(json.dumps(r) + "\n" for r in recs))
-        return cli_error([command, exp] if command == "report" else [command, *TINY_EXPERIMENT, "--out", exp])
+        edit(c, exp)
+        return cli_error(["report", exp] if command == "report" else [command, *TINY_EXPERIMENT, "--out", exp])
 
     case(name, what, expect)(run)
 
 
-record_case("resume-record-seed", "resume: a results line's seed edited", r"record 1 \(hammer, run 0, \w+\): record: seed is 99, this run has 3",
-            "experiment", lambda r: r.__setitem__("seed", 99))
+def record_case(name: str, what: str, expect: str, command: str, edit: Callable[[dict], None]) -> None:
+    """A :func:`folder_case` whose edit is ``edit(record)`` of the first results line."""
+
+    def edit_first(c: Ctx, exp: Path) -> None:
+        path = exp / "results.jsonl"
+        recs = [json.loads(ln) for ln in path.read_text().splitlines()]
+        edit(recs[0])
+        path.write_text("".join(json.dumps(r) + "\n" for r in recs))
+
+    folder_case(name, what, expect, command, edit_first)
 
 
-record_case("resume-record-params", "resume: a results line's `params.attempts` edited",
-      r"record: params differ in \['attempts'\]: \[9\] here, this run has \[2\]",
-            "experiment", lambda r: r["params"].__setitem__("attempts", 9))
+def _prepend(name: str, text: str) -> Callable[[Ctx, Path], None]:
+    """An edit that puts ``text`` before the first line of the folder's file ``name``."""
+    return lambda c, exp: (exp / name).write_text(text + (exp / name).read_text())
 
 
-record_case("resume-record-versions", "resume: a results line without library versions",
-      r"record: versions: no library versions recorded",
-            "experiment", lambda r: r.pop("versions"))
+def _edit_json(name: str, edit: Callable[[dict], None]) -> Callable[[Ctx, Path], None]:
+    """An edit of the folder's JSON file ``name``."""
+
+    def run(c: Ctx, exp: Path) -> None:
+        d = json.loads((exp / name).read_text())
+        edit(d)
+        (exp / name).write_text(json.dumps(d))
+
+    return run
 
 
-@case("resume-model-missing", "resume: a finished record's model file deleted", r"run000_\w+.json: no such file")
-def _(c):
-    exp = c.experiment()
+def _remove_models(c: Ctx, exp: Path) -> None:
     for p in (exp / "models" / "hammer").glob("*.json"):
         p.unlink()
-    return cli_error(["experiment", *TINY_EXPERIMENT, "--out", exp])
 
 
-@case("report-bad-line", "report: a results line `{\"a\": 1}` (was: KeyError: 'object')",
-      r"results.jsonl: line 1: record: missing required fields \['object'")
-def _(c):
-    exp = c.experiment()
-    text = (exp / "results.jsonl").read_text()
-    (exp / "results.jsonl").write_text('{"a": 1}\n' + text)
-    return cli_error(["report", exp])
-
-
-@case("report-torn-middle", "report: an unparsable results line before the last", r"results.jsonl: line 1: not valid JSON")
-def _(c):
-    exp = c.experiment()
-    text = (exp / "results.jsonl").read_text()
-    (exp / "results.jsonl").write_text('{"object": \n' + text)
-    return cli_error(["report", exp])
-
-
-record_case("report-tpr-range", "report: a results line with `tpr` 1.5", r"line 1: tpr: must be a fraction in \[0, 1\] or null, got 1.5",
-            "report", lambda r: r.__setitem__("tpr", 1.5))
-
-
-record_case("report-model-path-escapes", "report: a results line whose `model_path` leaves the folder",
-      r"model_path: must be a path inside the results folder",
-            "report", lambda r: r.__setitem__("model_path", "../../etc/passwd"))
-
-
-@case("report-bad-baseline", "report: a baseline whose `floor` is a string", r"baselines/hammer.json: floor: must be a summary")
-def _(c):
-    exp = c.experiment()
+def _bad_baseline(c: Ctx, exp: Path) -> None:
     (exp / "baselines").mkdir()
     (exp / "baselines" / "hammer.json").write_text(json.dumps(
         {"object": "hammer", "ceiling_auto": {"success": 1, "ci": [0, 1], "reasons": {}},
          "ceiling_own": {"success": 1, "ci": [0, 1], "reasons": {}}, "floor": "none"}))
-    return cli_error(["report", exp])
 
 
-@case("report-bad-invocation", "report: an invocation line with `wall_s` a string", r"invocations.jsonl: line 1: wall_s")
-def _(c):
-    exp = c.experiment()
-    (exp / "invocations.jsonl").write_text('{"wall_s": "long"}\n')
-    return cli_error(["report", exp])
+folder_case("resume-spoon-in-hammer-slot", "resume: the spoon's demonstrations copied into the hammer's cache "
+            "slot (was: used, recorded as hammer)",
+            r"hammer.npz: object_name: holds demonstrations of 'spoon', not 'hammer'", "experiment",
+            lambda c, exp: shutil.copy(c.spoon, exp / "demonstrations" / "hammer.npz"))
+folder_case("resume-foreign-demos", "resume: cached demonstrations of another seed", r"hammer.npz: params: seed is 0",
+            "experiment", lambda c, exp: shutil.copy(c.demos, exp / "demonstrations" / "hammer.npz"))
+folder_case("resume-corrupt-demos", "resume: the cached demonstrations overwritten with garbage (was: traceback)",
+            r"hammer.npz: is not an NPZ \(zip\) archive", "experiment",
+            lambda c, exp: (exp / "demonstrations" / "hammer.npz").write_bytes(b"\x00garbage"))
+folder_case("resume-corrupt-invocations", "resume: a broken line in the middle of `invocations.jsonl`",
+            r"invocations.jsonl: line 1: not valid JSON", "experiment", _prepend("invocations.jsonl", "{oops\n"))
+folder_case("resume-corrupt-config", "resume: `config.json` cut short (was: traceback)", r"config.json: not valid JSON",
+            "experiment", lambda c, exp: (exp / "config.json").write_text('{"fingerprint": {'))
+folder_case("resume-other-versions", "resume: `config.json` made under other library versions",
+            r"config.json: versions: made with mujoco 0.0.1, numpy 0.0.2, scipy 0.0.3, this run has ", "experiment",
+            _edit_json("config.json", lambda d: d.__setitem__(
+                "versions", {"mujoco": "0.0.1", "numpy": "0.0.2", "scipy": "0.0.3"})))
+folder_case("resume-other-code", "resume: `config.json` made by another code version",
+            r"config.json: code_version: made by code version 'v0'", "experiment",
+            _edit_json("config.json", lambda d: d.__setitem__("code_version", "v0")))
+record_case("resume-record-seed", "resume: a results line's seed edited",
+            r"record 1 \(hammer, run 0, \w+\): record: seed is 99, this run has 3",
+            "experiment", lambda r: r.__setitem__("seed", 99))
+record_case("resume-record-params", "resume: a results line's `params.attempts` edited",
+            r"record: params differ in \['attempts'\]: \[9\] here, this run has \[2\]",
+            "experiment", lambda r: r["params"].__setitem__("attempts", 9))
+record_case("resume-record-versions", "resume: a results line without library versions",
+            r"record: versions: no library versions recorded", "experiment", lambda r: r.pop("versions"))
+folder_case("resume-model-missing", "resume: a finished record's model file deleted", r"run000_\w+.json: no such file",
+            "experiment", _remove_models)
+folder_case("report-bad-line", "report: a results line `{\"a\": 1}` (was: KeyError: 'object')",
+            r"results.jsonl: line 1: record: missing required fields \['object'", "report",
+            _prepend("results.jsonl", '{"a": 1}\n'))
+folder_case("report-torn-middle", "report: an unparsable results line before the last",
+            r"results.jsonl: line 1: not valid JSON", "report", _prepend("results.jsonl", '{"object": \n'))
+record_case("report-tpr-range", "report: a results line with `tpr` 1.5",
+            r"line 1: tpr: must be a fraction in \[0, 1\] or null, got 1.5", "report", lambda r: r.__setitem__("tpr", 1.5))
+record_case("report-model-path-escapes", "report: a results line whose `model_path` leaves the folder",
+            r"model_path: must be a path inside the results folder", "report",
+            lambda r: r.__setitem__("model_path", "../../etc/passwd"))
+folder_case("report-bad-baseline", "report: a baseline whose `floor` is a string",
+            r"baselines/hammer.json: floor: must be a summary", "report", _bad_baseline)
+folder_case("report-bad-invocation", "report: an invocation line with `wall_s` a string",
+            r"invocations.jsonl: line 1: wall_s", "report",
+            lambda c, exp: (exp / "invocations.jsonl").write_text('{"wall_s": "long"}\n'))
 
 
 @case("report-not-folder", "`report FILE`", r"dir: .* is not a folder")

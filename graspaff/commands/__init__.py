@@ -2,7 +2,7 @@
 
 Every module here has ``add_parser(subparsers)``, which adds its subcommand and sets
 ``func=run`` as the parser default, and ``run(args) -> int``. Bad arguments and bad input files
-raise :class:`graspaff.errors.InputError` (the message names the flag, or the file and its field)
+raise :class:`graspaff.exceptions.InputError` (the message names the flag, or the file and its field)
 before anything is written; the CLI turns that into one line ``error: ...`` and exit status 2.
 """
 

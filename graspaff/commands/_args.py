@@ -55,7 +55,7 @@ def check_at_least(args: argparse.Namespace, low: float, *flags: str) -> None:
     InputError
         Naming the flag (as its ``args`` attribute) and the value.
     """
-    from graspaff.errors import InputError
+    from graspaff.exceptions import InputError
 
     for flag in flags:
         value = getattr(args, flag)

@@ -33,10 +33,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 
 def run(args: argparse.Namespace) -> int:
-    from graspaff.errors import InputError, check_output_file
+    from graspaff.exceptions import InputError
     from graspaff.experiment import sample_back
     from graspaff.mixture import AffordanceMixture
-    from graspaff.results import atomic_write_json, library_versions, to_jsonable
+    from graspaff.results import atomic_write_json, check_output_file, library_versions, to_jsonable
     from sim.grasp_test import CLOSING_STRATEGIES
     from sim.objects import get_object
 

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from graspaff.commands._args import Formatter, check_at_least, csv_floats, csv_ints
-from graspaff.results import atomic_write_json
+from graspaff.results import atomic_write_json, check_output_file
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -43,7 +43,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 
 def run(args: argparse.Namespace) -> int:
-    from graspaff.errors import InputError, check_output_file
+    from graspaff.exceptions import InputError
     from graspaff.experiment import draw_indices, load_demonstrations
     from graspaff.mixture import AffordanceMixture
     from graspaff.selection import select_model

@@ -23,7 +23,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 
 def run(args: argparse.Namespace) -> int:
-    from graspaff.errors import InputError
+    from graspaff.exceptions import InputError
     from graspaff.report import recorded_versions, write_report
 
     if not args.dir.is_dir():

@@ -52,7 +52,8 @@ def add_demonstrate_parser(subparsers) -> argparse.ArgumentParser:
 
 def run_demonstrate(args: argparse.Namespace) -> int:
     """Run the sub-command; prints a JSON summary and returns the exit status (0 = success)."""
-    from graspaff.errors import InputError, check_output_file
+    from graspaff.exceptions import InputError
+    from graspaff.results import check_output_file
     from sim.teacher.demonstrations import npz_path
     from sim.teacher.generate import demonstrate_with_recording
     from sim.teacher.tracker import CableArtefact, write_log

@@ -40,7 +40,7 @@ from pathlib import Path
 
 import numpy as np
 
-from graspaff.errors import InputError
+from graspaff.exceptions import InputError
 from graspaff.results import atomic_write_bytes, to_jsonable
 from graspaff.rotations import as_positions, as_unit_quaternions
 from sim.objects import get_object

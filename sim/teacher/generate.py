@@ -20,7 +20,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from graspaff.errors import InputError
+from graspaff.exceptions import InputError
 from graspaff.results import code_version, library_versions
 from sim.objects import get_object
 from sim.teacher.calibration import calibrate_fixed_offset

@@ -42,7 +42,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from graspaff.errors import InputError
+from graspaff.exceptions import InputError
 from graspaff.results import atomic_write_text
 from graspaff.rotations import as_positions, as_unit_quaternions, canonicalize, quat_multiply
 from sim.objects import get_object
