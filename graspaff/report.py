@@ -2,7 +2,7 @@
 
 Contents (``R/report.md``, figures beside it):
 
-* parameters, code version(s) and run time;
+* parameters, code version(s), library versions (mujoco, numpy, scipy) and run time;
 * TPR, PRC, test CLL (and the physically judged TPR/PRC) per object and algorithm: mean, standard
   deviation, two-sample t-test (:func:`graspaff.metrics.compare_algorithms`), bar chart
   ``metrics.png`` with standard-deviation error bars;
