@@ -145,6 +145,9 @@ class ExperimentConfig:
         if self.n_per_type is not None and self.n_per_type < 1:
             raise InputError(f"n_per_type: must be >= 1, got {self.n_per_type!r}")
         for name in self.objects:
+            if int(self.draw[0]) < self.components_bound(name):
+                raise InputError(f"draw: a training draw of {self.draw[0]} cannot fit the {self.components_bound(name)} "
+                                 f"components of {name!r} (max_components)")
             n = self.dataset_size(name)
             if n < sum(self.draw):
                 raise InputError(

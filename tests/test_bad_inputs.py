@@ -191,6 +191,13 @@ cli_case("fit-draw-too-large", "`fit --draw 5000,250,250` on 60 demonstrations",
          lambda c: ["fit", c.demos, "--out", c.case / "m.json", "--draw", "5000,250,250"])
 
 
+cli_case("fit-train-draw-too-small", "`fit --draw 1,5,5` (was: ValueError traceback)",
+         r"draw: a training draw of 1 cannot fit 5 components",
+         lambda c: ["fit", c.demos, "--out", c.case / "m.json", "--draw", "1,5,5"])
+cli_case("experiment-train-draw-too-small", "`experiment --draw 1,8,8,12` (was: config.json written, then a traceback)",
+         r"draw: a training draw of 1 cannot fit the 2 components of 'hammer'",
+         lambda c: ["experiment", *TINY_EXPERIMENT, "--draw", "1,8,8,12", "--max-components", "2",
+                    "--out", c.case / "exp"])
 cli_case("fit-fixed-offset-2", "`fit --fixed-offset 0.01,0.02`", r"fixed_offset: need three numbers",
          lambda c: ["fit", c.demos, "--out", c.case / "m.json", "--fixed-offset", "0.01,0.02"])
 

@@ -68,6 +68,12 @@ def run(args: argparse.Namespace) -> int:
     n = demos.labels.shape[0]
     if sum(args.draw) > n:
         raise InputError(f"{sum(args.draw)} samples requested from {args.demos}, which holds {n}", field="draw")
+    if args.n_watson is not None:
+        most = args.n_watson + args.n_girdle
+    else:
+        most = args.max_components if args.max_components is not None else get_object(demos.object_name).max_components
+    if args.draw[0] < most:
+        raise InputError(f"a training draw of {args.draw[0]} cannot fit {most} components", field="draw")
     idx = draw_indices(n, args.draw, np.random.SeedSequence([args.seed, 0]).generate_state(1)[0])
     sets = {k: (demos.obj_p_hand[v], demos.obj_q_hand[v]) for k, v in idx.items()}
     offset = demos.fixed_offset if args.fixed_offset is None else args.fixed_offset
@@ -79,8 +85,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"fitted {args.n_watson} Watson + {args.n_girdle} girdle; ICL on validation A "
               f"{model.icl(*sets['val_a']):.1f}")
     else:
-        bound = args.max_components if args.max_components is not None else get_object(demos.object_name).max_components
-        model, table = select_model(sets["train"], sets["val_a"], sets["val_b"], bound,
+        model, table = select_model(sets["train"], sets["val_a"], sets["val_b"], most,
                                     random_state=args.seed, **params)
         rows = [r.to_dict() for r in table]
         atomic_write_json(table_path, rows)
