@@ -703,8 +703,8 @@ class AffordanceMixture:
         d : dict
             The model dictionary.
         object_name : str, optional
-            The object the caller will use the model for; the file must record the same one
-            (formats 1 and 2 record none and are then refused).
+            The object the caller will use the model for; the file must hold a fitted model
+            and record the same object (formats 1 and 2 record none and are then refused).
 
         Raises
         ------
@@ -740,6 +740,9 @@ class AffordanceMixture:
         except ValueError as exc:
             raise InputError(str(exc), field="params") from None
         f = d.get("fitted")
+        if f is None and object_name is not None:
+            raise InputError(f"missing: the model was never fitted, so it has nothing to say about {object_name!r}",
+                             field="fitted")
         if f is not None:
             _check_fitted_dict(f, int(model.n_watson), int(model.n_girdle), version)
             model.weights_ = np.asarray(f["weights"], dtype=float)
@@ -779,6 +782,10 @@ class AffordanceMixture:
 
 #: Relative tolerance of the symmetry of a stored covariance and of the weights' sum.
 _FILE_RTOL = 1e-6
+#: A model file whose means, offsets or standard deviations exceed this is refused: grasp
+#: affordances live within an arm's reach of the object, so such a value is corruption (or a
+#: unit error), and it would only feed the grasp test postures far from any object.
+MAX_FILE_EXTENT_M = 10.0
 
 
 def _field_array(f: dict, name: str, shape: tuple[int, ...]) -> np.ndarray:
@@ -817,8 +824,11 @@ def _check_fitted_dict(f: Any, n_watson: int, n_girdle: int, version: int) -> No
     if f.get("kinds") != want:
         raise InputError(f"must be {want} (n_watson={n_watson}, n_girdle={n_girdle}), got {f.get('kinds')!r}",
                          field="fitted.kinds")
-    _field_array(f, "means", (m, 3))
-    _field_array(f, "offsets", (m, 3))
+    for name in ("means", "offsets"):
+        a = _field_array(f, name, (m, 3))
+        if np.abs(a).max() > MAX_FILE_EXTENT_M:
+            raise InputError(f"holds a coordinate of {np.abs(a).max():.3g} m, beyond {MAX_FILE_EXTENT_M:g} m",
+                             field=f"fitted.{name}")
     cov = _field_array(f, "covariances", (m, 3, 3))
     for j, c in enumerate(cov):
         if not np.allclose(c, c.T, rtol=_FILE_RTOL, atol=0.0):
@@ -828,6 +838,9 @@ def _check_fitted_dict(f: Any, n_watson: int, n_girdle: int, version: int) -> No
         except np.linalg.LinAlgError:
             raise InputError(f"component {j} is not positive definite (eigenvalues "
                              f"{np.linalg.eigvalsh(c).tolist()})", field="fitted.covariances") from None
+        if np.sqrt(np.linalg.eigvalsh(c).max()) > MAX_FILE_EXTENT_M:
+            raise InputError(f"component {j} has a standard deviation beyond {MAX_FILE_EXTENT_M:g} m",
+                             field="fitted.covariances")
     ori = f.get("orientations")
     if not isinstance(ori, list) or len(ori) != m:
         raise InputError(f"must be a list of {m} densities", field="fitted.orientations")
@@ -838,7 +851,9 @@ def _check_fitted_dict(f: Any, n_watson: int, n_girdle: int, version: int) -> No
                              field="fitted.orientations")
         try:
             orientation_from_dict(o)
-        except (ValueError, KeyError, TypeError) as exc:
+        except KeyError as exc:
+            raise InputError(f"component {j}: missing {exc}", field="fitted.orientations") from None
+        except (ValueError, TypeError) as exc:
             raise InputError(f"component {j}: {exc}", field="fitted.orientations") from None
     n_iter = f.get("n_iter")
     if isinstance(n_iter, bool) or not isinstance(n_iter, int) or n_iter < 0:

@@ -319,6 +319,18 @@ def _(c):
     return _tampered_model(c, lambda d: d["fitted"].__setitem__("means", d["fitted"]["means"][:1]))
 
 
+@case("model-huge-covariance", "model: a covariance of 1e300 m² (was: accepted, postures sampled kilometres away)",
+      r"fitted.covariances: component 0 has a standard deviation beyond 10 m")
+def _(c):
+    return _tampered_model(c, lambda d: d["fitted"]["covariances"].__setitem__(0, (1e300 * np.eye(3)).tolist()))
+
+
+@case("model-orientation-missing-plane", "model: a girdle density without its `plane`",
+      r"fitted.orientations: component 1: missing 'plane'")
+def _(c):
+    return _tampered_model(c, lambda d: d["fitted"]["orientations"][1].pop("plane"))
+
+
 @case("model-null-offset", "model: a `null` in the offsets", r"fitted.offsets: holds NaN or inf")
 def _(c):
     return _tampered_model(c, lambda d: d["fitted"]["offsets"][0].__setitem__(2, None))
@@ -364,6 +376,12 @@ def _(c):
       r"fitted.ell_history: must be a list of 3 numbers")
 def _(c):
     return _tampered_model(c, lambda d: d["fitted"].__setitem__("ell_history", [1.0]))
+
+
+@case("model-unfitted", "model: no `fitted` part (was: NotFittedError traceback)",
+      r"fitted: missing: the model was never fitted")
+def _(c):
+    return _tampered_model(c, lambda d: d.pop("fitted"))
 
 
 cli_case("model-other-object", "a hammer model evaluated with `--object spoon` (was: ran)",

@@ -507,7 +507,7 @@ def read_log(
         raise ValueError(f"on_error: must be 'raise' or 'skip', got {on_error!r}")
     path = Path(path)
     if not path.is_file():
-        raise InputError("no such file", path=path)
+        raise InputError("no such file" if not path.exists() else "is not a file", path=path)
     try:
         return _read_log(path, on_error, units, orientation, hand_T_sensor, obj_T_sensor)
     except InputError:
