@@ -46,7 +46,7 @@ from graspaff.position import (
     update_offset_gaussian,
 )
 from graspaff.exceptions import InputError
-from graspaff.results import atomic_write_text, library_versions, read_json, to_jsonable
+from graspaff.results import MAX_FILE_EXTENT_M, atomic_write_text, library_versions, read_json, to_jsonable
 from graspaff.rotations import as_positions, as_unit_quaternions, quat_to_matrix
 
 OFFSET_MODES: tuple[str, ...] = ("learned", "fixed")
@@ -782,10 +782,6 @@ class AffordanceMixture:
 
 #: Relative tolerance of the symmetry of a stored covariance and of the weights' sum.
 _FILE_RTOL = 1e-6
-#: A model file whose means, offsets or standard deviations exceed this is refused: grasp
-#: affordances live within an arm's reach of the object, so such a value is corruption (or a
-#: unit error), and it would only feed the grasp test postures far from any object.
-MAX_FILE_EXTENT_M = 10.0
 
 
 def _field_array(f: dict, name: str, shape: tuple[int, ...]) -> np.ndarray:

@@ -32,6 +32,10 @@ import numpy as np
 
 from graspaff.exceptions import InputError
 
+#: A file whose hand positions, offsets or spreads exceed this (in metres) is refused: grasps
+#: live within an arm's reach of the object, so such a value is corruption or a unit error.
+MAX_FILE_EXTENT_M = 10.0
+
 #: Fields every results line holds (the issue's minimum).
 REQUIRED_FIELDS = (
     "object",

@@ -465,6 +465,8 @@ npz_case("npz-format", "NPZ: format tag `graspaff-demonstrations/9`", r"format: 
          lambda m: {"format": np.array("graspaff-demonstrations/9")})
 npz_case("npz-nan-position", "NPZ: a NaN in `obj_p_hand`", r"obj_p_hand contains NaN or inf in 1 row \(first: 4\)",
          lambda m: {"obj_p_hand": _with(m["obj_p_hand"], (4, 1), np.nan)})
+npz_case("npz-huge-position", "NPZ: a hand position of 1e300 m", r"obj_p_hand: holds a coordinate of 1e\+300 m, beyond 10 m",
+         lambda m: {"obj_p_hand": _with(m["obj_p_hand"], (2, 0), 1e300)})
 npz_case("npz-non-unit-quaternion", "NPZ: a quaternion of norm 2", r"obj_q_hand must hold unit quaternions",
          lambda m: {"obj_q_hand": _with(m["obj_q_hand"], 0, 2 * m["obj_q_hand"][0])})
 npz_case("npz-label-range", "NPZ: a label beyond the grasp types", r"labels: must index grasp_names \(0..1\)",

@@ -41,7 +41,7 @@ from pathlib import Path
 import numpy as np
 
 from graspaff.exceptions import InputError
-from graspaff.results import atomic_write_bytes, to_jsonable
+from graspaff.results import MAX_FILE_EXTENT_M, atomic_write_bytes, to_jsonable
 from graspaff.rotations import as_positions, as_unit_quaternions
 from sim.objects import get_object
 
@@ -268,6 +268,11 @@ class Demonstrations:
             raise InputError(f"is not valid JSON ({exc})", path=path, field="params") from None
         if not isinstance(params, dict):
             raise InputError(f"must be a JSON object, got {type(params).__name__}", path=path, field="params")
+        for key in ("obj_p_hand", "obj_ref_points", "hand_s_true", "obj_p_hand_true", "fixed_offset"):
+            far = np.abs(a[key]).max(initial=0.0)
+            if far > MAX_FILE_EXTENT_M:  # NaN passes here and is named by the constructor
+                raise InputError(f"holds a coordinate of {far:.3g} m, beyond {MAX_FILE_EXTENT_M:g} m",
+                                 path=path, field=key)
         name = str(a["object_name"][()])
         try:
             get_object(name)
