@@ -237,10 +237,10 @@ def plot_model(model, obj_p_hand: np.ndarray, obj_q_hand: np.ndarray, path: Path
     return path
 
 
-def _model_figure(results_dir: Path, rec: dict, path: Path) -> str | None:
-    """Draw the representative model of ``rec``; returns why not when its files are missing."""
-    from graspaff.mixture import AffordanceMixture
+def _figure_inputs(results_dir: Path, rec: dict) -> tuple[Any, np.ndarray, np.ndarray] | str:
+    """The model of ``rec`` and its training draw (both validated), or why there is no figure."""
     from graspaff.experiment import demonstrations_path, draw_indices, load_demonstrations
+    from graspaff.mixture import AffordanceMixture
 
     model_file = results_dir / rec["model_path"]
     demos_file = demonstrations_path(results_dir, rec["object"])
@@ -248,10 +248,12 @@ def _model_figure(results_dir: Path, rec: dict, path: Path) -> str | None:
         return f"model or demonstrations file missing ({model_file.name})"
     model = AffordanceMixture.load(model_file, object_name=rec["object"])
     demos = load_demonstrations(demos_file)
-    idx = draw_indices(demos.labels.shape[0], rec["params"]["draw"], rec["stage_seeds"]["draw"])["train"]
-    title = f"{rec['object']}, {rec['algorithm']} offset, run {rec['run']}"
-    plot_model(model, demos.obj_p_hand[idx], demos.obj_q_hand[idx], path, title)
-    return None
+    draw = rec["params"]["draw"]
+    if not all(isinstance(d, int) and d >= 1 for d in draw) or sum(draw) > len(demos):
+        raise InputError(f"draw {draw} does not fit the {len(demos)} demonstrations of {demos_file}",
+                         field=f"{results_dir / 'results.jsonl'} ({rec['object']}, run {rec['run']}): params")
+    idx = draw_indices(len(demos), draw, rec["stage_seeds"]["draw"])["train"]
+    return model, demos.obj_p_hand[idx], demos.obj_q_hand[idx]
 
 
 # --------------------------------------------------------------------------- the report
@@ -292,6 +294,11 @@ def _baselines(results_dir: Path) -> dict[str, dict]:
     return out
 
 
+#: What the report reads of each matched component of a results line.
+_COMPONENT_KEYS = frozenset({"component", "kind", "n_assigned", "majority_type", "purity", "status",
+                             "physical_status"})
+
+
 def _check_report_record(rec: dict) -> None:
     """The fields a report reads from a results line, beyond :func:`check_record`'s."""
     check_record(rec)
@@ -303,6 +310,11 @@ def _check_report_record(rec: dict) -> None:
     match = rec.get("match")
     if not isinstance(match, dict) or not isinstance(match.get("components"), list):
         raise InputError("must hold the matched components", field="match")
+    m = rec["n_watson"] + rec["n_girdle"]
+    for c in match["components"]:
+        if not isinstance(c, dict) or not _COMPONENT_KEYS <= set(c) or c["component"] not in range(m):
+            raise InputError(f"each component must name one of the {m} components and hold "
+                             f"{sorted(_COMPONENT_KEYS)}", field="match")
     if not isinstance(rec.get("weights"), list) or len(rec["weights"]) != rec["n_watson"] + rec["n_girdle"]:
         raise InputError(f"must be {rec['n_watson'] + rec['n_girdle']} weights (n_watson + n_girdle)",
                          field="weights")
@@ -352,17 +364,20 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
     if not records:
         raise InputError(f"no results in {src / 'results.jsonl'}", field="results_dir")
     check_output_dir(dst, "out")
-    dst.mkdir(parents=True, exist_ok=True)
     records.sort(key=lambda r: (r["object"], r["run"], r["algorithm"]))
     objs = ordered_objects(records)
     stats = aggregate(records)
     baselines = _baselines(src)
     invocations = read_invocations(src)
+    # every file the figures need is read (and validated) before anything is written
+    reps = {(o, a): representative(records, o, a) for o in objs for a in ALGORITHMS}
+    figures = {key: _figure_inputs(src, rec) for key, rec in reps.items() if rec is not None}
     config = read_json(src / "config.json") if (src / "config.json").exists() else {}
     if not isinstance(config, dict) or not isinstance(config.get("fingerprint", {}), dict):
         raise InputError("must be a dictionary with a 'fingerprint' dictionary", path=src / "config.json",
                          field="fingerprint")
     library_sets = _library_sets(config, records)
+    dst.mkdir(parents=True, exist_ok=True)
 
     md: list[str] = ["# graspaff experiment report", ""]
     versions = sorted({r["code_version"] for r in records})
@@ -479,7 +494,7 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
            "sampled postures mostly fail).", ""]
     for o in objs:
         for a in ALGORITHMS:
-            rec = representative(records, o, a)
+            rec = reps[(o, a)]
             if rec is None:
                 continue
             names = rec.get("grasp_names") or []
@@ -502,8 +517,12 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
             md += [_md_table(["component", "family", "weight", "test samples", "majority grasp", "purity",
                               "status", "physical", "sampled", "success [95% CI]"], rows), ""]
             fig_name = f"model_{o}_{a}.png"
-            why = _model_figure(src, rec, dst / fig_name)
-            md += [f"![{o} {a}]({fig_name})" if why is None else f"(no figure: {why})", ""]
+            fig = figures[(o, a)]
+            if isinstance(fig, str):
+                md += [f"(no figure: {fig})", ""]
+            else:
+                plot_model(*fig, dst / fig_name, f"{o}, {a} offset, run {rec['run']}")
+                md += [f"![{o} {a}]({fig_name})", ""]
 
     md += [f"Report written in {time.perf_counter() - t0:.1f} s.", ""]
     path = dst / "report.md"

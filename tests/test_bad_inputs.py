@@ -643,6 +643,22 @@ folder_case("report-bad-invocation", "report: an invocation line with `wall_s` a
             lambda c, exp: (exp / "invocations.jsonl").write_text('{"wall_s": "long"}\n'))
 
 
+@case("report-corrupt-model", "report: the representative run's model file cut short (was: figures written, "
+      "then a traceback)", r"run000_learned.json: not valid JSON")
+def _(c):
+    exp = c.experiment()
+    model = exp / "models" / "hammer" / "run000_learned.json"
+    model.write_text(model.read_text()[:100])
+    msg = cli_error(["report", exp])
+    assert not (exp / "report").exists()
+    return msg
+
+
+record_case("report-bad-component", "report: a matched component without its `status`",
+            r"match: each component must name one of the 1 components", "report",
+            lambda r: r["match"]["components"][0].pop("status"))
+
+
 @case("report-not-folder", "`report FILE`", r"dir: .* is not a folder")
 def _(c):
     (c.case / "plain").write_text("x")
