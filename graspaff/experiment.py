@@ -39,7 +39,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from graspaff.executors import check_executor_spec, make_executor
-from graspaff.metrics import match_components, physical_judgement
+from graspaff.metrics import MATCHING_RULES, match_components, physical_judgement
 from graspaff.progress import Progress
 from graspaff.results import (
     ResultsStore,
@@ -101,6 +101,9 @@ class ExperimentConfig:
         Sizes of train, validation A, validation B, test.
     n_per_type : int or None
         Demonstrations per grasp type; ``None``: the SPEC §5 counts.
+    matching : str
+        Matching rule of TPR and PRC (:data:`graspaff.metrics.MATCHING_RULES`): ``"purity"``
+        (SPEC §4) or the literal ``"majority"`` rule.
     """
 
     objects: tuple[str, ...] = ("hammer", "spray_bottle", "plate", "spoon")
@@ -113,6 +116,7 @@ class ExperimentConfig:
     zeta: float = 4.0
     draw: tuple[int, int, int, int] = DEFAULT_DRAW
     n_per_type: int | None = None
+    matching: str = MATCHING_RULES[0]
 
     def validate(self) -> None:
         """Check every value; bad ones raise ``ValueError`` naming the argument (no work done)."""
@@ -138,6 +142,8 @@ class ExperimentConfig:
             raise ValueError(f"draw: need 4 sizes >= 1 (train, val_a, val_b, test), got {self.draw!r}")
         if self.n_per_type is not None and self.n_per_type < 1:
             raise ValueError(f"n_per_type: must be >= 1, got {self.n_per_type!r}")
+        if self.matching not in MATCHING_RULES:
+            raise ValueError(f"matching: unknown rule {self.matching!r}; expected one of {MATCHING_RULES}")
         for name in self.objects:
             n = self.dataset_size(name)
             if n < sum(self.draw):
@@ -323,7 +329,8 @@ def _run_task(task: dict) -> dict:
     p_test, q_test = sets["test"]
     y_test = demos.labels[idx["test"]]
     kinds = [str(k) for k in model.kinds_]
-    match = match_components(y_test, model.predict(p_test, q_test), kinds, demos.families)
+    match = match_components(y_test, model.predict(p_test, q_test), kinds, demos.families,
+                             rule=cfg["matching"])
     test_cll = float(model.cll(p_test, q_test))
 
     record: dict[str, Any] = {
@@ -344,6 +351,7 @@ def _run_task(task: dict) -> dict:
         "grasp_names": list(demos.grasp_names),
         "tpr": match.tpr,
         "prc": match.prc,
+        "ari": match.ari,
         "test_cll": test_cll,
         "test_cll_per_sample": test_cll / len(y_test),
         "test_icl": float(model.icl(p_test, q_test)),
@@ -354,6 +362,8 @@ def _run_task(task: dict) -> dict:
         sample_seed = stage_seed(seed, name, f"sample_{alg}", run)
         sim_seed = stage_seed(seed, name, f"sim_{alg}", run)
         summary, slab, success = sample_back(model, name, cfg["samples_back"], sample_seed, sim_seed)
+        # The "purity" rule judges against the object's ceiling, which is computed in parallel
+        # with the runs: this record keeps the per-component counts, the report judges.
         physical_judgement(match, slab, success)
         record["stage_seeds"].update(sample=sample_seed, sim=sim_seed)
         record.update(

@@ -1,33 +1,55 @@
 """Evaluation measures of the experiments (SPEC §4): cluster recovery, physical judgement, statistics.
 
-Pure numpy/scipy. The matching rule, stated once here because every reported TPR and PRC
-depends on it:
+Pure numpy/scipy. The matching rules, stated once here because every reported TPR and PRC
+depends on them. The test samples are hard-assigned to the model's components
+(``model.predict``); a component's *majority type* is the ground-truth grasp type holding more
+than half of its test samples (``None`` when there is none); a component with no assigned test
+sample is ``empty``. Two rules decide which components are true positives (``rule=``):
 
-* The test samples are hard-assigned to the model's components (``model.predict``).
-* For a component, its *majority type* is the ground-truth grasp type holding **more than half**
-  of the test samples assigned to it ("most of its samples"); a component without such a type is
-  ``impure``, a component with no assigned test sample is ``empty``.
-* Among the components whose majority type is ``k``, the *largest* one is the one holding the
-  most samples of type ``k`` (ties: more assigned samples, then the lower index). The others are
-  ``split`` (an extra split of a grasp).
-* The largest majority-``k`` component is the true positive for ``k`` when its orientation family
-  is the one expected for ``k``; otherwise it is ``wrong_family`` and ``k`` has no true positive
-  (the next-largest is not promoted: it is still a split of the same grasp).
-* Every component that is not a true positive is a false positive; every grasp type without a
-  true positive is a false negative. ``TPR = TP / (TP + FN) = TP / K`` and
-  ``PRC = TP / (TP + FP) = TP / M`` over the model's M components (empty ones included).
+``"purity"`` (the default, SPEC §4 as of issue 11)
+    A component is a *candidate* for type ``k`` when **at least 80 %** of its test samples are of
+    type ``k`` (so exactly 80 % qualifies); a non-empty component that is no type's candidate is
+    ``impure``. The true positive for ``k`` is its candidate holding the most samples of type
+    ``k`` (ties: more assigned samples, then the lower index), and only when that is **at least a
+    third** of the type's test samples (exactly a third qualifies); a largest candidate below
+    that is a ``fragment``. The other candidates are ``split``. A random split of two types into
+    two components (each about half pure) has no true positive, and neither has a type whose
+    samples mostly went to an impure component while a small pure fragment holds the rest.
 
-The physical judgement (SPEC §4, second paragraph) then turns a true positive into a false
-positive when its sampled-back postures *mostly fail*: fewer than half of them succeed in the
-grasp test. A component that received no sampled-back posture cannot be judged and keeps its
-matching status (``sim_n == 0`` in its details).
+``"majority"`` (the literal rule as first implemented, kept to show the difference)
+    A component is a candidate for its majority type (**more than half**). The true positive for
+    ``k`` is the candidate holding the most samples of type ``k`` (same ties), whatever its share
+    of the type; the other candidates are ``split``.
+
+Under both rules the true positive must have the orientation family expected for ``k``; with
+another it is ``wrong_family`` and ``k`` has no true positive (a smaller candidate is not
+promoted: it is still a split of the same grasp). Every component that is not a true positive is
+a false positive; every grasp type without one is a false negative. ``TPR = TP / (TP + FN) = TP /
+K`` and ``PRC = TP / (TP + FP) = TP / M`` over the model's M components (empty ones included).
+Beside them, :func:`adjusted_rand_index` of the hard assignment against the grasp types (no rule
+involved).
+
+The physical judgement (SPEC §4, second paragraph) turns a true positive into a false positive
+(``sim_fail``) when the postures sampled back from it fail the grasp test:
+
+* ``"purity"``: when they succeed *clearly* less than 80 % as often as the type's own
+  demonstrations (the type's ceiling: teacher postures of that type closed the same way):
+  the upper end of the Wilson 95 % interval of the component's success is below
+  ``0.8 × ceiling`` (the ceiling's point estimate; its interval is several times narrower than a
+  component's, the ceiling trials being split over fewer groups). A true positive of a type
+  without a ceiling value cannot be judged and keeps its status.
+* ``"majority"``: when fewer than half of them succeed (no ceiling involved).
+
+A component that received no sampled-back posture cannot be judged and keeps its matching status
+(``sim_n == 0`` in its details).
 """
 
 from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
+from fractions import Fraction
 from typing import Sequence
 
 import numpy as np
@@ -35,8 +57,21 @@ from scipy import stats
 
 FAMILIES = ("watson", "girdle")
 
+#: Matching rules of :func:`match_components`; the first is the default.
+MATCHING_RULES = ("purity", "majority")
+
 #: Component statuses produced by :func:`match_components`.
-STATUSES = ("tp", "impure", "split", "wrong_family", "empty")
+STATUSES = ("tp", "impure", "split", "fragment", "wrong_family", "empty")
+
+#: Share of a component's test samples one type needs for the component to be its candidate
+#: (``"purity"`` rule), and share of a type's test samples its true positive must hold. Exact
+#: fractions, so that a component exactly at a threshold passes whatever the sample count.
+MIN_PURITY = Fraction(4, 5)
+MIN_COVERAGE = Fraction(1, 3)
+
+#: A ``"purity"`` true positive is a physical false positive when its success is clearly below
+#: this fraction of its type's ceiling.
+CEILING_FRACTION = 0.8
 
 
 @dataclass
@@ -66,7 +101,7 @@ class ComponentMatch:
         (filled in by :func:`physical_judgement`; 0 before).
     physical_status : str
         ``status`` after the physical judgement: ``"sim_fail"`` replaces ``"tp"`` when its
-        postures mostly fail.
+        postures fail (see the module docstring); ``""`` while not judged.
     """
 
     component: int
@@ -89,7 +124,11 @@ class ComponentMatch:
 
 @dataclass
 class MatchResult:
-    """TP/FP/FN counts, TPR, PRC and per-component details of one model on one test set."""
+    """TP/FP/FN counts, TPR, PRC, ARI and per-component details of one model on one test set.
+
+    ``rule`` is the matching rule that produced it (:data:`MATCHING_RULES`); ``physical_*`` are
+    ``None`` until :func:`judge_physically` could judge it.
+    """
 
     n_types: int
     n_components: int
@@ -100,18 +139,40 @@ class MatchResult:
     prc: float
     components: list[ComponentMatch]
     type_to_component: dict[int, int] = field(default_factory=dict)
+    rule: str = MATCHING_RULES[0]
+    ari: float = math.nan
     physical_tp: int | None = None
     physical_tpr: float | None = None
     physical_prc: float | None = None
 
     def to_dict(self) -> dict:
-        """JSON-ready dictionary (``nan`` purities become ``None``)."""
+        """JSON-ready dictionary (``nan`` purities and ARI become ``None``)."""
         d = asdict(self)
         d["type_to_component"] = {str(k): v for k, v in self.type_to_component.items()}
         for c in d["components"]:
             if isinstance(c["purity"], float) and math.isnan(c["purity"]):
                 c["purity"] = None
+        if math.isnan(d["ari"]):
+            d["ari"] = None
         return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> MatchResult:
+        """Inverse of :meth:`to_dict`.
+
+        A dictionary without ``rule`` was written before the rule was selectable, by the
+        ``"majority"`` rule, and is read as such.
+        """
+        names = {f.name for f in fields(cls)}
+        kw = {k: v for k, v in d.items() if k in names}
+        kw["components"] = [
+            ComponentMatch(**{**c, "purity": math.nan if c["purity"] is None else c["purity"]})
+            for c in d["components"]
+        ]
+        kw["type_to_component"] = {int(k): int(v) for k, v in d.get("type_to_component", {}).items()}
+        kw["rule"] = _check_rule(d.get("rule", "majority"))
+        kw["ari"] = math.nan if d.get("ari") is None else float(d["ari"])
+        return cls(**kw)
 
 
 def _as_labels(name: str, values, n: int | None = None) -> np.ndarray:
@@ -137,13 +198,62 @@ def _check_families(name: str, families: Sequence[str]) -> list[str]:
     return out
 
 
+def _check_rule(rule: str) -> str:
+    if rule not in MATCHING_RULES:
+        raise ValueError(f"rule: unknown matching rule {rule!r}; expected one of {MATCHING_RULES}")
+    return rule
+
+
+def _at_least(part: int, whole: int, share: Fraction) -> bool:
+    """``part >= share * whole`` in exact integer arithmetic."""
+    return part * share.denominator >= share.numerator * whole
+
+
+def adjusted_rand_index(labels_true, labels_pred) -> float:
+    """Adjusted Rand index (Hubert & Arabie 1985) of two partitions of the same samples.
+
+    1 for identical partitions (up to renaming), about 0 in expectation for a random one, negative
+    below chance. Fewer than two samples, or two partitions that are both a single cluster or
+    both all singletons, give 1 (nothing to disagree on; sklearn's convention).
+
+    Parameters
+    ----------
+    labels_true, labels_pred : array_like of int, shape (N,)
+        Cluster labels (any non-negative integers; only equality matters).
+
+    Returns
+    -------
+    float
+    """
+    y = _as_labels("labels_true", labels_true)
+    a = _as_labels("labels_pred", labels_pred, n=y.shape[0])
+    n = y.shape[0]
+    if n < 2:
+        return 1.0
+    _, yi = np.unique(y, return_inverse=True)
+    _, ai = np.unique(a, return_inverse=True)
+    table = np.zeros((yi.max() + 1, ai.max() + 1), dtype=np.float64)
+    np.add.at(table, (yi.ravel(), ai.ravel()), 1.0)
+
+    def pairs(c):
+        return float(np.sum(c * (c - 1.0)) / 2.0)
+
+    index, rows, cols = pairs(table), pairs(table.sum(axis=1)), pairs(table.sum(axis=0))
+    expected = rows * cols / (n * (n - 1.0) / 2.0)
+    best = (rows + cols) / 2.0
+    if best == expected:
+        return 1.0
+    return (index - expected) / (best - expected)
+
+
 def match_components(
     true_labels,
     assigned,
     kinds: Sequence[str],
     expected_families: Sequence[str],
+    rule: str = MATCHING_RULES[0],
 ) -> MatchResult:
-    """Apply the SPEC §4 matching rule (see the module docstring).
+    """Apply a matching rule of SPEC §4 (see the module docstring).
 
     Parameters
     ----------
@@ -155,11 +265,14 @@ def match_components(
         Orientation family of every model component.
     expected_families : sequence of str, length K
         Orientation family expected for every grasp type.
+    rule : str
+        ``"purity"`` (default) or ``"majority"``, see :data:`MATCHING_RULES`.
 
     Returns
     -------
     MatchResult
     """
+    rule = _check_rule(rule)
     kinds = _check_families("kinds", kinds)
     expected = _check_families("expected_families", expected_families)
     n_comp, n_types = len(kinds), len(expected)
@@ -177,22 +290,29 @@ def match_components(
     counts = np.zeros((n_comp, n_types), dtype=np.int64)
     np.add.at(counts, (a, y), 1)
     sizes = counts.sum(axis=1)
+    type_totals = counts.sum(axis=0)
 
     majority: list[int | None] = []
+    candidate: list[int | None] = []
     for j in range(n_comp):
-        top = int(np.argmax(counts[j])) if sizes[j] else -1
-        majority.append(top if sizes[j] and 2 * counts[j, top] > sizes[j] else None)
+        top = int(np.argmax(counts[j]))
+        top_n, size = int(counts[j, top]), int(sizes[j])
+        majority.append(top if size and 2 * top_n > size else None)
+        if rule == "purity":
+            candidate.append(top if size and _at_least(top_n, size, MIN_PURITY) else None)
+        else:
+            candidate.append(majority[j])
 
     largest: dict[int, int] = {}
     for k in range(n_types):
-        cands = [j for j in range(n_comp) if majority[j] == k]
+        cands = [j for j in range(n_comp) if candidate[j] == k]
         if cands:
             largest[k] = min(cands, key=lambda j: (-counts[j, k], -sizes[j], j))
 
     comps: list[ComponentMatch] = []
     type_to_component: dict[int, int] = {}
     for j in range(n_comp):
-        k = majority[j]
+        k = candidate[j]
         matched = None
         if sizes[j] == 0:
             status = "empty"
@@ -200,6 +320,8 @@ def match_components(
             status = "impure"
         elif largest[k] != j:
             status = "split"
+        elif rule == "purity" and not _at_least(int(counts[j, k]), int(type_totals[k]), MIN_COVERAGE):
+            status = "fragment"
         elif kinds[j] != expected[k]:
             status = "wrong_family"
         else:
@@ -212,11 +334,10 @@ def match_components(
                 kind=kinds[j],
                 n_assigned=int(sizes[j]),
                 type_counts=[int(c) for c in counts[j]],
-                majority_type=k,
+                majority_type=majority[j],
                 purity=purity,
                 status=status,
                 matched_type=matched,
-                physical_status=status,
             )
         )
     tp = len(type_to_component)
@@ -230,11 +351,14 @@ def match_components(
         prc=tp / n_comp,
         components=comps,
         type_to_component=type_to_component,
+        rule=rule,
+        ari=adjusted_rand_index(y, a),
     )
 
 
-def physical_judgement(match: MatchResult, sample_labels, sample_success) -> MatchResult:
-    """Add the physical false-positive judgement to ``match`` (in place, also returned).
+def physical_judgement(match: MatchResult, sample_labels, sample_success,
+                       type_ceiling: Sequence[float | None] | None = None) -> MatchResult:
+    """Count the sampled-back outcomes per component of ``match`` and judge it (in place, also returned).
 
     Parameters
     ----------
@@ -244,14 +368,14 @@ def physical_judgement(match: MatchResult, sample_labels, sample_success) -> Mat
         Component each sampled-back posture was drawn from.
     sample_success : array_like of bool, shape (S,)
         Grasp-test outcome of every sampled-back posture.
+    type_ceiling : sequence of float or None, length K, optional
+        Success of every grasp type's own demonstrations (needed by the ``"purity"`` rule).
 
     Returns
     -------
     MatchResult
-        ``match`` with ``sim_n``, ``sim_successes`` and ``physical_status`` of every component and
-        ``physical_tp``, ``physical_tpr``, ``physical_prc`` set. A true positive whose postures
-        succeed less than half of the time becomes ``"sim_fail"`` (a false positive) and its grasp
-        type a false negative.
+        ``match`` with ``sim_n`` and ``sim_successes`` of every component set, then judged by
+        :func:`judge_physically`.
     """
     lab = _as_labels("sample_labels", sample_labels)
     ok = np.asarray(sample_success)
@@ -266,11 +390,58 @@ def physical_judgement(match: MatchResult, sample_labels, sample_success) -> Mat
         )
     n = np.bincount(lab, minlength=match.n_components)
     s = np.bincount(lab, weights=ok, minlength=match.n_components).astype(np.int64)
-    phys_tp = 0
     for c in match.components:
         c.sim_n, c.sim_successes = int(n[c.component]), int(s[c.component])
-        failing = c.sim_n > 0 and 2 * c.sim_successes < c.sim_n
-        c.physical_status = "sim_fail" if (c.status == "tp" and failing) else c.status
+    return judge_physically(match, type_ceiling)
+
+
+def _check_ceiling(type_ceiling: Sequence[float | None], n_types: int) -> list[float]:
+    vals = [math.nan if v is None else float(v) for v in type_ceiling]
+    if len(vals) != n_types:
+        raise ValueError(f"type_ceiling: expected {n_types} values (one per grasp type), got {len(vals)}")
+    bad = [v for v in vals if not math.isnan(v) and not 0.0 <= v <= 1.0]
+    if bad:
+        raise ValueError(f"type_ceiling: success fractions must lie in [0, 1], got {bad}")
+    return vals
+
+
+def judge_physically(match: MatchResult, type_ceiling: Sequence[float | None] | None = None) -> MatchResult:
+    """The physical judgement of ``match`` from its components' sampled-back counts (in place, also returned).
+
+    Parameters
+    ----------
+    match : MatchResult
+        With ``sim_n`` and ``sim_successes`` filled in (:func:`physical_judgement`).
+    type_ceiling : sequence of float or None, length K, optional
+        Success fraction of every grasp type's own demonstrations; ``None`` entries (or nan):
+        that type's true positive cannot be judged. Required by the ``"purity"`` rule: without
+        it ``match`` stays unjudged (``physical_*`` ``None``, ``physical_status`` ``""``).
+        Unused by the ``"majority"`` rule.
+
+    Returns
+    -------
+    MatchResult
+        ``physical_status`` of every component and ``physical_tp``, ``physical_tpr``,
+        ``physical_prc`` set: a true positive judged failing becomes ``"sim_fail"`` (a false
+        positive) and its grasp type a false negative.
+    """
+    if match.rule == "purity":
+        if type_ceiling is None:
+            for c in match.components:
+                c.physical_status = ""
+            match.physical_tp = match.physical_tpr = match.physical_prc = None
+            return match
+        ceiling = _check_ceiling(type_ceiling, match.n_types)
+    phys_tp = 0
+    for c in match.components:
+        failing = False
+        if c.status == "tp" and c.sim_n > 0:
+            if match.rule == "purity":
+                bar = CEILING_FRACTION * ceiling[c.matched_type]
+                failing = not math.isnan(bar) and wilson_interval(c.sim_successes, c.sim_n)[1] < bar
+            else:
+                failing = 2 * c.sim_successes < c.sim_n
+        c.physical_status = "sim_fail" if failing else c.status
         phys_tp += c.physical_status == "tp"
     match.physical_tp = phys_tp
     match.physical_tpr = phys_tp / match.n_types

@@ -3,9 +3,13 @@
 Contents (``R/report.md``, figures beside it):
 
 * parameters, code version(s) and run time;
-* TPR, PRC, test CLL (and the physically judged TPR/PRC) per object and algorithm: mean, standard
-  deviation, two-sample t-test (:func:`graspaff.metrics.compare_algorithms`), bar chart
-  ``metrics.png`` with standard-deviation error bars;
+* the matching rule of the results (:mod:`graspaff.metrics`);
+* TPR, PRC, ARI, test CLL (and the physically judged TPR/PRC) per object and algorithm: mean,
+  standard deviation, two-sample t-test (:func:`graspaff.metrics.compare_algorithms`), bar chart
+  ``metrics.png`` with standard-deviation error bars. The physical judgement is made here, from
+  each record's per-component sampled-back counts and the object's per-type ceiling
+  (``baselines/<object>.json``), because the runs that write the records run in parallel with
+  the ceiling's trials (:func:`judge_record`);
 * how often each combination (n_watson, n_girdle) was chosen;
 * the physics table and bar chart ``physics.png``: ceiling (teacher postures closed with "auto";
   own synergy beside it), the models' sampled-back success, floor (random postures), with
@@ -31,7 +35,16 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from graspaff.metrics import compare_algorithms, summarize, wilson_interval
+from graspaff.metrics import (
+    CEILING_FRACTION,
+    MIN_COVERAGE,
+    MIN_PURITY,
+    MatchResult,
+    compare_algorithms,
+    judge_physically,
+    summarize,
+    wilson_interval,
+)
 from graspaff.results import atomic_write_text, read_json, read_jsonl
 from graspaff.rotations import quat_to_matrix
 
@@ -41,12 +54,31 @@ ALGORITHMS = ("learned", "fixed")
 MEASURES = (
     ("tpr", "TPR", ".3f"),
     ("prc", "PRC", ".3f"),
+    ("ari", "ARI", ".3f"),
     ("test_cll", "test CLL", ".1f"),
     ("physical_tpr", "TPR (physical)", ".3f"),
     ("physical_prc", "PRC (physical)", ".3f"),
     ("sim_success", "sim success", ".3f"),
     ("n_components", "components", ".2f"),
 )
+
+#: What each matching rule of :data:`graspaff.metrics.MATCHING_RULES` means, for the report.
+RULE_TEXT = {
+    "purity": (
+        f"a component is a candidate for a grasp type when at least {float(MIN_PURITY):.0%} of its test "
+        f"samples are of that type; the type's true positive is its candidate holding the most of the "
+        f"type's test samples, if that is at least {MIN_COVERAGE} of them (a smaller one is a "
+        f"`fragment`); physical: a true positive is a false positive (`sim_fail`) when the upper end "
+        f"of the Wilson 95% interval of its sampled-back success is below {CEILING_FRACTION:g} × the "
+        f"ceiling (auto) of its type"
+    ),
+    "majority": (
+        "the literal rule first implemented: a component is a candidate for the grasp type holding "
+        "more than half of its test samples; the type's true positive is its candidate holding the "
+        "most of the type's samples, however few; physical: a true positive is a false positive "
+        "(`sim_fail`) when fewer than half of its sampled-back postures succeed"
+    ),
+}
 
 _COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown",
             "tab:pink", "tab:gray", "tab:olive", "tab:cyan")
@@ -111,6 +143,33 @@ def representative(records: list[dict], obj: str, alg: str) -> dict | None:
     return min(rs, key=lambda r: (abs(r["test_cll"] - med), r["run"]))
 
 
+def type_ceilings(baseline: dict | None) -> list[float | None] | None:
+    """Success of each grasp type's teacher postures closed with "auto" (``None``: no split baseline)."""
+    if not baseline or "per_group" not in baseline["ceiling_auto"]:
+        return None
+    return [g["success"] for g in baseline["ceiling_auto"]["per_group"]]
+
+
+def matching_rule(record: dict) -> str:
+    """The matching rule of a record (:meth:`graspaff.metrics.MatchResult.from_dict`'s reading)."""
+    return MatchResult.from_dict(record["match"]).rule
+
+
+def judge_record(record: dict, baseline: dict | None) -> dict:
+    """``record`` with its physical judgement made against the object's per-type ceiling.
+
+    A record without sampled-back postures is returned as it is. Otherwise a copy, with
+    ``physical_tpr``, ``physical_prc`` and the components' ``physical_status`` of
+    :func:`graspaff.metrics.judge_physically` (unjudged, ``None``, when the rule needs a ceiling
+    and ``baseline`` has none split by grasp type).
+    """
+    if not record.get("sim_n"):
+        return record
+    match = judge_physically(MatchResult.from_dict(record["match"]), type_ceilings(baseline))
+    return {**record, "match": match.to_dict(), "physical_tpr": match.physical_tpr,
+            "physical_prc": match.physical_prc}
+
+
 def pooled_success(records: list[dict]) -> dict[str, Any]:
     """Sampled-back success pooled over runs, with its Wilson interval."""
     n = sum(int(r.get("sim_n") or 0) for r in records if r.get("sim_success") is not None)
@@ -131,12 +190,12 @@ def _canvas_figure(**kw):
 
 
 def plot_metrics(stats: dict, path: Path) -> Path:
-    """Bar charts of TPR, PRC and test CLL per object, both algorithms, std error bars."""
+    """Bar charts of TPR, PRC, ARI and test CLL per object, both algorithms, std error bars."""
     objs = list(stats)
-    fig = _canvas_figure(figsize=(4 + 1.6 * len(objs), 3.6), layout="constrained")
-    axes = fig.subplots(1, 3)
+    fig = _canvas_figure(figsize=(5 + 2.1 * len(objs), 3.6), layout="constrained")
+    axes = fig.subplots(1, 4)
     x = np.arange(len(objs))
-    for ax, (field, label, _) in zip(axes, MEASURES[:3]):
+    for ax, (field, label, _) in zip(axes, MEASURES[:4]):
         for i, alg in enumerate(ALGORITHMS):
             means = [stats[o][field][alg]["mean"] for o in objs]
             stds = [stats[o][field][alg]["std"] for o in objs]
@@ -285,8 +344,9 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
     dst.mkdir(parents=True, exist_ok=True)
     records.sort(key=lambda r: (r["object"], r["run"], r["algorithm"]))
     objs = ordered_objects(records)
-    stats = aggregate(records)
     baselines = _baselines(src)
+    records = [judge_record(r, baselines.get(r["object"])) for r in records]
+    stats = aggregate(records)
     invocations = read_jsonl(src / "invocations.jsonl")
     config = read_json(src / "config.json") if (src / "config.json").exists() else {}
 
@@ -313,8 +373,13 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
         "",
         "## Cluster recovery and fit",
         "",
-        "Mean ± standard deviation over runs; p: two-sample t-test (scipy.stats.ttest_ind) between "
-        "the algorithms.",
+    ]
+    md += [f"Matching rule `{rule}`: {RULE_TEXT[rule]}." for rule in sorted({matching_rule(r) for r in records})]
+    md += [
+        "",
+        "ARI: adjusted Rand index of the test draw's hard assignment against the grasp types (no rule "
+        "involved). Mean ± standard deviation over runs; p: two-sample t-test (scipy.stats.ttest_ind) "
+        "between the algorithms.",
         "",
     ]
     rows = []
@@ -327,7 +392,7 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
                         + [fmt(s["ttest"]["statistic"], ".2f"), fmt_p(s["ttest"]["pvalue"])])
     md += [_md_table(["object", "measure", "learned offset", "fixed offset", "t", "p"], rows), ""]
     plot_metrics(stats, dst / "metrics.png")
-    md += ["![TPR, PRC and test CLL per object](metrics.png)", ""]
+    md += ["![TPR, PRC, ARI and test CLL per object](metrics.png)", ""]
 
     md += ["### Chosen combinations", "", "How often each (n_watson, n_girdle) was selected.", ""]
     rows = []
@@ -399,17 +464,20 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
     md += [_md_table(["object", "postures", "failure reasons"], rows), ""]
 
     md += ["## Representative runs", "",
-           "Per object and algorithm, the run whose test CLL is closest to the median. Status: matching "
-           "rule of SPEC §4 on the test draw; physical: after the simulation judgement (`sim_fail`: its "
-           "sampled postures mostly fail).", ""]
+           "Per object and algorithm, the run whose test CLL is closest to the median. Status: the "
+           "matching rule (above) on the test draw; physical: after the simulation judgement (`sim_fail`; "
+           "empty: not judged); type ceiling: the ceiling (auto) of the grasp type it is the true "
+           "positive for.", ""]
     for o in objs:
         for a in ALGORITHMS:
             rec = representative(records, o, a)
             if rec is None:
                 continue
             names = rec.get("grasp_names") or []
+            ceilings = type_ceilings(baselines.get(o)) or []
             md += [f"### {o}, {a} offset (run {rec['run']})", "",
-                   f"TPR {fmt(rec['tpr'], '.3f')}, PRC {fmt(rec['prc'], '.3f')}, test CLL "
+                   f"TPR {fmt(rec['tpr'], '.3f')}, PRC {fmt(rec['prc'], '.3f')}, ARI {fmt(rec.get('ari'), '.3f')}, "
+                   f"test CLL "
                    f"{fmt(rec['test_cll'], '.1f')}, sampled-back success {fmt(rec.get('sim_success'), '.3f')} "
                    f"{fmt_ci(rec.get('sim_success_ci'))}", ""]
             per = {c["component"]: c for c in rec.get("sim_per_component") or []}
@@ -418,14 +486,16 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
                 j = c["component"]
                 mt = c["majority_type"]
                 sc = per.get(j, {})
+                tt = c["matched_type"]
                 rows.append([
                     str(j), c["kind"], fmt(rec["weights"][j], ".3f"), str(c["n_assigned"]),
                     names[mt] if mt is not None and mt < len(names) else "—",
                     fmt(c["purity"], ".2f"), c["status"], c["physical_status"],
                     str(sc.get("n", 0)), f"{fmt(sc.get('success'), '.3f')} {fmt_ci(sc.get('ci'))}",
+                    fmt(ceilings[tt], ".3f") if tt is not None and tt < len(ceilings) else "—",
                 ])
             md += [_md_table(["component", "family", "weight", "test samples", "majority grasp", "purity",
-                              "status", "physical", "sampled", "success [95% CI]"], rows), ""]
+                              "status", "physical", "sampled", "success [95% CI]", "type ceiling"], rows), ""]
             fig_name = f"model_{o}_{a}.png"
             why = _model_figure(src, rec, dst / fig_name)
             md += [f"![{o} {a}]({fig_name})" if why is None else f"(no figure: {why})", ""]

@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from graspaff.commands._args import Formatter, csv_ints, csv_list
+from graspaff.metrics import MATCHING_RULES
 
 ALL_OBJECTS = "hammer,spray_bottle,plate,spoon"
 
@@ -32,6 +33,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                    help="largest n_watson + n_girdle (default: the object's B, 5 hammer, 10 others)")
     p.add_argument("--zeta", type=float, default=4.0, help="ICL penalty factor")
     p.add_argument("--seed", type=int, default=0, help="master seed")
+    p.add_argument("--matching", choices=MATCHING_RULES, default=MATCHING_RULES[0],
+                   help="matching rule of TPR/PRC: 'purity' (SPEC §4: candidates >= 80%% pure, the true "
+                   "positive holds >= 1/3 of its type) or the literal 'majority' rule")
     p.add_argument("--workers", type=int, default=None,
                    help="worker processes of the local executor or of a local Ray instance "
                    "(default: all cores)")
@@ -54,7 +58,7 @@ def config_from_args(args: argparse.Namespace):
     return ExperimentConfig(
         objects=tuple(args.objects), runs=args.runs, attempts=args.attempts, steps=args.steps,
         samples_back=args.samples_back, max_components=args.max_components, seed=args.seed,
-        zeta=args.zeta, draw=tuple(args.draw), n_per_type=args.n_per_type,
+        zeta=args.zeta, draw=tuple(args.draw), n_per_type=args.n_per_type, matching=args.matching,
     )
 
 

@@ -8,8 +8,9 @@ import pytest
 from scipy import stats
 
 from graspaff.metrics import match_components, physical_judgement, wilson_interval
+from graspaff.metrics import MatchResult
 from graspaff.mixture import AffordanceMixture
-from graspaff.report import aggregate, plot_model, representative, write_report
+from graspaff.report import aggregate, judge_record, plot_model, representative, write_report
 from graspaff.results import ResultsStore, atomic_write_json
 from graspaff.synthetic import two_rings
 
@@ -20,7 +21,8 @@ def _record(obj, run, alg, rng, data):
     match = match_components(data.labels, model.predict(data.obj_p_hand, data.obj_q_hand),
                              model.kinds_, ["girdle", "girdle"])
     sp, sq, slab = model.sample(40, random_state=run)
-    ok = rng.random(40) < (0.8 if alg == "learned" else 0.4)
+    # the learned models' component 0 mostly fails: a true positive the physical judgement demotes
+    ok = rng.random(40) < (np.where(slab == 0, 0.3, 0.9) if alg == "learned" else 0.4)
     physical_judgement(match, slab, ok)
     k = int(ok.sum())
     return {
@@ -29,7 +31,7 @@ def _record(obj, run, alg, rng, data):
         "model_path": f"models/{obj}/run{run:03d}_{alg}.json",
         "n_components": model.n_components, "n_watson": 0, "n_girdle": model.n_components,
         "kinds": model.kinds_, "weights": model.weights_.tolist(), "grasp_names": ["power", "precision"],
-        "tpr": match.tpr, "prc": match.prc, "test_cll": float(model.cll(data.obj_p_hand, data.obj_q_hand)),
+        "tpr": match.tpr, "prc": match.prc, "ari": match.ari, "test_cll": float(model.cll(data.obj_p_hand, data.obj_q_hand)),
         "physical_tpr": match.physical_tpr, "physical_prc": match.physical_prc,
         "sim_success": k / 40, "sim_success_ci": wilson_interval(k, 40), "sim_n": 40,
         "sim_reasons": {"slip": 40 - k},
@@ -52,8 +54,13 @@ def results_dir(tmp_path_factory):
                 store.append(_record(obj, run, alg, rng, data))
     atomic_write_json(out / "baselines" / "hammer.json", {
         "object": "hammer", "samples": 40,
-        "ceiling_auto": {"success": 0.875, "ci": [0.7, 0.95], "reasons": {"slip": 5}},
-        "ceiling_own": {"success": 0.925, "ci": [0.8, 0.97], "reasons": {}},
+        "ceiling_auto": {"success": 0.875, "ci": [0.7, 0.95], "reasons": {"slip": 5},
+                         "per_group": [{"component": 0, "n": 20, "successes": 19, "success": 0.95, "ci": [0.76, 0.99]},
+                                       {"component": 1, "n": 20, "successes": 16, "success": 0.8, "ci": [0.58, 0.92]}]},
+        "ceiling_own": {"success": 0.925, "ci": [0.8, 0.97], "reasons": {},
+                        "per_group": [{"component": 0, "n": 20, "successes": 19, "success": 0.95, "ci": [0.76, 0.99]},
+                                      {"component": 1, "n": 20, "successes": 18, "success": 0.9, "ci": [0.7, 0.97]}]},
+        "grasp_names": ["power", "precision"],
         "floor": {"success": 0.025, "ci": [0.0, 0.1], "reasons": {"no_contact": 39}},
     })
     (out / "invocations.jsonl").write_text(json.dumps({"wall_s": 12.5, "tasks": 12}) + "\n")
@@ -68,7 +75,7 @@ def test_report_tables_hold_the_numbers(results_dir, tmp_path):
     assert (tmp_path / "rep" / "physics.png").stat().st_size > 1000
     records = ResultsStore(results_dir / "results.jsonl").records()
     for obj in ("hammer", "plate"):
-        for field in ("tpr", "prc", "test_cll", "sim_success"):
+        for field in ("tpr", "prc", "ari", "test_cll", "sim_success"):
             a = [r[field] for r in records if r["object"] == obj and r["algorithm"] == "learned"]
             b = [r[field] for r in records if r["object"] == obj and r["algorithm"] == "fixed"]
             spec = ".1f" if field == "test_cll" else ".3f"
@@ -83,6 +90,39 @@ def test_report_tables_hold_the_numbers(results_dir, tmp_path):
     assert re.search(r"\| hammer \| learned \| 0\.875 \[0\.700, 0\.950\] \| 0\.925 \|.*\| 0\.025 ", text)
     assert "no_contact 39" in text and "12.5 s" in text
     assert "(no figure: model or demonstrations file missing" in text
+    assert "Matching rule `purity`: a component is a candidate for a grasp type when at least 80%" in text
+
+
+def _judged_by_hand(rec, ceiling):
+    """Physical TPR of ``rec`` under the purity rule, computed from its own per-component counts."""
+    lo_hi = {c["component"]: wilson_interval(c["successes"], c["n"]) for c in rec["sim_per_component"] if c["n"]}
+    tp = 0
+    for c in rec["match"]["components"]:
+        if c["status"] == "tp":
+            j = c["component"]
+            tp += not (j in lo_hi and lo_hi[j][1] < 0.8 * ceiling[c["matched_type"]])
+    return tp / rec["match"]["n_types"]
+
+
+@pytest.mark.filterwarnings("ignore:Precision loss occurred")
+def test_physical_judgement_uses_the_type_ceilings(results_dir, tmp_path):
+    records = ResultsStore(results_dir / "results.jsonl").records()
+    baseline = json.loads((results_dir / "baselines" / "hammer.json").read_text())
+    hammer = [r for r in records if r["object"] == "hammer"]
+    # the records cannot judge under the purity rule: the runs have no ceiling
+    assert all(r["physical_tpr"] is None for r in hammer)
+    judged = [judge_record(r, baseline) for r in hammer]
+    expected = [_judged_by_hand(r, [0.95, 0.8]) for r in hammer]
+    assert [j["physical_tpr"] for j in judged] == pytest.approx(expected)
+    assert 0 < sum(c["physical_status"] == "sim_fail" for j in judged for c in j["match"]["components"]) < 6
+    assert MatchResult.from_dict(judged[0]["match"]).rule == "purity"
+    # without a ceiling split by type (the plate has no baseline) nothing is judged
+    plate = next(r for r in records if r["object"] == "plate")
+    assert judge_record(plate, None)["physical_tpr"] is None
+    text = write_report(results_dir, tmp_path / "rep").read_text()
+    learned = [j["physical_tpr"] for j in judged if j["algorithm"] == "learned"]
+    cell = f"{np.mean(learned):.3f} ± {np.std(learned, ddof=1):.3f}"
+    assert any(ln.startswith("| hammer | TPR (physical) |") and cell in ln for ln in text.splitlines()), cell
 
 
 def test_aggregate_and_representative(results_dir):
