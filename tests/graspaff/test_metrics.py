@@ -28,19 +28,21 @@ def _labels(table):
     return np.array(true), np.array(assigned)
 
 
-def test_perfect_recovery():
+@pytest.mark.parametrize("rule", ["purity", "majority"])
+def test_perfect_recovery(rule):
     y, a = _labels({(0, 1): 40, (1, 0): 60})
-    m = match_components(y, a, ["girdle", "girdle"], ["girdle", "girdle"])
+    m = match_components(y, a, ["girdle", "girdle"], ["girdle", "girdle"], rule=rule)
     assert (m.tp, m.fp, m.fn) == (2, 0, 0)
     assert m.tpr == 1.0 and m.prc == 1.0
     assert m.type_to_component == {1: 0, 0: 1}
     assert [c.status for c in m.components] == ["tp", "tp"]
 
 
-def test_impure_component_is_false_positive():
-    # component 1 holds types 1 and 2 equally: no majority ("more than half") -> impure
+@pytest.mark.parametrize("rule", ["purity", "majority"])
+def test_impure_component_is_false_positive(rule):
+    # component 1 holds types 1 and 2 equally: no type's candidate under either rule -> impure
     y, a = _labels({(0, 0): 50, (1, 1): 25, (1, 2): 25})
-    m = match_components(y, a, ["watson"] * 2, ["watson"] * 3)
+    m = match_components(y, a, ["watson"] * 2, ["watson"] * 3, rule=rule)
     assert [c.status for c in m.components] == ["tp", "impure"]
     assert m.components[1].majority_type is None
     assert m.components[1].purity == pytest.approx(0.5)
@@ -123,28 +125,31 @@ def test_unknown_rule_is_refused():
         match_components([0], [0], ["watson"], ["watson"], rule="strict")
 
 
-def test_split_grasp_largest_wins():
+@pytest.mark.parametrize("rule", ["purity", "majority"])
+def test_split_grasp_largest_wins(rule):
     # type 0 split over components 0 (30) and 2 (70): the larger (2) is the TP, 0 a split
     y, a = _labels({(0, 0): 30, (1, 1): 100, (2, 0): 70})
-    m = match_components(y, a, ["girdle"] * 3, ["girdle", "girdle"])
+    m = match_components(y, a, ["girdle"] * 3, ["girdle", "girdle"], rule=rule)
     assert [c.status for c in m.components] == ["split", "tp", "tp"]
     assert m.type_to_component == {0: 2, 1: 1}
     assert (m.tp, m.fp, m.fn) == (2, 1, 0)
     assert m.prc == pytest.approx(2 / 3)
 
 
-def test_wrong_family_not_rescued_by_split():
+@pytest.mark.parametrize("rule", ["purity", "majority"])
+def test_wrong_family_not_rescued_by_split(rule):
     # largest type-0 component has the wrong family; the smaller correct-family one stays a split
     y, a = _labels({(0, 0): 80, (1, 0): 20, (2, 1): 50})
-    m = match_components(y, a, ["watson", "girdle", "girdle"], ["girdle", "girdle"])
+    m = match_components(y, a, ["watson", "girdle", "girdle"], ["girdle", "girdle"], rule=rule)
     assert [c.status for c in m.components] == ["wrong_family", "split", "tp"]
     assert (m.tp, m.fp, m.fn) == (1, 2, 1)
     assert m.tpr == 0.5 and m.prc == pytest.approx(1 / 3)
 
 
-def test_empty_component_is_false_positive():
+@pytest.mark.parametrize("rule", ["purity", "majority"])
+def test_empty_component_is_false_positive(rule):
     y, a = _labels({(0, 0): 10, (1, 1): 10})
-    m = match_components(y, a, ["watson"] * 3, ["watson"] * 2)
+    m = match_components(y, a, ["watson"] * 3, ["watson"] * 2, rule=rule)
     assert m.components[2].status == "empty" and m.components[2].n_assigned == 0
     assert math.isnan(m.components[2].purity)
     assert m.prc == pytest.approx(2 / 3)
