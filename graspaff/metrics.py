@@ -35,9 +35,10 @@ The physical judgement (SPEC §4, second paragraph) turns a true positive into a
 * ``"purity"``: when they succeed *clearly* less than 80 % as often as the type's own
   demonstrations (the type's ceiling: teacher postures of that type closed the same way):
   the upper end of the Wilson 95 % interval of the component's success is below
-  ``0.8 × ceiling`` (the ceiling's point estimate; its interval is several times narrower than a
-  component's, the ceiling trials being split over fewer groups). A true positive of a type
-  without a ceiling value cannot be judged and keeps its status.
+  ``0.8 × ceiling``. Only the component's uncertainty is counted, not the ceiling's: the rule
+  names the measured ceiling as its reference, and ceilings near 1 (as the teacher's measure)
+  have intervals a few hundredths wide. A true positive of a type without a ceiling value cannot be
+  judged and keeps its status.
 * ``"majority"``: when fewer than half of them succeed (no ceiling involved).
 
 A component that received no sampled-back posture cannot be judged and keeps its matching status
