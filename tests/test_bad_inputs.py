@@ -589,11 +589,15 @@ def _remove_models(c: Ctx, exp: Path) -> None:
         p.unlink()
 
 
-def _bad_baseline(c: Ctx, exp: Path) -> None:
+def _bad_baseline(c: Ctx, exp: Path, ceiling_groups: list | None = None) -> None:
+    """A baseline whose floor is a string, or (with ``ceiling_groups``) a valid floor and these
+    per-type ceilings."""
+    summary = {"success": 1, "ci": [0, 1], "reasons": {}}
+    auto = summary if ceiling_groups is None else {**summary, "per_group": ceiling_groups}
     (exp / "baselines").mkdir()
     (exp / "baselines" / "hammer.json").write_text(json.dumps(
-        {"object": "hammer", "ceiling_auto": {"success": 1, "ci": [0, 1], "reasons": {}},
-         "ceiling_own": {"success": 1, "ci": [0, 1], "reasons": {}}, "floor": "none"}))
+        {"object": "hammer", "grasp_names": ["precision", "power"], "ceiling_auto": auto, "ceiling_own": summary,
+         "floor": "none" if ceiling_groups is None else summary}))
 
 
 folder_case("resume-spoon-in-hammer-slot", "resume: the spoon's demonstrations copied into the hammer's cache "
@@ -637,7 +641,10 @@ record_case("report-model-path-escapes", "report: a results line whose `model_pa
             r"model_path: must be a path inside the results folder", "report",
             lambda r: r.__setitem__("model_path", "../../etc/passwd"))
 folder_case("report-bad-baseline", "report: a baseline whose `floor` is a string",
-            r"baselines/hammer.json: floor: must be a summary", "report", _bad_baseline)
+            r"baselines/hammer.json: floor: must be a summary", "report", lambda c, exp: _bad_baseline(c, exp))
+folder_case("report-bad-type-ceiling", "report: a baseline whose per-type ceiling has success 2",
+            r"hammer.json: ceiling_auto.per_group\[0\]: success must be in \[0, 1\] or null, got 2", "report",
+            lambda c, exp: _bad_baseline(c, exp, ceiling_groups=[{"n": 5, "success": 2, "ci": [0, 1]}]))
 folder_case("report-bad-invocation", "report: an invocation line with `wall_s` a string",
             r"invocations.jsonl: line 1: wall_s", "report",
             lambda c, exp: (exp / "invocations.jsonl").write_text('{"wall_s": "long"}\n'))
@@ -655,7 +662,7 @@ def _(c):
 
 
 record_case("report-bad-component", "report: a matched component without its `status`",
-            r"match: each component must name one of the 1 components", "report",
+            r"match: is not a matching result \(TypeError: .*status", "report",
             lambda r: r["match"]["components"][0].pop("status"))
 
 
