@@ -23,9 +23,10 @@ from __future__ import annotations
 
 import multiprocessing
 import os
-from pathlib import Path
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any, Callable, Iterable, Iterator
+
+from graspaff.exceptions import InputError
 
 #: Environment variables capping nested threads in worker processes.
 THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS")
@@ -144,12 +145,8 @@ class RayExecutor(Executor):
             ) from None
         self._ray = ray
         self._owned = False
-        # Per-task environment: one thread per task, and this source tree importable by workers
-        # of a local instance even when graspaff is not pip-installed (a path that does not exist
-        # on a remote cluster's nodes is ignored there).
-        root = str(Path(__file__).resolve().parent.parent)
-        path = os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH")) if p)
-        self._runtime_env = {"env_vars": {**{v: "1" for v in THREAD_VARS}, "PYTHONPATH": path}}
+        # One thread per task; workers import the installed graspaff, models included.
+        self._runtime_env = {"env_vars": {v: "1" for v in THREAD_VARS}}
         if not ray.is_initialized():
             if address is None:
                 ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
@@ -182,16 +179,21 @@ def check_executor_spec(spec: str) -> str:
     s = str(spec).strip()
     if s in ("serial", "local", "ray") or (s.startswith("ray://") and len(s) > len("ray://")):
         return s
-    raise ValueError(
-        f"executor: unknown executor {spec!r}; expected 'local', 'serial', 'ray' or 'ray://host:port'"
+    raise InputError(
+        f"unknown executor {spec!r}; expected 'local', 'serial', 'ray' or 'ray://host:port'", field="executor"
     )
+
+
+def check_workers(workers: int | None) -> None:
+    """Validate a ``--workers`` value (``None``: all cores)."""
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise InputError(f"must be an integer >= 1, got {workers!r}", field="workers")
 
 
 def make_executor(spec: str = "local", workers: int | None = None) -> Executor:
     """Build the executor named by ``spec`` (see the module docstring)."""
     s = check_executor_spec(spec)
-    if workers is not None and workers < 1:
-        raise ValueError(f"workers: must be >= 1, got {workers}")
+    check_workers(workers)
     if s == "serial":
         return SerialExecutor()
     if s == "local":

@@ -23,6 +23,7 @@ from typing import Any, Sequence
 import numpy as np
 from scipy.special import logsumexp
 
+from graspaff.exceptions import NotFittedError
 from graspaff.orientation import (
     DimrothWatson,
     Girdle,
@@ -44,7 +45,8 @@ from graspaff.position import (
     qq_from_z,
     update_offset_gaussian,
 )
-from graspaff.results import atomic_write_text
+from graspaff.exceptions import InputError
+from graspaff.results import MAX_FILE_EXTENT_M, atomic_write_text, library_versions, read_json, to_jsonable
 from graspaff.rotations import as_positions, as_unit_quaternions, quat_to_matrix
 
 OFFSET_MODES: tuple[str, ...] = ("learned", "fixed")
@@ -58,6 +60,9 @@ WEIGHT_FLOOR = 1e-12
 #: ``exp`` an order of magnitude slower and contribute nothing.
 _LOG_CLIP = -100.0
 _FORMAT = "graspaff.AffordanceMixture"
+#: Version 2 added ``converged``, ``center`` and ``scale``; version 3 the object the model was
+#: learned for and the writer's library versions. Files of versions 1 and 2 load without them.
+_VERSION = 3
 
 
 def _as_seed_sequence(random_state: Any) -> np.random.SeedSequence:
@@ -110,6 +115,7 @@ class _AttemptResults:
     ell_before_mstep: np.ndarray  # (K, T) ELL of the same responsibilities, old parameters
     log_likelihood_history: np.ndarray  # (K, T) observed log-likelihood at each E-step
     n_iter: np.ndarray  # (K,)
+    converged: np.ndarray  # (K,) stopped by ``tol`` before ``max_iter``
     val_icl: np.ndarray | None  # (K,) ICL on the validation set (original units)
 
 
@@ -149,12 +155,44 @@ class AffordanceMixture:
     variance of all reference points), its offset ``s0 = fixed_offset``, its Watson axis the
     seed's quaternion, or its girdle plane spanned by the seed's quaternion and a random
     orthogonal one, with concentration ``INITIAL_KAPPA``.
+
+    Attributes
+    ----------
+    weights_ : (M,) ndarray
+        Mixing weights, summing to 1.
+    kinds_ : list of str, length M
+        ``"watson"`` or ``"girdle"``: the orientation density of each component.
+    means_ : (M, 3) ndarray, m, object frame
+        Means of the grasp reference points ``y = x + R s``.
+    covariances_ : (M, 3, 3) ndarray, m^2, object frame
+        Covariances of the reference points (``reg_covar`` included).
+    offsets_ : (M, 3) ndarray, m, hand frame
+        Hand-to-reference-point offsets ``s_j``; every row equals ``fixed_offset`` when
+        ``offset="fixed"``.
+    orientations_ : list of DimrothWatson or Girdle, length M
+        Orientation densities on unit quaternions ``obj_q_hand`` (w, x, y, z).
+    center_ : (3,) ndarray, m, object frame
+        Mean training hand position; EM runs in coordinates centred on it.
+    scale_ : float, m
+        Root mean per-axis variance of the training hand positions; EM runs in coordinates
+        divided by it, so that the moment products stay O(1).
+    n_iter_ : int
+        EM steps the kept attempt ran.
+    converged_ : bool
+        Whether the kept attempt stopped by ``tol`` before ``max_iter`` steps. Always False
+        with ``tol=0``, the paper's protocol of a fixed number of steps.
+    ell_history_ : (n_iter_,) ndarray
+        Training expected log-likelihood after each M-step (base measure as for
+        :meth:`score_samples`).
+    log_likelihood_history_ : (n_iter_,) ndarray
+        Training log-likelihood at each E-step.
     """
 
     def __init__(
         self,
         n_watson: int = 1,
         n_girdle: int = 1,
+        *,
         offset: str = "learned",
         fixed_offset: Sequence[float] | np.ndarray | None = None,
         n_init: int = 60,
@@ -295,6 +333,10 @@ class AffordanceMixture:
         self._set_fitted(res, best)
         return self
 
+    def _scaled_reg_covar(self) -> float:
+        """``reg_covar`` in the fit's scaled coordinates."""
+        return self.reg_covar / self.scale_**2
+
     def _frame(self, p: np.ndarray) -> tuple[np.ndarray, float]:
         center = p.mean(axis=0)
         scale = float(np.sqrt(p.var(axis=0).mean()))
@@ -304,7 +346,7 @@ class AffordanceMixture:
         self, p: np.ndarray, q: np.ndarray, R: np.ndarray, seeds: Sequence[np.random.SeedSequence]
     ) -> _Attempts:
         M, nw, K = self.n_components, int(self.n_watson), len(seeds)
-        s0 = self._fixed_offset() / self._scale
+        s0 = self._fixed_offset() / self.scale_
         y = p + R @ s0
         var_y = float(y.var(axis=0).mean())
         idx = np.empty((K, M), dtype=int)
@@ -316,7 +358,7 @@ class AffordanceMixture:
         means = y[idx]
         means_init = self._means_init()
         if means_init is not None:
-            means = np.broadcast_to((means_init - self._center) / self._scale, (K, M, 3)).copy()
+            means = np.broadcast_to((means_init - self.center_) / self.scale_, (K, M, 3)).copy()
         w = self._weights_init()
         log_w = np.log(np.full(M, 1.0 / M) if w is None else w)
         u1 = q[idx]
@@ -328,7 +370,7 @@ class AffordanceMixture:
         proj = u1[..., :, None] * u1[..., None, :]
         proj[:, nw:] += u2[:, nw:, :, None] * u2[:, nw:, None, :]
         kappas = np.full((K, M), INITIAL_KAPPA)
-        covs = np.broadcast_to((var_y * M ** (-2.0 / 3.0) + self._reg) * np.eye(3), (K, M, 3, 3))
+        covs = np.broadcast_to((var_y * M ** (-2.0 / 3.0) + self._scaled_reg_covar()) * np.eye(3), (K, M, 3, 3))
         precs, log_dets = precision_and_log_det(covs)
         return _Attempts(
             log_weights=np.broadcast_to(log_w, (K, M)).copy(),
@@ -375,7 +417,7 @@ class AffordanceMixture:
             st.offsets,
             learn_offset=self.offset == "learned",
             update=self.update,
-            reg_covar=self._reg,
+            reg_covar=self._scaled_reg_covar(),
             precisions=st.precisions,
         )
         precs, log_dets = precision_and_log_det(covs)
@@ -423,9 +465,8 @@ class AffordanceMixture:
         validation: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> _AttemptResults:
         """Run EM for every seeded attempt at once (arrays validated by the caller)."""
-        self._center, self._scale = self._frame(p)
-        self._reg = self.reg_covar / self._scale**2
-        ps = (p - self._center) / self._scale
+        self.center_, self.scale_ = self._frame(p)
+        ps = (p - self.center_) / self.scale_
         R = quat_to_matrix(q)
         N, M, K, T = len(p), self.n_components, len(seeds), int(self.max_iter)
         to_moments = moment_map()
@@ -484,11 +525,11 @@ class AffordanceMixture:
                     break
         _, stats = e_step(coef)
         ell = expected_ll(coef, stats)
-        log_jac = 3.0 * np.log(self._scale)
+        log_jac = 3.0 * np.log(self.scale_)
         val_icl = None
         if validation is not None:
             vp, vq = validation
-            phi_v = moment_features((vp - self._center) / self._scale, vq)
+            phi_v = moment_features((vp - self.center_) / self.scale_, vq)
             L = (coef.reshape(K * M, -1) @ phi_v.T).reshape(K, M, -1)
             cll = L.max(axis=1).sum(axis=1) - len(vp) * log_jac
             val_icl = -2.0 * cll + self.zeta * self.n_parameters() * np.log(len(vp))
@@ -499,11 +540,12 @@ class AffordanceMixture:
             ell_before_mstep=ell_before[:, : n_iter.max(initial=0)] - N * log_jac,
             log_likelihood_history=ll_hist[:, : n_iter.max(initial=0)] - N * log_jac,
             n_iter=n_iter,
+            converged=~active if self.tol > 0 else np.zeros(K, dtype=bool),
             val_icl=val_icl,
         )
 
     def _set_fitted(self, res: _AttemptResults, k: int) -> None:
-        st, c, sc = res.state, self._center, self._scale
+        st, c, sc = res.state, self.center_, self.scale_
         nw = int(self.n_watson)
         self.weights_ = np.exp(st.log_weights[k])
         self.kinds_ = ["watson"] * nw + ["girdle"] * int(self.n_girdle)
@@ -517,13 +559,14 @@ class AffordanceMixture:
             for j in range(self.n_components)
         ]
         self.n_iter_ = int(res.n_iter[k])
+        self.converged_ = bool(res.converged[k])
         self.ell_history_ = res.ell_history[k, : self.n_iter_].copy()
         self.log_likelihood_history_ = res.log_likelihood_history[k, : self.n_iter_].copy()
 
     # ------------------------------------------------------------------ scoring
     def _check_fitted(self) -> None:
         if not hasattr(self, "weights_"):
-            raise ValueError("this AffordanceMixture is not fitted yet; call fit first")
+            raise NotFittedError("this AffordanceMixture is not fitted yet; call fit first")
 
     def _weighted_log_prob(self, obj_p_hand: Any, obj_q_hand: Any) -> np.ndarray:
         """(N, M) ``log(w_j g_j(x_i, R_i))``."""
@@ -618,8 +661,12 @@ class AffordanceMixture:
         return p, q, labels
 
     # ------------------------------------------------------------------ persistence
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dictionary of the parameters and the fitted state."""
+    def to_dict(self, object_name: str | None = None) -> dict[str, Any]:
+        """JSON-ready dictionary of the parameters and the fitted state (format version 3).
+
+        ``object_name`` is the object the model was learned for (``None``: none, e.g. the
+        synthetic two-ring set); the library versions of the writer are recorded beside it.
+        """
         params = self.get_params()
         for name in ("fixed_offset", "weights_init", "means_init"):
             if params[name] is not None:
@@ -628,7 +675,8 @@ class AffordanceMixture:
             params["random_state"] = None
         elif params["random_state"] is not None:
             params["random_state"] = int(params["random_state"])
-        out: dict[str, Any] = {"format": _FORMAT, "version": 1, "params": params}
+        out: dict[str, Any] = {"format": _FORMAT, "version": _VERSION, "object": object_name,
+                               "versions": library_versions(), "params": params}
         if hasattr(self, "weights_"):
             out["fitted"] = {
                 "weights": self.weights_.tolist(),
@@ -638,19 +686,65 @@ class AffordanceMixture:
                 "offsets": self.offsets_.tolist(),
                 "orientations": [o.to_dict() for o in self.orientations_],
                 "n_iter": self.n_iter_,
+                "converged": self.converged_,
+                "center": self.center_.tolist(),
+                "scale": self.scale_,
                 "ell_history": self.ell_history_.tolist(),
                 "log_likelihood_history": self.log_likelihood_history_.tolist(),
             }
         return out
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> "AffordanceMixture":
-        """Inverse of :meth:`to_dict`."""
+    def from_dict(cls, d: Any, object_name: str | None = None) -> "AffordanceMixture":
+        """Inverse of :meth:`to_dict`, validating every field (formats 1 to 3).
+
+        Parameters
+        ----------
+        d : dict
+            The model dictionary.
+        object_name : str, optional
+            The object the caller will use the model for; the file must hold a fitted model
+            and record the same object (formats 1 and 2 record none and are then refused).
+
+        Raises
+        ------
+        InputError
+            Naming the field and what is wrong: unknown format or version, bad parameters,
+            fitted arrays of the wrong shape, non-finite values, weights that are negative or do
+            not sum to 1, covariances that are not symmetric positive definite, ``kinds`` that
+            disagree with the orientation densities or with ``n_watson``/``n_girdle``.
+        """
         if not isinstance(d, dict) or d.get("format") != _FORMAT:
-            raise ValueError(f"d is not a {_FORMAT} dictionary")
-        model = cls(**d["params"])
+            got = d.get("format") if isinstance(d, dict) else type(d).__name__
+            raise InputError(f"not a {_FORMAT} model (format {got!r})", field="format")
+        version = d.get("version")
+        if isinstance(version, bool) or version not in range(1, _VERSION + 1):
+            raise InputError(f"version {version!r} is unknown; this reader knows 1 to {_VERSION}", field="version")
+        recorded = d.get("object") if version >= 3 else None
+        if recorded is not None and not isinstance(recorded, str):
+            raise InputError(f"must be an object name or null, got {recorded!r}", field="object")
+        if object_name is not None and recorded != object_name:
+            if version < 3:
+                raise InputError(f"format version {version} records no object, so it cannot be checked "
+                                 f"against {object_name!r}; refit the model", field="object")
+            raise InputError(f"the model was learned for {recorded!r}, not {object_name!r}", field="object")
+        params = d.get("params")
+        if not isinstance(params, dict):
+            raise InputError(f"must be a dictionary, got {type(params).__name__}", field="params")
+        unknown = sorted(set(params) - set(_param_names()))
+        if unknown:
+            raise InputError(f"unknown parameters {unknown}", field="params")
+        model = cls(**params)
+        try:
+            model._check_params()
+        except ValueError as exc:
+            raise InputError(str(exc), field="params") from None
         f = d.get("fitted")
+        if f is None and object_name is not None:
+            raise InputError(f"missing: the model was never fitted, so it has nothing to say about {object_name!r}",
+                             field="fitted")
         if f is not None:
+            _check_fitted_dict(f, int(model.n_watson), int(model.n_girdle), version)
             model.weights_ = np.asarray(f["weights"], dtype=float)
             model.kinds_ = list(f["kinds"])
             model.means_ = np.asarray(f["means"], dtype=float)
@@ -658,19 +752,114 @@ class AffordanceMixture:
             model.offsets_ = np.asarray(f["offsets"], dtype=float)
             model.orientations_ = [orientation_from_dict(o) for o in f["orientations"]]
             model.n_iter_ = int(f["n_iter"])
+            if version >= 2:
+                model.converged_ = bool(f["converged"])
+                model.center_ = np.asarray(f["center"], dtype=float)
+                model.scale_ = float(f["scale"])
             model.ell_history_ = np.asarray(f["ell_history"], dtype=float)
             model.log_likelihood_history_ = np.asarray(f["log_likelihood_history"], dtype=float)
         return model
 
-    def save(self, path: str | os.PathLike) -> None:
-        """Write :meth:`to_dict` as JSON, atomically (temporary file + ``os.replace``)."""
-        atomic_write_text(path, json.dumps(self.to_dict(), indent=1))
+    def save(self, path: str | os.PathLike, object_name: str | None = None) -> None:
+        """Write :meth:`to_dict` as strict JSON, atomically (temporary file + ``os.replace``)."""
+        atomic_write_text(path, json.dumps(to_jsonable(self.to_dict(object_name)), indent=1, allow_nan=False))
 
     @classmethod
-    def load(cls, path: str | os.PathLike) -> "AffordanceMixture":
-        """Read a model written by :meth:`save`."""
-        with open(path) as fh:
-            return cls.from_dict(json.load(fh))
+    def load(cls, path: str | os.PathLike, object_name: str | None = None) -> "AffordanceMixture":
+        """Read and validate a model written by :meth:`save` (see :meth:`from_dict`).
+
+        Raises
+        ------
+        InputError
+            Naming ``path``, the field and what is wrong.
+        """
+        d = read_json(path)
+        try:
+            return cls.from_dict(d, object_name)
+        except InputError as exc:
+            raise InputError(exc.reason, path=path, field=exc.field) from None
+
+
+#: Relative tolerance of the symmetry of a stored covariance and of the weights' sum.
+_FILE_RTOL = 1e-6
+
+
+def _field_array(f: dict, name: str, shape: tuple[int, ...]) -> np.ndarray:
+    """``f[name]`` as a finite float array of ``shape``, else :class:`InputError`."""
+    field = f"fitted.{name}"
+    if name not in f:
+        raise InputError("missing", field=field)
+    try:
+        a = np.asarray(f[name], dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"must be numeric, shape {shape}", field=field) from None
+    if a.shape != shape:
+        raise InputError(f"must have shape {shape}, got {a.shape}", field=field)
+    if not np.all(np.isfinite(a)):
+        raise InputError("holds NaN or inf", field=field)
+    return a
+
+
+def _check_fitted_dict(f: Any, n_watson: int, n_girdle: int, version: int) -> None:
+    """Validate the ``fitted`` part of a model dictionary (see :meth:`AffordanceMixture.from_dict`)."""
+    if not isinstance(f, dict):
+        raise InputError(f"must be a dictionary, got {type(f).__name__}", field="fitted")
+    if version >= 2:
+        _field_array(f, "center", (3,))
+        scale = _field_array(f, "scale", ())
+        if not scale > 0:
+            raise InputError(f"must be a positive length, got {float(scale)!r}", field="fitted.scale")
+        if not isinstance(f.get("converged"), bool):
+            raise InputError(f"must be true or false, got {f.get('converged')!r}", field="fitted.converged")
+    m = n_watson + n_girdle
+    w = _field_array(f, "weights", (m,))
+    if np.any(w < 0) or abs(w.sum() - 1.0) > _FILE_RTOL:
+        raise InputError(f"must be {m} non-negative numbers summing to 1, got {w.tolist()}",
+                         field="fitted.weights")
+    want = ["watson"] * n_watson + ["girdle"] * n_girdle
+    if f.get("kinds") != want:
+        raise InputError(f"must be {want} (n_watson={n_watson}, n_girdle={n_girdle}), got {f.get('kinds')!r}",
+                         field="fitted.kinds")
+    for name in ("means", "offsets"):
+        a = _field_array(f, name, (m, 3))
+        if np.abs(a).max() > MAX_FILE_EXTENT_M:
+            raise InputError(f"holds a coordinate of {np.abs(a).max():.3g} m, beyond {MAX_FILE_EXTENT_M:g} m",
+                             field=f"fitted.{name}")
+    cov = _field_array(f, "covariances", (m, 3, 3))
+    for j, c in enumerate(cov):
+        if not np.allclose(c, c.T, rtol=_FILE_RTOL, atol=0.0):
+            raise InputError(f"component {j} is not symmetric", field="fitted.covariances")
+        try:
+            np.linalg.cholesky(c)
+        except np.linalg.LinAlgError:
+            raise InputError(f"component {j} is not positive definite (eigenvalues "
+                             f"{np.linalg.eigvalsh(c).tolist()})", field="fitted.covariances") from None
+        if np.sqrt(np.linalg.eigvalsh(c).max()) > MAX_FILE_EXTENT_M:
+            raise InputError(f"component {j} has a standard deviation beyond {MAX_FILE_EXTENT_M:g} m",
+                             field="fitted.covariances")
+    ori = f.get("orientations")
+    if not isinstance(ori, list) or len(ori) != m:
+        raise InputError(f"must be a list of {m} densities", field="fitted.orientations")
+    for j, (o, kind) in enumerate(zip(ori, want)):
+        if not isinstance(o, dict) or o.get("kind") != kind:
+            got = o.get("kind") if isinstance(o, dict) else type(o).__name__
+            raise InputError(f"component {j} must be a {kind} density (as fitted.kinds says), got {got!r}",
+                             field="fitted.orientations")
+        try:
+            orientation_from_dict(o)
+        except KeyError as exc:
+            raise InputError(f"component {j}: missing {exc}", field="fitted.orientations") from None
+        except (ValueError, TypeError) as exc:
+            raise InputError(f"component {j}: {exc}", field="fitted.orientations") from None
+    n_iter = f.get("n_iter")
+    if isinstance(n_iter, bool) or not isinstance(n_iter, int) or n_iter < 0:
+        raise InputError(f"must be an integer >= 0, got {n_iter!r}", field="fitted.n_iter")
+    for name in ("ell_history", "log_likelihood_history"):
+        h = f.get(name)
+        if not isinstance(h, list) or len(h) != n_iter or not all(
+            v is None or (isinstance(v, (int, float)) and not isinstance(v, bool)) for v in h
+        ):
+            raise InputError(f"must be a list of {n_iter} numbers (one per EM step)", field=f"fitted.{name}")
 
 
 def _param_names() -> list[str]:

@@ -2,10 +2,14 @@
 
 Contents (``R/report.md``, figures beside it):
 
-* parameters, code version(s) and run time;
-* TPR, PRC, test CLL (and the physically judged TPR/PRC) per object and algorithm: mean, standard
-  deviation, two-sample t-test (:func:`graspaff.metrics.compare_algorithms`), bar chart
-  ``metrics.png`` with standard-deviation error bars;
+* parameters, code version(s), library versions (mujoco, numpy, scipy) and run time;
+* the matching rule of the results (:mod:`graspaff.metrics`);
+* TPR, PRC, ARI, test CLL (and the physically judged TPR/PRC) per object and algorithm: mean,
+  standard deviation, two-sample t-test (:func:`graspaff.metrics.compare_algorithms`), bar chart
+  ``metrics.png`` with standard-deviation error bars. The physical judgement is made here, from
+  each record's per-component sampled-back counts and the object's per-type ceiling
+  (``baselines/<object>.json``), because the runs that write the records run in parallel with
+  the ceiling's trials (:func:`judge_record`);
 * how often each combination (n_watson, n_girdle) was chosen;
 * the physics table and bar chart ``physics.png``: ceiling (teacher postures closed with "auto";
   own synergy beside it), the models' sampled-back success, floor (random postures), with
@@ -31,8 +35,25 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from graspaff.metrics import compare_algorithms, summarize, wilson_interval
-from graspaff.results import atomic_write_text, read_json, read_jsonl
+from graspaff.exceptions import InputError
+from graspaff.metrics import (
+    CEILING_FRACTION,
+    MIN_COVERAGE,
+    MIN_PURITY,
+    MatchResult,
+    compare_algorithms,
+    judge_physically,
+    summarize,
+    wilson_interval,
+)
+from graspaff.results import (
+    atomic_write_text,
+    check_output_dir,
+    check_record,
+    format_versions,
+    read_json,
+    read_jsonl,
+)
 from graspaff.rotations import quat_to_matrix
 
 ALGORITHMS = ("learned", "fixed")
@@ -41,12 +62,31 @@ ALGORITHMS = ("learned", "fixed")
 MEASURES = (
     ("tpr", "TPR", ".3f"),
     ("prc", "PRC", ".3f"),
+    ("ari", "ARI", ".3f"),
     ("test_cll", "test CLL", ".1f"),
     ("physical_tpr", "TPR (physical)", ".3f"),
     ("physical_prc", "PRC (physical)", ".3f"),
     ("sim_success", "sim success", ".3f"),
     ("n_components", "components", ".2f"),
 )
+
+#: What each matching rule of :data:`graspaff.metrics.MATCHING_RULES` means, for the report.
+RULE_TEXT = {
+    "purity": (
+        f"a component is a candidate for a grasp type when at least {float(MIN_PURITY):.0%} of its test "
+        f"samples are of that type; the type's true positive is its candidate holding the most of the "
+        f"type's test samples, if that is at least {MIN_COVERAGE} of them (a smaller one is a "
+        f"`fragment`); physical: a true positive is a false positive (`sim_fail`) when the upper end "
+        f"of the Wilson 95% interval of its sampled-back success is below {CEILING_FRACTION:g} × the "
+        f"ceiling (auto) of its type"
+    ),
+    "majority": (
+        "the literal rule first implemented: a component is a candidate for the grasp type holding "
+        "more than half of its test samples; the type's true positive is its candidate holding the "
+        "most of the type's samples, however few; physical: a true positive is a false positive "
+        "(`sim_fail`) when fewer than half of its sampled-back postures succeed"
+    ),
+}
 
 _COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown",
             "tab:pink", "tab:gray", "tab:olive", "tab:cyan")
@@ -111,6 +151,33 @@ def representative(records: list[dict], obj: str, alg: str) -> dict | None:
     return min(rs, key=lambda r: (abs(r["test_cll"] - med), r["run"]))
 
 
+def type_ceilings(baseline: dict | None) -> list[float | None] | None:
+    """Success of each grasp type's teacher postures closed with "auto" (``None``: no split baseline)."""
+    if not baseline or "per_group" not in baseline["ceiling_auto"]:
+        return None
+    return [g["success"] for g in baseline["ceiling_auto"]["per_group"]]
+
+
+def matching_rule(record: dict) -> str:
+    """The matching rule of a record (:meth:`graspaff.metrics.MatchResult.from_dict`'s reading)."""
+    return MatchResult.from_dict(record["match"]).rule
+
+
+def judge_record(record: dict, baseline: dict | None) -> dict:
+    """``record`` with its physical judgement made against the object's per-type ceiling.
+
+    A record without sampled-back postures is returned as it is. Otherwise a copy, with
+    ``physical_tpr``, ``physical_prc`` and the components' ``physical_status`` of
+    :func:`graspaff.metrics.judge_physically` (unjudged, ``None``, when the rule needs a ceiling
+    and ``baseline`` has none split by grasp type).
+    """
+    if not record.get("sim_n"):
+        return record
+    match = judge_physically(MatchResult.from_dict(record["match"]), type_ceilings(baseline))
+    return {**record, "match": match.to_dict(), "physical_tpr": match.physical_tpr,
+            "physical_prc": match.physical_prc}
+
+
 def pooled_success(records: list[dict]) -> dict[str, Any]:
     """Sampled-back success pooled over runs, with its Wilson interval."""
     n = sum(int(r.get("sim_n") or 0) for r in records if r.get("sim_success") is not None)
@@ -131,12 +198,12 @@ def _canvas_figure(**kw):
 
 
 def plot_metrics(stats: dict, path: Path) -> Path:
-    """Bar charts of TPR, PRC and test CLL per object, both algorithms, std error bars."""
+    """Bar charts of TPR, PRC, ARI and test CLL per object, both algorithms, std error bars."""
     objs = list(stats)
-    fig = _canvas_figure(figsize=(4 + 1.6 * len(objs), 3.6), layout="constrained")
-    axes = fig.subplots(1, 3)
+    fig = _canvas_figure(figsize=(5 + 2.1 * len(objs), 3.6), layout="constrained")
+    axes = fig.subplots(1, 4)
     x = np.arange(len(objs))
-    for ax, (field, label, _) in zip(axes, MEASURES[:3]):
+    for ax, (field, label, _) in zip(axes, MEASURES[:4]):
         for i, alg in enumerate(ALGORITHMS):
             means = [stats[o][field][alg]["mean"] for o in objs]
             stds = [stats[o][field][alg]["std"] for o in objs]
@@ -229,21 +296,23 @@ def plot_model(model, obj_p_hand: np.ndarray, obj_q_hand: np.ndarray, path: Path
     return path
 
 
-def _model_figure(results_dir: Path, rec: dict, path: Path) -> str | None:
-    """Draw the representative model of ``rec``; returns why not when its files are missing."""
-    from graspaff.mixture import AffordanceMixture
+def _figure_inputs(results_dir: Path, rec: dict) -> tuple[Any, np.ndarray, np.ndarray] | str:
+    """The model of ``rec`` and its training draw (both validated), or why there is no figure."""
     from graspaff.experiment import demonstrations_path, draw_indices, load_demonstrations
+    from graspaff.mixture import AffordanceMixture
 
     model_file = results_dir / rec["model_path"]
     demos_file = demonstrations_path(results_dir, rec["object"])
     if not model_file.exists() or not demos_file.exists():
         return f"model or demonstrations file missing ({model_file.name})"
-    model = AffordanceMixture.from_dict(read_json(model_file))
+    model = AffordanceMixture.load(model_file, object_name=rec["object"])
     demos = load_demonstrations(demos_file)
-    idx = draw_indices(demos.labels.shape[0], rec["params"]["draw"], rec["stage_seeds"]["draw"])["train"]
-    title = f"{rec['object']}, {rec['algorithm']} offset, run {rec['run']}"
-    plot_model(model, demos.obj_p_hand[idx], demos.obj_q_hand[idx], path, title)
-    return None
+    draw = rec["params"]["draw"]
+    if not all(isinstance(d, int) and d >= 1 for d in draw) or sum(draw) > len(demos):
+        raise InputError(f"draw {draw} does not fit the {len(demos)} demonstrations of {demos_file}",
+                         field=f"{results_dir / 'results.jsonl'} ({rec['object']}, run {rec['run']}): params")
+    idx = draw_indices(len(demos), draw, rec["stage_seeds"]["draw"])["train"]
+    return model, demos.obj_p_hand[idx], demos.obj_q_hand[idx]
 
 
 # --------------------------------------------------------------------------- the report
@@ -263,14 +332,82 @@ def _md_table(header: list[str], rows: list[list[str]]) -> str:
     return "\n".join(lines)
 
 
+def _check_summary(s: Any, part: str, path: Path, group: bool = False) -> None:
+    """One success summary of a baseline file: ``success``, ``ci``, ``reasons`` (not in a group),
+    ``per_group`` (each a summary of ``n`` postures)."""
+    if group and not (isinstance(s, dict) and isinstance(s.get("n"), int)):
+        raise InputError("must be a summary of 'n' postures with 'success' and 'ci'", path=path, field=part)
+    if not isinstance(s, dict) or not (group or isinstance(s.get("reasons"), dict)):
+        raise InputError("must be a summary with 'success', 'ci' and 'reasons'", path=path, field=part)
+    if not (s.get("success") is None or (isinstance(s["success"], (int, float)) and 0 <= s["success"] <= 1)):
+        raise InputError(f"success must be in [0, 1] or null, got {s.get('success')!r}", path=path, field=part)
+    if not isinstance(s.get("ci"), list) or len(s["ci"]) != 2:
+        raise InputError(f"ci must be [low, high], got {s.get('ci')!r}", path=path, field=part)
+    if "per_group" in s:
+        if not isinstance(s["per_group"], list):
+            raise InputError("per_group must be a list", path=path, field=part)
+        for i, g in enumerate(s["per_group"]):
+            _check_summary(g, f"{part}.per_group[{i}]", path, group=True)
+
+
 def _baselines(results_dir: Path) -> dict[str, dict]:
+    """The cached baselines of the folder, each validated."""
     out = {}
     folder = results_dir / "baselines"
     if folder.is_dir():
         for p in sorted(folder.glob("*.json")):
             b = read_json(p)
+            if not isinstance(b, dict) or not isinstance(b.get("object"), str):
+                raise InputError("must be a dictionary naming its object", path=p, field="object")
+            for part in ("ceiling_auto", "ceiling_own", "floor"):
+                _check_summary(b.get(part), part, p)
+            if "per_group" in b["ceiling_auto"] and not isinstance(b.get("grasp_names"), list):
+                raise InputError("must list the grasp types of ceiling_auto.per_group", path=p, field="grasp_names")
             out[b["object"]] = b
     return out
+
+
+def _check_report_record(rec: dict) -> None:
+    """The fields a report reads from a results line, beyond :func:`check_record`'s."""
+    check_record(rec)
+    timing = rec.get("timing")
+    if not isinstance(timing, dict) or not all(
+        isinstance(timing.get(k), (int, float)) for k in ("select_s", "sim_s", "total_s")
+    ):
+        raise InputError("must hold select_s, sim_s and total_s in seconds", field="timing")
+    match = rec.get("match")
+    m = rec["n_watson"] + rec["n_girdle"]
+    try:
+        components = MatchResult.from_dict(match).components
+    except (AttributeError, KeyError, TypeError, ValueError) as exc:
+        raise InputError(f"is not a matching result ({type(exc).__name__}: {exc})", field="match") from None
+    if sorted(c.component for c in components) != list(range(m)):
+        raise InputError(f"must hold each of the {m} components once", field="match")
+    if not isinstance(rec.get("weights"), list) or len(rec["weights"]) != rec["n_watson"] + rec["n_girdle"]:
+        raise InputError(f"must be {rec['n_watson'] + rec['n_girdle']} weights (n_watson + n_girdle)",
+                         field="weights")
+    if not isinstance(rec.get("stage_seeds"), dict) or not isinstance(rec["stage_seeds"].get("draw"), int):
+        raise InputError("must hold the draw's seed", field="stage_seeds")
+    if not isinstance(rec["params"].get("draw"), list):
+        raise InputError("must hold the draw sizes", field="params")
+
+
+def _library_sets(config: dict, records: list[dict]) -> list[str]:
+    """The distinct library-version sets recorded in ``config.json`` and the results lines."""
+    found = {format_versions(v) for v in [config.get("versions")] + [r.get("versions") for r in records] if v}
+    return sorted(found) or [format_versions(None)]
+
+
+def recorded_versions(results_dir: str | os.PathLike) -> list[str]:
+    """The library versions (mujoco, numpy, scipy) an experiment folder was made with.
+
+    One entry per distinct set (more than one only in a folder written under several); an
+    entry ``"unrecorded"`` for results older than the versions record.
+    """
+    src = Path(results_dir)
+    config = read_json(src / "config.json") if (src / "config.json").exists() else {}
+    return _library_sets(config if isinstance(config, dict) else {},
+                         read_jsonl(src / "results.jsonl", check=check_record))
 
 
 def _reasons(counts: dict) -> str:
@@ -282,21 +419,34 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
 
     Raises
     ------
-    ValueError
-        When ``results_dir`` holds no results.
+    InputError
+        When ``results_dir`` holds no results, or any file it reads (results, config,
+        invocations, baselines, models, demonstrations) is malformed, or ``report_dir``
+        cannot be written.
     """
+    from graspaff.experiment import read_invocations
+
     t0 = time.perf_counter()
     src, dst = Path(results_dir), Path(report_dir)
-    records = read_jsonl(src / "results.jsonl")
+    records = read_jsonl(src / "results.jsonl", check=_check_report_record)
     if not records:
-        raise ValueError(f"results_dir: no results in {src / 'results.jsonl'}")
-    dst.mkdir(parents=True, exist_ok=True)
+        raise InputError(f"no results in {src / 'results.jsonl'}", field="results_dir")
+    check_output_dir(dst, "out")
     records.sort(key=lambda r: (r["object"], r["run"], r["algorithm"]))
     objs = ordered_objects(records)
-    stats = aggregate(records)
     baselines = _baselines(src)
-    invocations = read_jsonl(src / "invocations.jsonl")
+    records = [judge_record(r, baselines.get(r["object"])) for r in records]
+    stats = aggregate(records)
+    invocations = read_invocations(src)
+    # every file the figures need is read (and validated) before anything is written
+    reps = {(o, a): representative(records, o, a) for o in objs for a in ALGORITHMS}
+    figures = {key: _figure_inputs(src, rec) for key, rec in reps.items() if rec is not None}
     config = read_json(src / "config.json") if (src / "config.json").exists() else {}
+    if not isinstance(config, dict) or not isinstance(config.get("fingerprint", {}), dict):
+        raise InputError("must be a dictionary with a 'fingerprint' dictionary", path=src / "config.json",
+                         field="fingerprint")
+    library_sets = _library_sets(config, records)
+    dst.mkdir(parents=True, exist_ok=True)
 
     md: list[str] = ["# graspaff experiment report", ""]
     versions = sorted({r["code_version"] for r in records})
@@ -304,6 +454,7 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
     md += [
         f"Results folder: `{src}`  ",
         f"Code version: {', '.join(f'`{v}`' for v in versions)}  ",
+        f"Library versions: {'; '.join(f'`{v}`' for v in library_sets)}  ",
         f"Runs per object: {', '.join(f'{o} {n}' for o, n in n_runs.items())}  ",
         f"Wall time of the invocations: {sum(i['wall_s'] for i in invocations):.1f} s "
         f"({len(invocations)} invocation(s)); task time summed over workers: "
@@ -321,8 +472,13 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
         "",
         "## Cluster recovery and fit",
         "",
-        "Mean ± standard deviation over runs; p: two-sample t-test (scipy.stats.ttest_ind) between "
-        "the algorithms.",
+    ]
+    md += [f"Matching rule `{rule}`: {RULE_TEXT[rule]}." for rule in sorted({matching_rule(r) for r in records})]
+    md += [
+        "",
+        "ARI: adjusted Rand index of the test draw's hard assignment against the grasp types (no rule "
+        "involved). Mean ± standard deviation over runs; p: two-sample t-test (scipy.stats.ttest_ind) "
+        "between the algorithms.",
         "",
     ]
     rows = []
@@ -335,7 +491,7 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
                         + [fmt(s["ttest"]["statistic"], ".2f"), fmt_p(s["ttest"]["pvalue"])])
     md += [_md_table(["object", "measure", "learned offset", "fixed offset", "t", "p"], rows), ""]
     plot_metrics(stats, dst / "metrics.png")
-    md += ["![TPR, PRC and test CLL per object](metrics.png)", ""]
+    md += ["![TPR, PRC, ARI and test CLL per object](metrics.png)", ""]
 
     md += ["### Chosen combinations", "", "How often each (n_watson, n_girdle) was selected.", ""]
     rows = []
@@ -407,17 +563,20 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
     md += [_md_table(["object", "postures", "failure reasons"], rows), ""]
 
     md += ["## Representative runs", "",
-           "Per object and algorithm, the run whose test CLL is closest to the median. Status: matching "
-           "rule of SPEC §4 on the test draw; physical: after the simulation judgement (`sim_fail`: its "
-           "sampled postures mostly fail).", ""]
+           "Per object and algorithm, the run whose test CLL is closest to the median. Status: the "
+           "matching rule (above) on the test draw; physical: after the simulation judgement (`sim_fail`; "
+           "empty: not judged); type ceiling: the ceiling (auto) of the grasp type it is the true "
+           "positive for.", ""]
     for o in objs:
         for a in ALGORITHMS:
-            rec = representative(records, o, a)
+            rec = reps[(o, a)]
             if rec is None:
                 continue
             names = rec.get("grasp_names") or []
+            ceilings = type_ceilings(baselines.get(o)) or []
             md += [f"### {o}, {a} offset (run {rec['run']})", "",
-                   f"TPR {fmt(rec['tpr'], '.3f')}, PRC {fmt(rec['prc'], '.3f')}, test CLL "
+                   f"TPR {fmt(rec['tpr'], '.3f')}, PRC {fmt(rec['prc'], '.3f')}, ARI {fmt(rec.get('ari'), '.3f')}, "
+                   f"test CLL "
                    f"{fmt(rec['test_cll'], '.1f')}, sampled-back success {fmt(rec.get('sim_success'), '.3f')} "
                    f"{fmt_ci(rec.get('sim_success_ci'))}", ""]
             per = {c["component"]: c for c in rec.get("sim_per_component") or []}
@@ -426,18 +585,25 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
                 j = c["component"]
                 mt = c["majority_type"]
                 sc = per.get(j, {})
+                tt = c["matched_type"]
                 rows.append([
                     str(j), c["kind"], fmt(rec["weights"][j], ".3f"), str(c["n_assigned"]),
                     names[mt] if mt is not None and mt < len(names) else "—",
                     fmt(c["purity"], ".2f"), c["status"], c["physical_status"],
                     str(sc.get("n", 0)), f"{fmt(sc.get('success'), '.3f')} {fmt_ci(sc.get('ci'))}",
+                    fmt(ceilings[tt], ".3f") if tt is not None and tt < len(ceilings) else "—",
                     _classes(sc.get("contact_classes")),
                 ])
             md += [_md_table(["component", "family", "weight", "test samples", "majority grasp", "purity",
-                              "status", "physical", "sampled", "success [95% CI]", "closed as"], rows), ""]
+                              "status", "physical", "sampled", "success [95% CI]", "type ceiling", "closed as"],
+                             rows), ""]
             fig_name = f"model_{o}_{a}.png"
-            why = _model_figure(src, rec, dst / fig_name)
-            md += [f"![{o} {a}]({fig_name})" if why is None else f"(no figure: {why})", ""]
+            fig = figures[(o, a)]
+            if isinstance(fig, str):
+                md += [f"(no figure: {fig})", ""]
+            else:
+                plot_model(*fig, dst / fig_name, f"{o}, {a} offset, run {rec['run']}")
+                md += [f"![{o} {a}]({fig_name})", ""]
 
     md += [f"Report written in {time.perf_counter() - t0:.1f} s.", ""]
     path = dst / "report.md"

@@ -67,7 +67,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
-from collections.abc import Collection, Sequence
+from collections.abc import Collection, Iterable, Sequence
 from dataclasses import dataclass
 
 import mujoco
@@ -305,15 +305,12 @@ def _check_n_threads(n_threads: int | None) -> int:
 def _check_synergy(synergy: str | Sequence[str], n: int) -> np.ndarray:
     if isinstance(synergy, str):
         names = np.full(n, synergy, dtype=object)
-    elif isinstance(synergy, Sequence) or isinstance(synergy, np.ndarray):
+    elif not isinstance(synergy, Iterable):
+        raise ValueError(f"synergy: must be a closing strategy name or one per posture, got {synergy!r}")
+    else:
         names = np.asarray(list(synergy), dtype=object)
         if names.shape != (n,):
             raise ValueError(f"synergy must be one name or {n} names (one per posture), got {names.shape[0]}")
-    else:
-        raise ValueError(
-            f"synergy must be a closing strategy name or a sequence of them, got {synergy!r}; "
-            f"choose from {list(CLOSING_STRATEGIES)}"
-        )
     bad = [i for i, s in enumerate(names) if s not in CLOSING_STRATEGIES]
     if bad:
         raise ValueError(

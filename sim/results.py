@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from collections import Counter
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -184,6 +184,31 @@ class GraspResults:
         if expected_class is not None:
             out["n_type_true"] = int(np.count_nonzero(self.type_true(expected_class)[keep]))
         return out
+
+    @classmethod
+    def concatenate(cls, parts: Sequence[GraspResults]) -> GraspResults:
+        """The results of several calls on the same object, in order (``meta`` of the first)."""
+        if not parts:
+            raise ValueError("parts: need at least one GraspResults")
+        names = {r.object_name for r in parts}
+        if len(names) != 1:
+            raise ValueError(f"parts: results of different objects {sorted(names)}")
+        arrays = {
+            f: np.concatenate([getattr(r, f) for r in parts])
+            for f in ("success", "reason", "displacement", "rotation", "n_contact_bodies", "penetration", "synergy",
+                      "settle_displacement", "settle_rotation", "push_displacement", "push_rotation", "grip_force",
+                      "grip_force_target", "contact_class", "approach_offset")  # fmt: skip
+        }
+        records = None
+        if all(r.records is not None for r in parts):
+            records = tuple(rec for r in parts for rec in r.records)
+        return cls(
+            object_name=parts[0].object_name,
+            meta=dict(parts[0].meta),
+            contact_set=tuple(s for r in parts for s in r.contact_set),
+            records=records,
+            **arrays,
+        )
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-able dict (NaN kept as ``float('nan')``; use :meth:`to_json` for strict JSON)."""

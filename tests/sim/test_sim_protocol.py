@@ -72,7 +72,7 @@ def test_bad_protocol_values_name_the_field(field, value):
 
 def test_bad_protocol_synergy_and_record_arguments(hammer):
     p, q, _ = hammer
-    with pytest.raises(ValueError, match="synergy must be a closing strategy name.*None"):
+    with pytest.raises(ValueError, match="synergy: must be a closing strategy name.*None"):
         evaluate_postures("hammer", p, q, synergy=None)
     with pytest.raises(ValueError, match="protocol must be a sim.GraspProtocol"):
         evaluate_postures("hammer", p, q, protocol={"push_load": 2})
