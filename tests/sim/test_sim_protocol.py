@@ -337,3 +337,22 @@ def test_auto_does_not_pull_a_placed_pinch_into_the_palm_with_a_human_grip():
     assert all("palm" in s for s in full.contact_set) and set(full.contact_class) == {"wrap"}
     assert not any("palm" in s for s in human.contact_set)
     assert (human.contact_class == "pinch").sum() >= 3
+
+
+def test_concatenated_results_equal_one_call(hammer):
+    """``GraspResults.concatenate`` (chunked evaluation in the experiments) keeps every field."""
+    p, q, syn = hammer
+    whole = evaluate_postures("hammer", p, q, synergy=syn, n_threads=2, protocol=PLACEMENT_PROTOCOL, record=True)
+    parts = [
+        evaluate_postures("hammer", p[i : i + 1], q[i : i + 1], synergy=syn[i : i + 1], protocol=PLACEMENT_PROTOCOL,
+                          record=True)
+        for i in range(2)
+    ]  # fmt: skip
+    joined = type(whole).concatenate(parts)
+    for f in dataclasses.fields(whole):
+        if f.name in ("meta", "records", "contact_set"):
+            continue
+        np.testing.assert_array_equal(getattr(joined, f.name), getattr(whole, f.name), err_msg=f.name)
+    assert joined.contact_set == whole.contact_set
+    for a, b in zip(joined.records, whole.records):
+        np.testing.assert_array_equal(a.hand_q_obj, b.hand_q_obj)
