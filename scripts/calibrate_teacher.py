@@ -81,10 +81,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--threads", type=int, default=None)
     ap.add_argument("--out", type=Path, default=Path("runs/teacher_calibration"))
     ap.add_argument("--tune", metavar="OBJECT:TYPE", default=None, help="tune one family instead")
+    ap.add_argument("--protocol", choices=("default", "placement"), default="default",
+                    help="grasp-test protocol: sim.DEFAULT_PROTOCOL or sim.PLACEMENT_PROTOCOL (issue 9)")
     args = ap.parse_args(argv)
+    from sim.grasp_test import DEFAULT_PROTOCOL, PLACEMENT_PROTOCOL
+
+    protocol = {"default": DEFAULT_PROTOCOL, "placement": PLACEMENT_PROTOCOL}[args.protocol]
     if args.tune:
         obj, _, grasp = args.tune.partition(":")
-        result = tune_family(grasp_family(obj, grasp), seed=args.seed, n_threads=args.threads)
+        result = tune_family(grasp_family(obj, grasp), seed=args.seed, n_threads=args.threads, protocol=protocol)
         print(json.dumps(result))
         return 0
     if args.n < 1:
@@ -93,7 +98,8 @@ def main(argv: list[str] | None = None) -> int:
     for name in args.objects:
         t0 = time.time()
         runs = {
-            key: physics_calibration(name, args.n, noise=noise, seed=args.seed, n_threads=args.threads)
+            key: physics_calibration(name, args.n, noise=noise, seed=args.seed, n_threads=args.threads,
+                                     protocol=protocol)
             for key, noise in (("noise_off", False), ("noise_on", True))
         }
         off = runs["noise_off"]

@@ -17,12 +17,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from sim.objects import get_object
 from sim.teacher.grasps import GraspFamily, grasp_families
 from sim.teacher.variability import Variability, sample_sweep
+
+if TYPE_CHECKING:  # the grasp test imports MuJoCo; the teacher does not need it to load
+    from sim.grasp_test import GraspProtocol
 
 __all__ = [
     "MEASUREMENT_SD_M",
@@ -121,8 +125,11 @@ def physics_calibration(
     seed: int = 0,
     n_threads: int | None = None,
     variability: Variability | None = None,
+    protocol: GraspProtocol | None = None,
 ) -> dict:
     """Success of the teacher's postures in the physical grasp test, per grasp type.
+
+    ``protocol`` is the grasp test's ``sim.GraspProtocol`` (default ``sim.DEFAULT_PROTOCOL``).
 
     A full-size data set is generated (``demonstrate`` with the SPEC counts, so the frames
     come from the same sweeps the experiments use) and ``n_per_type`` frames of each type are
@@ -158,6 +165,7 @@ def physics_calibration(
         synergy=synergy,
         seed=seed,
         n_threads=n_threads,
+        **({} if protocol is None else {"protocol": protocol}),
     )
 
     # a precision type succeeds as its own type only as a pinch, a power type only as a wrap
@@ -175,6 +183,7 @@ def physics_calibration(
         "noise": bool(noise),
         "seed": int(seed),
         "n_per_type": int(n_per_type),
+        "protocol": res.meta["protocol"],
         "types": types,
         "overall": summarise(np.ones(labels.size, dtype=bool), "per type"),
         "displacement": res.displacement.tolist(),
@@ -194,8 +203,12 @@ def tune_family(
     seed: int = 0,
     variability: Variability = Variability(),
     n_threads: int | None = None,
+    protocol: GraspProtocol | None = None,
 ) -> dict:
     """Search a correction of a family's nominal pose that holds under the teacher's variability.
+
+    ``protocol``: the grasp test's ``sim.GraspProtocol`` the candidates are judged by (default
+    ``sim.DEFAULT_PROTOCOL``).
 
     The procedure that produced the corrections written in :mod:`sim.teacher.grasps`: every
     round perturbs the current best nominal pose (``n`` candidates: a hand-side rotation with
@@ -235,6 +248,7 @@ def tune_family(
             np.concatenate([p.obj_q_hand for p in poses]),
             synergy=family.synergy,
             n_threads=n_threads,
+            **({} if protocol is None else {"protocol": protocol}),
         )
         ok = res.success.reshape(len(cands), k)
         disp = np.where(res.success, res.displacement, 0.02).reshape(len(cands), k)

@@ -47,3 +47,13 @@ def test_validate_in_sim_keeps_only_holding_postures():
         assert d.sim_success_rate[k] == pytest.approx(tested[name]["n_success"] / 6)
     assert 0 < len(d) < 12  # the filter removed the clumsy ones
     assert np.all(np.isfinite(d.sim_success_rate))
+
+
+def test_calibration_takes_a_protocol():
+    """The calibration (and the tuning) judge by the protocol they are given (issue 9)."""
+    from sim.grasp_test import PLACEMENT_PROTOCOL
+
+    a = physics_calibration("hammer", 2, noise=False, seed=1, n_threads=2)
+    b = physics_calibration("hammer", 2, noise=False, seed=1, n_threads=2, protocol=PLACEMENT_PROTOCOL)
+    assert a["index"] == b["index"]  # the same postures
+    assert a["displacement"] != b["displacement"]
