@@ -940,10 +940,10 @@ def _grip_and_release(
     q: np.ndarray,
     steps: _Steps,
     protocol: GraspProtocol,
-) -> tuple[list[mujoco.MjModel], np.ndarray, np.ndarray]:
+) -> tuple[list[mujoco.MjModel], np.ndarray, np.ndarray, np.ndarray]:
     """Grip, release and settle with the human-range grip, from end-of-close states.
 
-    Returns (per trial the grip's model, :func:`_grip_model`, for the rest of the trial;
+    Returns (per trial the grip's model, :func:`_grip_model`, for the grip, release and settle;
     states of every step (n, steps, nstate); unstable flags; per trial the grip force target,
     N).
     """
@@ -1049,7 +1049,7 @@ def _run_chunk(
         out[k].n_contact = len(out[k].contact_set)
         out[k].grip_force = _normal_force(gripping, datas[0])
         if gripping is not scene:
-            grip[k], models[k] = _hold_posture(scene, datas[0]), model
+            grip[k] = _hold_posture(scene, datas[0])
         if out[k].n_contact < protocol.min_contact_bodies:
             out[k].reason = "no_contact"
         else:
@@ -1060,8 +1060,7 @@ def _run_chunk(
     n6 = len(PUSH_DIRECTIONS)
     push_init = np.repeat(settled[held_a], n6, axis=0)
     push_ctrl = np.concatenate([push_control(scene, grip[k], p[k], q[k], protocol.push_load) for k in held_a])
-    push_models = [models[k] for k in held_a for _ in range(n6)]
-    push = _rollout(scene, runner, datas, push_init, push_ctrl[:, None], steps.push, models=push_models)
+    push = _rollout(scene, runner, datas, push_init, push_ctrl[:, None], steps.push)
     traj_bad = _unstable(scene, push, push_init[:, 0], protocol.max_speed).reshape(held_a.size, n6)
     t_push = steps.close + n_release
     push_ref = reference
