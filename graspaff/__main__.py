@@ -1,7 +1,7 @@
-"""``python -m graspaff``: the command line of :mod:`graspaff.cli`."""
+"""``python -m graspaff``: the command line of :mod:`graspaff.pipeline.cli`."""
 
 import sys
 
-from graspaff.cli import main
+from graspaff.pipeline.cli import main
 
 sys.exit(main())

@@ -22,7 +22,7 @@ REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
-from graspaff.experiment import DEFAULT_DRAW, ExperimentConfig, draw_indices, stage_seed  # noqa: E402
+from graspaff.pipeline.experiment import DEFAULT_DRAW, ExperimentConfig, draw_indices, stage_seed  # noqa: E402
 from graspaff.offsets import best_fixed_offset, reference_spread  # noqa: E402
 
 

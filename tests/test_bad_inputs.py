@@ -1,7 +1,7 @@
 """Every bad input of docs/bad_inputs.md: refused with one line naming file, field and fault.
 
 Each case builds one bad input (an argument, a file, an experiment folder) from small valid
-artefacts, feeds it through the CLI in-process (``graspaff.cli.main``) or the API, and checks
+artefacts, feeds it through the CLI in-process (``graspaff.pipeline.cli.main``) or the API, and checks
 the message: one line, exit status 2 on the CLI, the expected words, nothing half-written.
 ``docs/bad_inputs.md`` is this list's output, and a test keeps the two equal; rewrite it with
 
@@ -25,7 +25,7 @@ from typing import Callable
 import numpy as np
 import pytest
 
-from graspaff.cli import main
+from graspaff.pipeline.cli import main
 from graspaff.exceptions import InputError
 from graspaff.results import code_version, format_versions, library_versions
 
@@ -692,7 +692,7 @@ def _(c):
 
 @case("api-config-seed", "`ExperimentConfig(seed=-5).validate()`", r"seed: must be an integer >= 0, got -5")
 def _(c):
-    from graspaff.experiment import ExperimentConfig
+    from graspaff.pipeline.experiment import ExperimentConfig
 
     return api_error(lambda: ExperimentConfig(objects=("hammer",), seed=-5).validate())
 

@@ -10,7 +10,7 @@ import time
 import numpy as np
 import pytest
 
-from graspaff.cli import main as cli
+from graspaff.pipeline.cli import main as cli
 from graspaff.results import read_jsonl
 
 #: Two objects, two runs, tiny sizes (hidden test flags --n-per-type / --draw).
@@ -236,7 +236,7 @@ def test_resume_of_a_finished_folder_recomputes_nothing(full_run, tmp_path):
 
 
 def test_long_evaluations_are_simulated_in_chunks(full_run, monkeypatch, capsys):
-    import graspaff.experiment as experiment
+    import graspaff.pipeline.experiment as experiment
     from graspaff.mixture import AffordanceMixture
 
     model = AffordanceMixture.load(full_run / "models" / "hammer" / "run000_learned.json", object_name="hammer")

@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from graspaff.cli import main as cli
+from graspaff.pipeline.cli import main as cli
 from graspaff.metrics import match_components
 from graspaff.results import read_jsonl
 

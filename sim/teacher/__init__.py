@@ -11,7 +11,7 @@ from sim.teacher.calibration import (
     calibrate_fixed_offset,
     physics_calibration,
 )
-from sim.teacher.demonstrations import FORMAT, Demonstrations
+from graspaff.demonstrations import FORMAT, Demonstrations
 from sim.teacher.generate import demonstrate, demonstrate_with_recording
 from sim.teacher.grasps import GraspFamily, grasp_families, grasp_family
 from sim.teacher.tracker import (

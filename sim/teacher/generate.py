@@ -24,7 +24,7 @@ from graspaff.exceptions import InputError
 from graspaff.results import code_version, library_versions
 from sim.objects import get_object
 from sim.teacher.calibration import calibrate_fixed_offset
-from sim.teacher.demonstrations import FORMAT, Demonstrations
+from graspaff.demonstrations import FORMAT, Demonstrations
 from sim.teacher.grasps import grasp_families
 from sim.teacher.tracker import (
     CableArtefact,

@@ -6,8 +6,8 @@ import os
 
 import pytest
 
-from graspaff.executors import check_executor_spec, make_executor
-from graspaff.progress import Progress, format_duration
+from graspaff.pipeline.executors import check_executor_spec, make_executor
+from graspaff.pipeline.progress import Progress, format_duration
 
 
 class FakeClock:

@@ -10,7 +10,7 @@ from scipy import stats
 from graspaff.metrics import match_components, physical_judgement, wilson_interval
 from graspaff.metrics import MatchResult
 from graspaff.mixture import AffordanceMixture
-from graspaff.report import aggregate, judge_record, plot_model, representative, write_report
+from graspaff.pipeline.report import aggregate, judge_record, plot_model, representative, write_report
 from graspaff.results import ResultsStore, atomic_write_json
 from graspaff.synthetic import two_rings
 

@@ -11,8 +11,8 @@ from scipy.spatial.transform import Rotation
 
 from sim.objects import OBJECTS
 from sim.teacher import Demonstrations, Variability, demonstrate, grasp_families
-from sim.teacher.cli import add_demonstrate_parser, run_demonstrate
-from sim.teacher.demonstrations import FORMAT
+from graspaff.pipeline.commands import demonstrate as demonstrate_command
+from graspaff.demonstrations import FORMAT
 
 
 @pytest.fixture(scope="module")
@@ -198,12 +198,12 @@ def test_bad_input_raises_value_error(tmp_path):
 
 def test_cli_writes_data_set_and_log(tmp_path, capsys):
     parser = argparse.ArgumentParser()
-    add_demonstrate_parser(parser.add_subparsers(dest="command"))
+    demonstrate_command.add_parser(parser.add_subparsers(dest="command"))
     out, log = tmp_path / "h.npz", tmp_path / "h.log"
     args = parser.parse_args(
         ["demonstrate", "--object", "hammer", "--out", str(out), "--n-per-type", "30", "--seed", "4", "--log", str(log)]
     )
-    assert args.func(args) == 0 and args.func is run_demonstrate
+    assert args.func(args) == 0 and args.func is demonstrate_command.run
     assert '"n": 60' in capsys.readouterr().out
     d = Demonstrations.load(out)
     assert d.counts() == {"precision": 30, "power": 30} and d.seed == 4

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from graspaff.commands._args import Formatter, check_at_least
+from graspaff.pipeline.commands._args import Formatter, check_at_least
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -34,7 +34,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 def run(args: argparse.Namespace) -> int:
     from graspaff.exceptions import InputError
-    from graspaff.experiment import sample_back
+    from graspaff.pipeline.experiment import sample_back
     from graspaff.mixture import AffordanceMixture
     from graspaff.results import atomic_write_json, check_output_file, library_versions, to_jsonable
     from sim.grasp_test import CLOSING_STRATEGIES

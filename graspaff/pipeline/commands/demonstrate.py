@@ -1,7 +1,6 @@
 """``graspaff demonstrate``: generate a demonstration data set (and optionally its tracker log).
 
-The console script (``graspaff.cli``) adds this sub-command with
-:func:`add_demonstrate_parser` and dispatches to :func:`run_demonstrate`::
+::
 
     graspaff demonstrate --object hammer --out runs/hammer.npz [--seed 0] [--n-per-type 1000]
         [--no-noise] [--validate-in-sim] [--log runs/hammer.log] [--log-orientation euler]
@@ -16,11 +15,8 @@ from pathlib import Path
 
 from sim.objects import OBJECTS
 
-__all__ = ["add_demonstrate_parser", "run_demonstrate"]
 
-
-def add_demonstrate_parser(subparsers) -> argparse.ArgumentParser:
-    """Add the ``demonstrate`` sub-command to an ``argparse`` sub-parsers object."""
+def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = subparsers.add_parser(
         "demonstrate",
         help="generate synthetic teacher demonstrations of an object",
@@ -46,15 +42,15 @@ def add_demonstrate_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--log-units", choices=("cm", "in"), default="cm")
     p.add_argument("--log-orientation", choices=("quaternion", "euler"), default="quaternion")
     p.add_argument("--threads", type=int, default=None, help="grasp-test threads")
-    p.set_defaults(func=run_demonstrate)
+    p.set_defaults(func=run)
     return p
 
 
-def run_demonstrate(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace) -> int:
     """Run the sub-command; prints a JSON summary and returns the exit status (0 = success)."""
     from graspaff.exceptions import InputError
     from graspaff.results import check_output_file
-    from sim.teacher.demonstrations import npz_path
+    from graspaff.demonstrations import npz_path
     from sim.teacher.generate import demonstrate_with_recording
     from sim.teacher.tracker import CableArtefact, write_log
 

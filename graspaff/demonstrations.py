@@ -7,7 +7,7 @@ File format ``graspaff-demonstrations/1`` — a zip of ``.npy`` arrays, no pickl
 key            shape      meaning
 ============== ========== =========================================================
 format         ()  str    ``"graspaff-demonstrations/1"``
-object_name    ()  str    key of ``sim.objects.OBJECTS``
+object_name    ()  str    the object's name (a key of the testbed's registry, ``sim.objects.OBJECTS``)
 obj_p_hand     (N, 3) f8  hand origin in the object frame, m (as recorded: noisy)
 obj_q_hand     (N, 4) f8  hand orientation, scalar-first unit quaternion, w >= 0
 labels         (N,) i8    ground-truth grasp type, index into ``grasp_names``
@@ -33,6 +33,7 @@ from __future__ import annotations
 import io
 import json
 import os
+import re
 import zipfile
 import zlib
 from dataclasses import dataclass, field
@@ -43,11 +44,14 @@ import numpy as np
 from graspaff.exceptions import InputError
 from graspaff.results import MAX_FILE_EXTENT_M, atomic_write_bytes, to_jsonable
 from graspaff.rotations import as_positions, as_unit_quaternions
-from sim.objects import get_object
 
-__all__ = ["FORMAT", "Demonstrations"]
+__all__ = ["FORMAT", "Demonstrations", "check_object_name"]
 
 FORMAT = "graspaff-demonstrations/1"
+
+# The file only names its object; whether the name is in the testbed's registry is for the
+# layers that know the registry to check (the pipeline before it simulates, and ``sim``).
+_OBJECT_NAME = re.compile(r"[a-z][a-z0-9_]*")
 
 _PER_SAMPLE = {
     "obj_p_hand": 3,
@@ -66,6 +70,20 @@ _KEYS = (
 _ZIP_MAGIC = (b"PK\x03\x04", b"PK\x05\x06")
 # A fixed date for every zip member: same data -> byte-identical file.
 _ZIP_DATE = (1980, 1, 1, 0, 0, 0)
+
+
+def check_object_name(name: object) -> str:
+    """``name`` if it is a valid object name (lower-case letters, digits, ``_``; a letter first).
+
+    Raises
+    ------
+    InputError
+        Naming the field ``object_name`` and the value.
+    """
+    if not isinstance(name, str) or not _OBJECT_NAME.fullmatch(name):
+        raise InputError(f"must be a lower-case name of letters, digits and '_' (such as 'hammer'), got {name!r}",
+                         field="object_name")
+    return name
 
 
 def npz_path(path: str | os.PathLike) -> Path:
@@ -96,6 +114,7 @@ class Demonstrations:
     params: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
+        check_object_name(self.object_name)
         self.obj_p_hand = as_positions(self.obj_p_hand, "obj_p_hand")
         n = self.obj_p_hand.shape[0]
         self.obj_q_hand = as_unit_quaternions(self.obj_q_hand, "obj_q_hand")
@@ -273,11 +292,9 @@ class Demonstrations:
             if far > MAX_FILE_EXTENT_M:  # NaN passes here and is named by the constructor
                 raise InputError(f"holds a coordinate of {far:.3g} m, beyond {MAX_FILE_EXTENT_M:g} m",
                                  path=path, field=key)
-        name = str(a["object_name"][()])
         try:
-            get_object(name)
             return cls(
-                object_name=name,
+                object_name=str(a["object_name"][()]),
                 obj_p_hand=a["obj_p_hand"],
                 obj_q_hand=a["obj_q_hand"],
                 labels=a["labels"],
@@ -294,5 +311,7 @@ class Demonstrations:
                 sim_success_rate=a["sim_success_rate"],
                 params=params,
             )
+        except InputError as exc:
+            raise InputError(exc.reason, path=path, field=exc.field) from None
         except ValueError as exc:  # the constructor's checks name the field
             raise InputError(str(exc), path=path) from None

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from graspaff.commands._args import Formatter, csv_ints, csv_list
+from graspaff.pipeline.commands._args import Formatter, csv_ints, csv_list
 from graspaff.metrics import MATCHING_RULES
 
 ALL_OBJECTS = "hammer,spray_bottle,plate,spoon"
@@ -52,8 +52,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 
 def config_from_args(args: argparse.Namespace):
-    """The :class:`graspaff.experiment.ExperimentConfig` of parsed arguments."""
-    from graspaff.experiment import ExperimentConfig
+    """The :class:`graspaff.pipeline.experiment.ExperimentConfig` of parsed arguments."""
+    from graspaff.pipeline.experiment import ExperimentConfig
 
     return ExperimentConfig(
         objects=tuple(args.objects), runs=args.runs, attempts=args.attempts, steps=args.steps,
@@ -63,7 +63,7 @@ def config_from_args(args: argparse.Namespace):
 
 
 def run(args: argparse.Namespace) -> int:
-    from graspaff.experiment import run_experiment, summary_table
+    from graspaff.pipeline.experiment import run_experiment, summary_table
 
     records = run_experiment(config_from_args(args), args.out, executor=args.executor,
                              workers=args.workers, progress=not args.quiet, stop_after=args.stop_after)

@@ -1,4 +1,4 @@
-"""Subcommands of the ``graspaff`` console script (wired into :mod:`graspaff.cli`).
+"""Subcommands of the ``graspaff`` console script (wired into :mod:`graspaff.pipeline.cli`).
 
 Every module here has ``add_parser(subparsers)``, which adds its subcommand and sets
 ``func=run`` as the parser default, and ``run(args) -> int``. Bad arguments and bad input files
@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import argparse
 
-from graspaff.commands import demonstrate, evaluate, experiment, fit, report
+from graspaff.pipeline.commands import demonstrate, evaluate, experiment, fit, report
 
 MODULES = (demonstrate, fit, evaluate, experiment, report)
 

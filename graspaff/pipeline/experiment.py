@@ -38,10 +38,11 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from graspaff.demonstrations import Demonstrations
 from graspaff.exceptions import InputError
-from graspaff.executors import check_executor_spec, check_workers, make_executor
+from graspaff.pipeline.executors import check_executor_spec, check_workers, make_executor
 from graspaff.metrics import MATCHING_RULES, match_components, physical_judgement
-from graspaff.progress import Progress
+from graspaff.pipeline.progress import Progress
 from graspaff.results import (
     ResultsStore,
     atomic_write_json,
@@ -214,11 +215,23 @@ def model_relpath(object_name: str, run: int, algorithm: str) -> str:
     return f"models/{object_name}/run{run:03d}_{algorithm}.json"
 
 
-def load_demonstrations(path: str | os.PathLike):
-    """Load a demonstrations NPZ (``sim.teacher.Demonstrations``)."""
-    from sim.teacher import Demonstrations
+def load_demonstrations(path: str | os.PathLike) -> Demonstrations:
+    """Load a demonstrations NPZ of an object the testbed knows.
 
-    return Demonstrations.load(path)
+    Raises
+    ------
+    InputError
+        For a bad file (:meth:`graspaff.demonstrations.Demonstrations.load`) or an object name
+        that is not in the testbed's registry (naming the file).
+    """
+    from sim.objects import get_object
+
+    demos = Demonstrations.load(path)
+    try:
+        get_object(demos.object_name)
+    except InputError as exc:
+        raise InputError(exc.reason, path=path, field=exc.field) from None
+    return demos
 
 
 def _fields(s: dict[str, Any]) -> dict[str, Any]:
@@ -690,7 +703,7 @@ def run_demo(out_dir: str | os.PathLike, *, workers: int | None = None, progress
 
     Returns the path of the Markdown report (``out_dir/report/report.md``).
     """
-    from graspaff.report import write_report
+    from graspaff.pipeline.report import write_report
 
     out = Path(out_dir)
     records = run_experiment(DEMO_CONFIG, out, workers=workers, progress=progress)

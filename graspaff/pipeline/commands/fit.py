@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from graspaff.commands._args import Formatter, check_at_least, csv_floats, csv_ints
+from graspaff.pipeline.commands._args import Formatter, check_at_least, csv_floats, csv_ints
 from graspaff.results import atomic_write_json, check_output_file
 
 
@@ -44,7 +44,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 def run(args: argparse.Namespace) -> int:
     from graspaff.exceptions import InputError
-    from graspaff.experiment import draw_indices, load_demonstrations
+    from graspaff.pipeline.experiment import draw_indices, load_demonstrations
     from graspaff.mixture import AffordanceMixture
     from graspaff.selection import select_model
     from sim.objects import get_object

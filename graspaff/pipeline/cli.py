@@ -11,7 +11,7 @@ tworings
     Fit the affordance model (learned and fixed offset) on the synthetic two-ring set and
     print the learned components next to the truth (no simulator needed).
 
-Only this front end (and ``graspaff.experiment`` behind it) imports the MuJoCo testbed ``sim``,
+Only this front end (and ``graspaff.pipeline.experiment`` behind it) imports the MuJoCo testbed ``sim``,
 and only inside the commands that need it; the model code never does.
 """
 
@@ -26,7 +26,7 @@ import numpy as np
 
 
 def _tworings(args: argparse.Namespace) -> int:
-    from graspaff.commands._args import check_at_least
+    from graspaff.pipeline.commands._args import check_at_least
     from graspaff.mixture import AffordanceMixture
     from graspaff.results import check_output_file
     from graspaff.synthetic import two_rings
@@ -74,7 +74,7 @@ def _tworings(args: argparse.Namespace) -> int:
 
 
 def _demo(args: argparse.Namespace) -> int:
-    from graspaff.experiment import run_demo
+    from graspaff.pipeline.experiment import run_demo
 
     run_demo(args.out, workers=args.workers, progress=not args.quiet)
     return 0
@@ -82,7 +82,7 @@ def _demo(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with one subparser per command."""
-    from graspaff.commands import add_subcommands
+    from graspaff.pipeline.commands import add_subcommands
 
     parser = argparse.ArgumentParser(prog="graspaff", description="Learned grasp affordances.")
     sub = parser.add_subparsers(dest="command", required=True)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from graspaff.commands._args import Formatter
+from graspaff.pipeline.commands._args import Formatter
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -24,7 +24,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 def run(args: argparse.Namespace) -> int:
     from graspaff.exceptions import InputError
-    from graspaff.report import recorded_versions, write_report
+    from graspaff.pipeline.report import recorded_versions, write_report
 
     if not args.dir.is_dir():
         raise InputError(f"{args.dir} is not a folder", field="dir")

@@ -298,7 +298,7 @@ def plot_model(model, obj_p_hand: np.ndarray, obj_q_hand: np.ndarray, path: Path
 
 def _figure_inputs(results_dir: Path, rec: dict) -> tuple[Any, np.ndarray, np.ndarray] | str:
     """The model of ``rec`` and its training draw (both validated), or why there is no figure."""
-    from graspaff.experiment import demonstrations_path, draw_indices, load_demonstrations
+    from graspaff.pipeline.experiment import demonstrations_path, draw_indices, load_demonstrations
     from graspaff.mixture import AffordanceMixture
 
     model_file = results_dir / rec["model_path"]
@@ -416,7 +416,7 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
         invocations, baselines, models, demonstrations) is malformed, or ``report_dir``
         cannot be written.
     """
-    from graspaff.experiment import read_invocations
+    from graspaff.pipeline.experiment import read_invocations
 
     t0 = time.perf_counter()
     src, dst = Path(results_dir), Path(report_dir)
