@@ -13,17 +13,12 @@ Usage::
 from __future__ import annotations
 
 import argparse
-import sys
-from pathlib import Path
 
 import numpy as np
 
-REPO = Path(__file__).resolve().parents[1]
-if str(REPO) not in sys.path:
-    sys.path.insert(0, str(REPO))
-
-from graspaff.pipeline.experiment import DEFAULT_DRAW, ExperimentConfig, draw_indices, stage_seed  # noqa: E402
-from graspaff.offsets import best_fixed_offset, reference_spread  # noqa: E402
+from graspaff.offsets import best_fixed_offset, reference_spread
+from graspaff.pipeline.config import DEFAULT_DRAW, ExperimentConfig
+from graspaff.pipeline.seeds import draw_indices, stage_seed
 
 
 def main(argv: list[str] | None = None) -> int:

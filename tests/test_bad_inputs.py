@@ -692,7 +692,7 @@ def _(c):
 
 @case("api-config-seed", "`ExperimentConfig(seed=-5).validate()`", r"seed: must be an integer >= 0, got -5")
 def _(c):
-    from graspaff.pipeline.experiment import ExperimentConfig
+    from graspaff.pipeline.config import ExperimentConfig
 
     return api_error(lambda: ExperimentConfig(objects=("hammer",), seed=-5).validate())
 

@@ -236,7 +236,7 @@ def test_resume_of_a_finished_folder_recomputes_nothing(full_run, tmp_path):
 
 
 def test_long_evaluations_are_simulated_in_chunks(full_run, monkeypatch, capsys):
-    import graspaff.pipeline.experiment as experiment
+    import graspaff.pipeline.tasks as experiment
     from graspaff.mixture import AffordanceMixture
 
     model = AffordanceMixture.load(full_run / "models" / "hammer" / "run000_learned.json", object_name="hammer")

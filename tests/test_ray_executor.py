@@ -4,7 +4,8 @@ import pytest
 
 ray = pytest.importorskip("ray", reason="optional extra: pip install '.[ray]'")
 
-from graspaff.pipeline.experiment import ExperimentConfig, run_experiment  # noqa: E402
+from graspaff.pipeline.config import ExperimentConfig  # noqa: E402
+from graspaff.pipeline.runner import run_experiment  # noqa: E402
 
 CONFIG = ExperimentConfig(objects=("plate",), runs=2, attempts=2, steps=3, samples_back=4,
                           max_components=2, seed=11, draw=(24, 8, 8, 12), n_per_type=30)

@@ -11,8 +11,8 @@ tworings
     Fit the affordance model (learned and fixed offset) on the synthetic two-ring set and
     print the learned components next to the truth (no simulator needed).
 
-Only this front end (and ``graspaff.pipeline.experiment`` behind it) imports the MuJoCo testbed ``sim``,
-and only inside the commands that need it; the model code never does.
+The command line is the pipeline layer's front end: it imports the MuJoCo testbed ``sim`` only
+inside the commands that need it, and the learning library never does.
 """
 
 from __future__ import annotations
@@ -74,7 +74,7 @@ def _tworings(args: argparse.Namespace) -> int:
 
 
 def _demo(args: argparse.Namespace) -> int:
-    from graspaff.pipeline.experiment import run_demo
+    from graspaff.pipeline.demo import run_demo
 
     run_demo(args.out, workers=args.workers, progress=not args.quiet)
     return 0

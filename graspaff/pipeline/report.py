@@ -298,15 +298,20 @@ def plot_model(model, obj_p_hand: np.ndarray, obj_q_hand: np.ndarray, path: Path
 
 def _figure_inputs(results_dir: Path, rec: dict) -> tuple[Any, np.ndarray, np.ndarray] | str:
     """The model of ``rec`` and its training draw (both validated), or why there is no figure."""
-    from graspaff.pipeline.experiment import demonstrations_path, draw_indices, load_demonstrations
+    from graspaff.demonstrations import Demonstrations
     from graspaff.mixture import AffordanceMixture
+    from graspaff.pipeline.layout import demonstrations_path
+    from graspaff.pipeline.seeds import draw_indices
 
     model_file = results_dir / rec["model_path"]
     demos_file = demonstrations_path(results_dir, rec["object"])
     if not model_file.exists() or not demos_file.exists():
         return f"model or demonstrations file missing ({model_file.name})"
     model = AffordanceMixture.load(model_file, object_name=rec["object"])
-    demos = load_demonstrations(demos_file)
+    demos = Demonstrations.load(demos_file)
+    if demos.object_name != rec["object"]:
+        raise InputError(f"holds demonstrations of {demos.object_name!r}, not {rec['object']!r}",
+                         path=demos_file, field="object_name")
     draw = rec["params"]["draw"]
     if not all(isinstance(d, int) and d >= 1 for d in draw) or sum(draw) > len(demos):
         raise InputError(f"draw {draw} does not fit the {len(demos)} demonstrations of {demos_file}",
@@ -416,7 +421,7 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
         invocations, baselines, models, demonstrations) is malformed, or ``report_dir``
         cannot be written.
     """
-    from graspaff.pipeline.experiment import read_invocations
+    from graspaff.pipeline.layout import read_invocations
 
     t0 = time.perf_counter()
     src, dst = Path(results_dir), Path(report_dir)

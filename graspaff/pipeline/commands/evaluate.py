@@ -34,7 +34,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 def run(args: argparse.Namespace) -> int:
     from graspaff.exceptions import InputError
-    from graspaff.pipeline.experiment import sample_back
+    from graspaff.pipeline.tasks import sample_back
     from graspaff.mixture import AffordanceMixture
     from graspaff.results import atomic_write_json, check_output_file, library_versions, to_jsonable
     from sim.grasp_test import CLOSING_STRATEGIES

@@ -52,8 +52,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 
 def config_from_args(args: argparse.Namespace):
-    """The :class:`graspaff.pipeline.experiment.ExperimentConfig` of parsed arguments."""
-    from graspaff.pipeline.experiment import ExperimentConfig
+    """The :class:`graspaff.pipeline.config.ExperimentConfig` of parsed arguments."""
+    from graspaff.pipeline.config import ExperimentConfig
 
     return ExperimentConfig(
         objects=tuple(args.objects), runs=args.runs, attempts=args.attempts, steps=args.steps,
@@ -63,7 +63,8 @@ def config_from_args(args: argparse.Namespace):
 
 
 def run(args: argparse.Namespace) -> int:
-    from graspaff.pipeline.experiment import run_experiment, summary_table
+    from graspaff.pipeline.runner import run_experiment
+    from graspaff.pipeline.table import summary_table
 
     records = run_experiment(config_from_args(args), args.out, executor=args.executor,
                              workers=args.workers, progress=not args.quiet, stop_after=args.stop_after)

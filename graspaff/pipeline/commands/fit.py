@@ -44,7 +44,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 def run(args: argparse.Namespace) -> int:
     from graspaff.exceptions import InputError
-    from graspaff.pipeline.experiment import draw_indices, load_demonstrations
+    from graspaff.pipeline.registry import load_demonstrations
+    from graspaff.pipeline.seeds import draw_indices
     from graspaff.mixture import AffordanceMixture
     from graspaff.selection import select_model
     from sim.objects import get_object

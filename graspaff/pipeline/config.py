@@ -1,0 +1,121 @@
+"""The configuration of an experiment: every size and seed that changes its numbers (SPEC §3–4)."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from graspaff.exceptions import InputError
+from graspaff.metrics import MATCHING_RULES
+from graspaff.mixture import OFFSET_MODES
+from graspaff.results import to_jsonable
+
+#: The two algorithms of the comparison: the mixture's offset modes.
+ALGORITHMS = OFFSET_MODES
+DEFAULT_DRAW = (1000, 250, 250, 250)
+
+
+@dataclass(frozen=True)
+class ExperimentConfig:
+    """Sizes and seeds of an experiment (defaults: SPEC §3–4).
+
+    Attributes
+    ----------
+    objects : tuple of str
+        Objects to run (names from ``sim.objects.OBJECTS``).
+    runs : int
+        Independent draws per object.
+    attempts, steps : int
+        EM attempts per combination and EM steps per attempt.
+    samples_back : int
+        Postures sampled from every chosen model (and from the teacher and the random baseline)
+        for the physical grasp test; 0 skips physics.
+    max_components : int or None
+        Largest ``n_watson + n_girdle``; ``None``: the object's own bound B (5 hammer, 10 others).
+    seed : int
+        Master seed.
+    zeta : float
+        ICL penalty factor.
+    draw : tuple of 4 int
+        Sizes of train, validation A, validation B, test.
+    n_per_type : int or None
+        Demonstrations per grasp type; ``None``: the SPEC §5 counts.
+    matching : str
+        Matching rule of TPR and PRC (:data:`graspaff.metrics.MATCHING_RULES`): ``"purity"``
+        (SPEC §4) or the literal ``"majority"`` rule.
+    """
+
+    objects: tuple[str, ...] = ("hammer", "spray_bottle", "plate", "spoon")
+    runs: int = 30
+    attempts: int = 60
+    steps: int = 20
+    samples_back: int = 500
+    max_components: int | None = None
+    seed: int = 0
+    zeta: float = 4.0
+    draw: tuple[int, int, int, int] = DEFAULT_DRAW
+    n_per_type: int | None = None
+    matching: str = MATCHING_RULES[0]
+
+    def validate(self) -> None:
+        """Check every value; bad ones raise ``InputError`` naming the argument (no work done)."""
+        from sim.objects import get_object
+
+        if not self.objects:
+            raise InputError("objects: give at least one object")
+        if len(set(self.objects)) != len(self.objects):
+            raise InputError(f"objects: duplicate names in {list(self.objects)}")
+        for name in self.objects:
+            get_object(name)
+        for field in ("runs", "attempts", "steps"):
+            v = getattr(self, field)
+            if not isinstance(v, (int, np.integer)) or v < 1:
+                raise InputError(f"{field}: must be an integer >= 1, got {v!r}")
+        if not isinstance(self.samples_back, (int, np.integer)) or self.samples_back < 0:
+            raise InputError(f"samples_back: must be an integer >= 0, got {self.samples_back!r}")
+        if self.max_components is not None and self.max_components < 1:
+            raise InputError(f"max_components: must be >= 1, got {self.max_components!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
+            raise InputError(f"seed: must be an integer >= 0, got {self.seed!r}")
+        if not np.isfinite(self.zeta) or self.zeta < 0:
+            raise InputError(f"zeta: must be finite and >= 0, got {self.zeta!r}")
+        if len(self.draw) != 4 or any(int(d) < 1 for d in self.draw):
+            raise InputError(f"draw: need 4 sizes >= 1 (train, val_a, val_b, test), got {self.draw!r}")
+        if self.n_per_type is not None and self.n_per_type < 1:
+            raise InputError(f"n_per_type: must be >= 1, got {self.n_per_type!r}")
+        if self.matching not in MATCHING_RULES:
+            raise InputError(f"matching: unknown rule {self.matching!r}; expected one of {MATCHING_RULES}")
+        for name in self.objects:
+            if int(self.draw[0]) < self.components_bound(name):
+                raise InputError(f"draw: a training draw of {self.draw[0]} cannot fit the {self.components_bound(name)} "
+                                 f"components of {name!r} (max_components)")
+            n = self.dataset_size(name)
+            if n < sum(self.draw):
+                raise InputError(
+                    f"draw: object {name!r} has {n} demonstrations, too few for a draw of "
+                    f"{sum(self.draw)} without replacement ({'/'.join(map(str, self.draw))})"
+                )
+
+    def dataset_size(self, object_name: str) -> int:
+        """Number of demonstrations the teacher produces for ``object_name``."""
+        from sim.objects import get_object
+
+        spec = get_object(object_name)
+        if self.n_per_type is not None:
+            return self.n_per_type * len(spec.grasp_types)
+        return sum(g.n_samples for g in spec.grasp_types)
+
+    def components_bound(self, object_name: str) -> int:
+        """B for ``object_name``: ``max_components`` or the object's own bound."""
+        from sim.objects import get_object
+
+        return self.max_components if self.max_components is not None else get_object(object_name).max_components
+
+    def fingerprint(self) -> dict[str, Any]:
+        """Everything that changes a task's numbers (objects and runs only add tasks)."""
+        d = to_jsonable(dataclasses.asdict(self))
+        del d["objects"], d["runs"]
+        return d

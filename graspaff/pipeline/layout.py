@@ -1,0 +1,52 @@
+"""The layout of an experiment folder ``DIR``::
+
+    config.json                    the configuration (everything that changes numbers)
+    results.jsonl                  one line per finished (object, run, algorithm)
+    invocations.jsonl              wall time of every invocation (for the report)
+    demonstrations/<object>.npz    the teacher's demonstrations (cached)
+    baselines/<object>.json        ceiling and floor of the object (cached)
+    models/<object>/run<NNN>_<algorithm>.json   the chosen model
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from pathlib import Path
+
+from graspaff.exceptions import InputError
+from graspaff.results import atomic_write_text, read_jsonl, to_jsonable
+
+
+def demonstrations_path(out_dir: Path, object_name: str) -> Path:
+    return Path(out_dir) / "demonstrations" / f"{object_name}.npz"
+
+
+def baseline_path(out_dir: Path, object_name: str) -> Path:
+    return Path(out_dir) / "baselines" / f"{object_name}.json"
+
+
+def model_relpath(object_name: str, run: int, algorithm: str) -> str:
+    return f"models/{object_name}/run{run:03d}_{algorithm}.json"
+
+
+def log_invocation(out: Path, t_start: float, n_done: int, executor: str, workers, version: str) -> None:
+    path = out / "invocations.jsonl"
+    old = path.read_text(encoding="utf-8") if path.exists() else ""
+    line = json.dumps(to_jsonable({
+        "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(t_start)),
+        "wall_s": time.time() - t_start, "tasks": n_done, "executor": executor, "workers": workers,
+        "code_version": version,
+    }))
+    atomic_write_text(path, old + line + "\n")
+
+
+def _check_invocation(rec: dict) -> None:
+    if not isinstance(rec.get("wall_s"), (int, float)) or isinstance(rec.get("wall_s"), bool):
+        raise InputError(f"must be seconds, got {rec.get('wall_s')!r}", field="wall_s")
+
+
+def read_invocations(out_dir: str | os.PathLike) -> list[dict]:
+    """Wall times of the invocations that produced ``out_dir`` (each line validated)."""
+    return read_jsonl(Path(out_dir) / "invocations.jsonl", check=_check_invocation)

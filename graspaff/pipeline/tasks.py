@@ -1,0 +1,218 @@
+"""The tasks of an experiment, run in the executor's workers: demonstrations, baselines, runs.
+
+Each task is a dictionary that carries its seeds; each returns what the runner stores.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from graspaff.exceptions import InputError
+from graspaff.metrics import match_components, physical_judgement
+from graspaff.pipeline.layout import model_relpath
+from graspaff.pipeline.progress import Progress
+from graspaff.pipeline.registry import load_demonstrations
+from graspaff.pipeline.seeds import draw_indices, stage_seed
+from graspaff.results import atomic_write_json, library_versions, to_jsonable
+
+
+def _fields(s: dict[str, Any]) -> dict[str, Any]:
+    """The results-file form of a ``GraspResults.summary()``."""
+    n = s["n"]
+    return {"n": n, "successes": s["n_success"], "success": s["success_fraction"] if n else None,
+            "ci": (s["wilson_low"], s["wilson_high"])}
+
+
+def _sim_summary(res, labels: np.ndarray | None = None, n_groups: int = 0) -> dict[str, Any]:
+    """Success, Wilson interval, failure reasons (and per group) of a ``sim.GraspResults``."""
+    s = res.summary()
+    out: dict[str, Any] = {
+        **_fields(s),
+        "reasons": {r: c for r, c in s["reasons"].items() if r != "ok" and c},
+    }
+    if labels is not None:
+        out["per_group"] = [
+            {"component": j, **_fields(res.summary(mask=labels == j))} for j in range(n_groups)
+        ]
+    return out
+
+
+def demonstrations_task(task: dict) -> str:
+    from sim.teacher import demonstrate
+
+    demos = demonstrate(task["object"], task["n_per_type"], seed=task["seed"])
+    return str(demos.save(task["path"]))
+
+
+def _evaluate(object_name: str, p: np.ndarray, q: np.ndarray, synergy, seed: int, n_threads: int = 1):
+    from sim.grasp_test import evaluate_postures
+
+    return evaluate_postures(object_name, p, q, synergy=synergy, seed=seed, n_threads=n_threads)
+
+
+#: Postures simulated per call of the grasp test in :func:`sample_back`: bounds the memory of
+#: a long evaluation (the grasp test holds a full physics state per posture it is given) and
+#: spaces its progress lines about a minute apart on two cores (~0.25 s per posture).
+SIM_CHUNK = 256
+
+
+def sample_back(model, object_name: str, n: int, sample_seed: int, sim_seed: int, *,
+                synergy: str = "auto", n_threads: int | None = 1, chunk: int = SIM_CHUNK,
+                progress: bool = False) -> tuple[dict[str, Any], np.ndarray, np.ndarray]:
+    """Sample ``n`` postures from ``model`` and run the physical grasp test on them.
+
+    The postures are drawn at once (7 doubles each) and simulated ``chunk`` at a time; the
+    outcome of a posture does not depend on which others share its call, so the numbers are
+    those of one call with all of them. With ``progress`` every chunk reports a line on stderr.
+
+    Returns
+    -------
+    summary : dict
+        ``n``, ``successes``, ``success``, Wilson ``ci``, failure ``reasons`` and ``per_group``
+        (per component: ``n``, ``successes``, ``success``, ``ci``).
+    labels : ndarray of int
+        Component each posture was drawn from.
+    success : ndarray of bool
+        Outcome of each posture.
+    """
+    from sim.results import GraspResults
+
+    if isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
+        raise InputError(f"must be an integer >= 1, got {chunk!r}", field="chunk")
+    p, q, labels = model.sample(int(n), random_state=sample_seed)
+    labels = np.asarray(labels, dtype=np.int64)
+    starts = range(0, int(n), int(chunk))
+    bar = Progress(len(starts), f"{object_name} grasp test", enabled=progress)
+    parts = []
+    for start in starts:
+        stop = min(start + int(chunk), int(n))
+        parts.append(_evaluate(object_name, p[start:stop], q[start:stop], synergy, sim_seed, n_threads))
+        bar.advance(f"postures {stop}/{n}")
+    res = GraspResults.concatenate(parts)
+    return _sim_summary(res, labels, len(model.kinds_)), labels, np.asarray(res.success, dtype=bool)
+
+
+def baseline_task(task: dict) -> dict:
+    """Ceiling (teacher postures, "auto" and own synergy) and floor (random postures) of one object."""
+    name, n, seed = task["object"], task["samples"], task["seed"]
+    t0 = time.perf_counter()
+    demos = load_demonstrations(task["demos"])
+    idx = np.random.default_rng(stage_seed(seed, name, "ceiling")).choice(
+        demos.labels.shape[0], size=min(n, demos.labels.shape[0]), replace=False
+    )
+    p, q, lab = demos.obj_p_hand[idx], demos.obj_q_hand[idx], demos.labels[idx]
+    k = len(demos.grasp_names)
+    sim_seed = stage_seed(seed, name, "ceiling", 1)
+    auto = _sim_summary(_evaluate(name, p, q, "auto", sim_seed), lab, k)
+    own_synergies = np.asarray(demos.synergies)[lab]
+    own = _sim_summary(_evaluate(name, p, q, own_synergies, sim_seed), lab, k)
+    from sim.baseline import sample_postures
+
+    fp, fq = sample_postures(name, n, np.random.default_rng(stage_seed(seed, name, "floor")))
+    floor = _sim_summary(_evaluate(name, fp, fq, "auto", stage_seed(seed, name, "floor", 1)))
+    out = {
+        "object": name,
+        "samples": n,
+        "seed": seed,
+        "grasp_names": list(demos.grasp_names),
+        "ceiling_auto": auto,
+        "ceiling_own": own,
+        "floor": floor,
+        "seconds": time.perf_counter() - t0,
+        "code_version": task["code_version"],
+        "versions": library_versions(),
+    }
+    atomic_write_json(task["path"], out)
+    return out
+
+
+def run_task(task: dict) -> dict:
+    """One (object, run, algorithm): select, save, score, sample back, simulate."""
+    from graspaff.selection import select_model
+
+    name, run, alg, seed = task["object"], task["run"], task["algorithm"], task["seed"]
+    cfg = task["config"]
+    t0 = time.perf_counter()
+    demos = load_demonstrations(task["demos"])
+    idx = draw_indices(demos.labels.shape[0], cfg["draw"], stage_seed(seed, name, "draw", run))
+    sets = {k: (demos.obj_p_hand[v], demos.obj_q_hand[v]) for k, v in idx.items()}
+    # The hand-measured offset is the fixed variant's offset and the learned variant's start.
+    params: dict[str, Any] = {"n_init": cfg["attempts"], "max_iter": cfg["steps"], "zeta": cfg["zeta"],
+                              "offset": alg, "fixed_offset": np.asarray(demos.fixed_offset, dtype=float)}
+    select_seed = stage_seed(seed, name, f"select_{alg}", run)
+    model, table = select_model(
+        sets["train"], sets["val_a"], sets["val_b"], task["max_components"],
+        random_state=select_seed, **params,
+    )
+    t_select = time.perf_counter() - t0
+    out_dir = Path(task["out_dir"])
+    rel = model_relpath(name, run, alg)
+    (out_dir / rel).parent.mkdir(parents=True, exist_ok=True)
+    model.save(out_dir / rel, object_name=name)
+
+    p_test, q_test = sets["test"]
+    y_test = demos.labels[idx["test"]]
+    kinds = [str(k) for k in model.kinds_]
+    match = match_components(y_test, model.predict(p_test, q_test), kinds, demos.families,
+                             rule=cfg["matching"])
+    test_cll = float(model.cll(p_test, q_test))
+
+    record: dict[str, Any] = {
+        "object": name,
+        "run": run,
+        "algorithm": alg,
+        "seed": seed,
+        "stage_seeds": {"draw": stage_seed(seed, name, "draw", run), "select": select_seed},
+        "code_version": task["code_version"],
+        "versions": library_versions(),
+        "params": {**cfg, "max_components": task["max_components"], "n_demonstrations": int(demos.labels.shape[0])},
+        "model_path": rel,
+        "n_components": len(kinds),
+        "n_watson": kinds.count("watson"),
+        "n_girdle": kinds.count("girdle"),
+        "kinds": kinds,
+        "weights": np.asarray(model.weights_, dtype=float),
+        "n_parameters": int(model.n_parameters()),
+        "grasp_names": list(demos.grasp_names),
+        "tpr": match.tpr,
+        "prc": match.prc,
+        "ari": match.ari,
+        "test_cll": test_cll,
+        "test_cll_per_sample": test_cll / len(y_test),
+        "test_icl": float(model.icl(p_test, q_test)),
+        "selection_table": [row.to_dict() for row in table],
+    }
+    t1 = time.perf_counter()
+    if cfg["samples_back"] > 0:
+        sample_seed = stage_seed(seed, name, f"sample_{alg}", run)
+        sim_seed = stage_seed(seed, name, f"sim_{alg}", run)
+        summary, slab, success = sample_back(model, name, cfg["samples_back"], sample_seed, sim_seed)
+        # The "purity" rule judges against the object's ceiling, which is computed in parallel
+        # with the runs: this record keeps the per-component counts, the report judges.
+        physical_judgement(match, slab, success)
+        record["stage_seeds"].update(sample=sample_seed, sim=sim_seed)
+        record.update(
+            sim_success=summary["success"],
+            sim_success_ci=summary["ci"],
+            sim_n=summary["n"],
+            sim_reasons=summary["reasons"],
+            sim_per_component=summary["per_group"],
+            physical_tpr=match.physical_tpr,
+            physical_prc=match.physical_prc,
+        )
+    else:
+        record.update(sim_success=None, sim_success_ci=None, sim_n=0, sim_reasons={},
+                      sim_per_component=[], physical_tpr=None, physical_prc=None)
+    record["match"] = match.to_dict()
+    t_end = time.perf_counter()
+    record["timing"] = {"select_s": t_select, "score_s": t1 - t0 - t_select, "sim_s": t_end - t1,
+                        "total_s": t_end - t0}
+    return to_jsonable(record)
+
+
+def dispatch(task: dict):
+    return run_task(task) if task["kind"] == "run" else baseline_task(task)
