@@ -6,24 +6,19 @@ type, reference point and hand offset per sample, the fixed-offset calibration);
 ``docs/teacher.md`` for the model, the file formats and the physics calibration.
 """
 
-from sim.teacher.calibration import (
-    FixedOffsetCalibration,
-    calibrate_fixed_offset,
-    physics_calibration,
-)
 from graspaff.demonstrations import FORMAT, Demonstrations
+from sim.teacher.calibration import physics_calibration
+from sim.teacher.fixed_offset import FixedOffsetCalibration, calibrate_fixed_offset
 from sim.teacher.generate import demonstrate, demonstrate_with_recording
 from sim.teacher.grasps import GraspFamily, grasp_families, grasp_family
 from sim.teacher.tracker import (
     CableArtefact,
     Recording,
-    TrackerLog,
     TrackerNoise,
     postures_from_readings,
-    read_log,
     simulate_recording,
-    write_log,
 )
+from sim.teacher.tracker_log import TrackerLog, read_log, write_log
 from sim.teacher.variability import Variability
 
 __all__ = [

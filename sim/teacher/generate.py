@@ -9,7 +9,7 @@ count of one grasp type does not change the others):
 2. the tracker records the session (:func:`sim.teacher.tracker.simulate_recording`: two
    sensors, per-sensor noise when ``noise`` is on, optional cable artefact) and the
    object-frame postures are computed back from the two sensors' readings;
-3. the fixed-offset calibration session (:func:`sim.teacher.calibration.calibrate_fixed_offset`);
+3. the fixed-offset calibration session (:func:`sim.teacher.fixed_offset.calibrate_fixed_offset`);
 4. optionally (``validate_in_sim``) every posture is closed with its type's synergy in the
    grasp test and only the ones that hold are kept.
 """
@@ -20,11 +20,11 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from graspaff.demonstrations import FORMAT, Demonstrations
 from graspaff.exceptions import InputError
 from graspaff.results import code_version, library_versions
 from sim.objects import get_object
-from sim.teacher.calibration import calibrate_fixed_offset
-from graspaff.demonstrations import FORMAT, Demonstrations
+from sim.teacher.fixed_offset import calibrate_fixed_offset
 from sim.teacher.grasps import grasp_families
 from sim.teacher.tracker import (
     CableArtefact,

@@ -52,7 +52,8 @@ def run(args: argparse.Namespace) -> int:
     from graspaff.results import check_output_file
     from graspaff.demonstrations import npz_path
     from sim.teacher.generate import demonstrate_with_recording
-    from sim.teacher.tracker import CableArtefact, write_log
+    from sim.teacher.tracker import CableArtefact
+    from sim.teacher.tracker_log import write_log
 
     for flag, low in (("n_per_type", 1), ("seed", 0), ("threads", 1)):
         value = getattr(args, flag)
