@@ -11,7 +11,9 @@ import numpy as np
 from graspaff.exceptions import InputError
 from graspaff.metrics import MATCHING_RULES
 from graspaff.mixture import OFFSET_MODES
+from graspaff.pipeline.defaults import estimator_default
 from graspaff.results import to_jsonable
+from sim.objects import OBJECTS, get_object
 
 #: The two algorithms of the comparison: the mixture's offset modes.
 ALGORITHMS = OFFSET_MODES
@@ -25,7 +27,7 @@ class ExperimentConfig:
     Attributes
     ----------
     objects : tuple of str
-        Objects to run (names from ``sim.objects.OBJECTS``).
+        Objects to run (names from ``sim.objects.OBJECTS``; default: all of them).
     runs : int
         Independent draws per object.
     attempts, steps : int
@@ -48,22 +50,20 @@ class ExperimentConfig:
         (SPEC §4) or the literal ``"majority"`` rule.
     """
 
-    objects: tuple[str, ...] = ("hammer", "spray_bottle", "plate", "spoon")
+    objects: tuple[str, ...] = tuple(OBJECTS)
     runs: int = 30
-    attempts: int = 60
-    steps: int = 20
+    attempts: int = estimator_default("n_init")
+    steps: int = estimator_default("max_iter")
     samples_back: int = 500
     max_components: int | None = None
     seed: int = 0
-    zeta: float = 4.0
+    zeta: float = estimator_default("zeta")
     draw: tuple[int, int, int, int] = DEFAULT_DRAW
     n_per_type: int | None = None
     matching: str = MATCHING_RULES[0]
 
     def validate(self) -> None:
         """Check every value; bad ones raise ``InputError`` naming the argument (no work done)."""
-        from sim.objects import get_object
-
         if not self.objects:
             raise InputError("objects: give at least one object")
         if len(set(self.objects)) != len(self.objects):
@@ -101,8 +101,6 @@ class ExperimentConfig:
 
     def dataset_size(self, object_name: str) -> int:
         """Number of demonstrations the teacher produces for ``object_name``."""
-        from sim.objects import get_object
-
         spec = get_object(object_name)
         if self.n_per_type is not None:
             return self.n_per_type * len(spec.grasp_types)
@@ -110,8 +108,6 @@ class ExperimentConfig:
 
     def components_bound(self, object_name: str) -> int:
         """B for ``object_name``: ``max_components`` or the object's own bound."""
-        from sim.objects import get_object
-
         return self.max_components if self.max_components is not None else get_object(object_name).max_components
 
     def fingerprint(self) -> dict[str, Any]:

@@ -174,13 +174,18 @@ class RayExecutor(Executor):
                 ray.cancel(ref)
 
 
+#: The executors by name, the default first (a Ray cluster is also named by ``ray://host:port``).
+EXECUTORS = ("local", "serial", "ray")
+
+
 def check_executor_spec(spec: str) -> str:
     """Validate an ``--executor`` value without starting anything; returns it normalised."""
     s = str(spec).strip()
-    if s in ("serial", "local", "ray") or (s.startswith("ray://") and len(s) > len("ray://")):
+    if s in EXECUTORS or (s.startswith("ray://") and len(s) > len("ray://")):
         return s
     raise InputError(
-        f"unknown executor {spec!r}; expected 'local', 'serial', 'ray' or 'ray://host:port'", field="executor"
+        f"unknown executor {spec!r}; expected {', '.join(map(repr, EXECUTORS))} or 'ray://host:port'",
+        field="executor",
     )
 
 

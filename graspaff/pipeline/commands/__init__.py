@@ -1,21 +1,19 @@
 """Subcommands of the ``graspaff`` console script (wired into :mod:`graspaff.pipeline.cli`).
 
-Every module here has ``add_parser(subparsers)``, which adds its subcommand and sets
-``func=run`` as the parser default, and ``run(args) -> int``. Bad arguments and bad input files
-raise :class:`graspaff.exceptions.InputError` (the message names the flag, or the file and its field)
+Every module here has ``NAME`` and ``HELP`` (its one-line help), ``add_parser(subparsers)``,
+which adds its subcommand through :func:`graspaff.pipeline.commands._args.add_command`, and
+``run(args) -> int``. Defaults come from one place: the estimator's signature
+(:func:`graspaff.pipeline.defaults.estimator_default`) and the experiment configuration
+(:class:`graspaff.pipeline.config.ExperimentConfig`); object, algorithm and closing-strategy
+names from their registries. Bad arguments and bad input files raise
+:class:`graspaff.exceptions.InputError` (the message names the flag, or the file and its field)
 before anything is written; the CLI turns that into one line ``error: ...`` and exit status 2.
+A module imports ``sim`` only inside ``add_parser`` and ``run``, so building the parser of one
+command never imports what another needs.
 """
 
 from __future__ import annotations
 
-import argparse
+from graspaff.pipeline.commands import demo, demonstrate, evaluate, experiment, fit, report, tworings
 
-from graspaff.pipeline.commands import demonstrate, evaluate, experiment, fit, report
-
-MODULES = (demonstrate, fit, evaluate, experiment, report)
-
-
-def add_subcommands(subparsers: argparse._SubParsersAction) -> None:
-    """Add ``demonstrate``, ``fit``, ``evaluate``, ``experiment`` and ``report``."""
-    for module in MODULES:
-        module.add_parser(subparsers)
+MODULES = (demo, demonstrate, fit, evaluate, experiment, report, tworings)

@@ -1,9 +1,10 @@
-"""Argument types shared by the subcommands."""
+"""The one argument-parsing helper of the subcommands: the subcommand parser, argument types, checks."""
 
 from __future__ import annotations
 
 import argparse
 import math
+from typing import Callable
 
 
 class Formatter(argparse.RawDescriptionHelpFormatter):
@@ -13,11 +14,24 @@ class Formatter(argparse.RawDescriptionHelpFormatter):
         text = action.help or ""
         if (
             "default" in text
-            or action.default in (None, argparse.SUPPRESS, False)
+            or action.default is None
+            or action.default is False  # a store_true flag (0 is a default to show)
+            or action.default == argparse.SUPPRESS
             or not action.option_strings
         ):
             return text
         return text + " (default: %(default)s)"
+
+
+def add_command(subparsers: argparse._SubParsersAction, name: str, help: str,
+                run: Callable[[argparse.Namespace], int], *, description: str) -> argparse.ArgumentParser:
+    """Add subcommand ``name`` (one-line ``help``, ``description`` for its ``--help``) that runs ``run``.
+
+    Every flag's help gets its default appended (:class:`Formatter`).
+    """
+    p = subparsers.add_parser(name, help=help, description=description, formatter_class=Formatter)
+    p.set_defaults(func=run)
+    return p
 
 
 def csv_list(text: str) -> tuple[str, ...]:

@@ -13,52 +13,45 @@ import argparse
 import json
 from pathlib import Path
 
-from sim.objects import OBJECTS
+from graspaff.pipeline.commands._args import add_command, check_at_least
+
+NAME = "demonstrate"
+HELP = "generate synthetic teacher demonstrations of an object"
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    p = subparsers.add_parser(
-        "demonstrate",
-        help="generate synthetic teacher demonstrations of an object",
-        description="Generate synthetic demonstrations (NPZ data set, optional tracker log).",
-    )
-    p.add_argument("--object", required=True, choices=sorted(OBJECTS), help="object name")
+    from sim.objects import OBJECTS
+
+    p = add_command(subparsers, NAME, HELP, run,
+                    description="Generate synthetic demonstrations (NPZ data set, optional tracker log).")
+    p.add_argument("--object", required=True, choices=tuple(OBJECTS), help="object name")
     p.add_argument("--out", required=True, help="output data set (.npz)")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    p.add_argument(
-        "--n-per-type",
-        type=int,
-        default=None,
-        help="frames per grasp type (default: the SPEC counts of the object)",
-    )
+    p.add_argument("--seed", type=int, default=0, help="random seed")
+    p.add_argument("--n-per-type", type=int, default=None,
+                   help="frames per grasp type (default: the SPEC counts of the object)")
     p.add_argument("--no-noise", action="store_true", help="switch the tracker noise off")
-    p.add_argument(
-        "--validate-in-sim",
-        action="store_true",
-        help="keep only postures that pass the physical grasp test",
-    )
+    p.add_argument("--validate-in-sim", action="store_true",
+                   help="keep only postures that pass the physical grasp test")
     p.add_argument("--artefact", action="store_true", help="switch the cable artefact on")
     p.add_argument("--log", default=None, help="also write the session's tracker log here")
-    p.add_argument("--log-units", choices=("cm", "in"), default="cm")
-    p.add_argument("--log-orientation", choices=("quaternion", "euler"), default="quaternion")
-    p.add_argument("--threads", type=int, default=None, help="grasp-test threads")
-    p.set_defaults(func=run)
+    p.add_argument("--log-units", choices=("cm", "in"), default="cm", help="length unit of the log")
+    p.add_argument("--log-orientation", choices=("quaternion", "euler"), default="quaternion",
+                   help="orientation columns of the log")
+    p.add_argument("--threads", type=int, default=None, help="grasp-test threads (default: all cores)")
     return p
 
 
 def run(args: argparse.Namespace) -> int:
     """Run the sub-command; prints a JSON summary and returns the exit status (0 = success)."""
+    from graspaff.demonstrations import npz_path
     from graspaff.exceptions import InputError
     from graspaff.results import check_output_file
-    from graspaff.demonstrations import npz_path
     from sim.teacher.generate import demonstrate_with_recording
     from sim.teacher.tracker import CableArtefact
     from sim.teacher.tracker_log import write_log
 
-    for flag, low in (("n_per_type", 1), ("seed", 0), ("threads", 1)):
-        value = getattr(args, flag)
-        if value is not None and value < low:
-            raise InputError(f"must be >= {low}, got {value}", field=flag)
+    check_at_least(args, 1, "n_per_type", "threads")
+    check_at_least(args, 0, "seed")
     out = check_output_file(npz_path(args.out), "out")
     if args.log:
         check_output_file(args.log, "log")

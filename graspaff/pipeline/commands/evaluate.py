@@ -8,27 +8,30 @@ from pathlib import Path
 
 import numpy as np
 
-from graspaff.pipeline.commands._args import Formatter, check_at_least
+from graspaff.pipeline.commands._args import add_command, check_at_least
+
+NAME = "evaluate"
+HELP = "sample postures from a saved model and run the physical grasp test"
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    p = subparsers.add_parser(
-        "evaluate",
-        help="sample postures from a saved model and run the physical grasp test",
-        description="Sample postures from MODEL and run each through the grasp test of SPEC §7 "
-        "(close, six perturbations). Prints the success fraction with its Wilson 95% interval, "
-        "per component, and the failure reasons.",
-        formatter_class=Formatter,
-    )
+    from graspaff.pipeline.config import ExperimentConfig
+    from sim.hand import CLOSING_STRATEGIES
+    from sim.objects import OBJECTS
+
+    p = add_command(subparsers, NAME, HELP, run, description="Sample postures from MODEL and run each "
+                    "through the grasp test of SPEC §7 (close, six perturbations). Prints the success "
+                    "fraction with its Wilson 95% interval, per component, and the failure reasons.")
     p.add_argument("model", type=Path, help="model JSON (graspaff fit / experiment)")
-    p.add_argument("--object", required=True, help="object the model was learned for")
-    p.add_argument("--samples", type=int, default=500, help="postures to sample")
-    p.add_argument("--synergy", default="auto", help="closing strategy: auto, precision or power")
+    p.add_argument("--object", required=True, help=f"object the model was learned for ({', '.join(OBJECTS)}; "
+                   "the model file must name it)")
+    p.add_argument("--samples", type=int, default=ExperimentConfig.samples_back, help="postures to sample")
+    p.add_argument("--synergy", default=CLOSING_STRATEGIES[0],
+                   help=f"closing strategy: {', '.join(CLOSING_STRATEGIES)}")
     p.add_argument("--seed", type=int, default=0, help="seed of the samples")
     p.add_argument("--threads", type=int, default=None, help="simulation threads (default: all cores)")
     p.add_argument("--out", type=Path, default=None, help="also write the summary as JSON here")
     p.add_argument("--quiet", action="store_true", help="no progress line per simulated chunk")
-    p.set_defaults(func=run)
     return p
 
 
@@ -37,7 +40,7 @@ def run(args: argparse.Namespace) -> int:
     from graspaff.pipeline.tasks import sample_back
     from graspaff.mixture import AffordanceMixture
     from graspaff.results import atomic_write_json, check_output_file, library_versions, to_jsonable
-    from sim.grasp_test import CLOSING_STRATEGIES
+    from sim.hand import CLOSING_STRATEGIES
     from sim.objects import get_object
 
     get_object(args.object)

@@ -5,49 +5,51 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from graspaff.pipeline.commands._args import Formatter, csv_ints, csv_list
-from graspaff.metrics import MATCHING_RULES
+from graspaff.pipeline.commands._args import add_command, csv_ints, csv_list
 
-ALL_OBJECTS = "hammer,spray_bottle,plate,spoon"
+NAME = "experiment"
+HELP = "run (or resume) the protocol: draws, model selection, scores, physics"
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    p = subparsers.add_parser(
-        "experiment",
-        help="run (or resume) the protocol: draws, model selection, scores, physics",
-        description="Per object and run: draw train/val A/val B/test without replacement, select a "
-        "model for the learned and the fixed offset, score it on the test draw (TPR, PRC, CLL), sample "
-        "postures from it into the physical grasp test. Results go to OUT/results.jsonl, one line per "
-        "(object, run, algorithm); rerunning the same command resumes.",
-        formatter_class=Formatter,
-    )
-    p.add_argument("--objects", type=csv_list, default=ALL_OBJECTS, metavar="A,B,...",
+    from graspaff.metrics import MATCHING_RULES
+    from graspaff.pipeline.config import ExperimentConfig
+    from graspaff.pipeline.executors import EXECUTORS
+
+    default = ExperimentConfig()
+    p = add_command(subparsers, NAME, HELP, run, description="Per object and run: draw train/val A/val B/test "
+                    "without replacement, select a model for the learned and the fixed offset, score it on "
+                    "the test draw (TPR, PRC, CLL), sample postures from it into the physical grasp test. "
+                    "Results go to OUT/results.jsonl, one line per (object, run, algorithm); rerunning the "
+                    "same command resumes.")
+    p.add_argument("--objects", type=csv_list, default=",".join(default.objects), metavar="A,B,...",
                    help="objects, comma separated")
-    p.add_argument("--runs", type=int, default=30, help="independent draws per object")
-    p.add_argument("--attempts", type=int, default=60, help="EM attempts per combination")
-    p.add_argument("--steps", type=int, default=20, help="EM steps per attempt")
-    p.add_argument("--samples-back", type=int, default=500,
+    p.add_argument("--runs", type=int, default=default.runs, help="independent draws per object")
+    p.add_argument("--attempts", type=int, default=default.attempts, help="EM attempts per combination")
+    p.add_argument("--steps", type=int, default=default.steps, help="EM steps per attempt")
+    p.add_argument("--samples-back", type=int, default=default.samples_back,
                    help="postures sampled from each chosen model (and teacher/random baselines) "
                    "for the grasp test; 0 skips physics")
-    p.add_argument("--max-components", type=int, default=None,
+    p.add_argument("--max-components", type=int, default=default.max_components,
                    help="largest n_watson + n_girdle (default: the object's B, 5 hammer, 10 others)")
-    p.add_argument("--zeta", type=float, default=4.0, help="ICL penalty factor")
-    p.add_argument("--seed", type=int, default=0, help="master seed")
-    p.add_argument("--matching", choices=MATCHING_RULES, default=MATCHING_RULES[0],
+    p.add_argument("--zeta", type=float, default=default.zeta, help="ICL penalty factor")
+    p.add_argument("--seed", type=int, default=default.seed, help="master seed")
+    p.add_argument("--draw", type=csv_ints, default=",".join(map(str, default.draw)),
+                   metavar="TRAIN,VAL_A,VAL_B,TEST", help="sizes drawn without replacement per run")
+    p.add_argument("--n-per-type", type=int, default=default.n_per_type,
+                   help="demonstrations per grasp type (default: the SPEC §5 counts of each object)")
+    p.add_argument("--matching", choices=MATCHING_RULES, default=default.matching,
                    help="matching rule of TPR/PRC: 'purity' (SPEC §4: candidates >= 80%% pure, the true "
                    "positive holds >= 1/3 of its type) or the literal 'majority' rule")
     p.add_argument("--workers", type=int, default=None,
                    help="worker processes of the local executor or of a local Ray instance "
                    "(default: all cores)")
-    p.add_argument("--executor", default="local",
-                   help="'local' (process pool), 'serial', 'ray' or 'ray://host:port'")
+    p.add_argument("--executor", default=EXECUTORS[0],
+                   help=f"{', '.join(map(repr, EXECUTORS))} or 'ray://host:port'")
     p.add_argument("--out", type=Path, required=True, help="results folder")
     p.add_argument("--quiet", action="store_true", help="no progress output")
-    # sizes for tests and quick looks; the protocol's are the defaults
-    p.add_argument("--draw", type=csv_ints, default="1000,250,250,250", help=argparse.SUPPRESS)
-    p.add_argument("--n-per-type", type=int, default=None, help=argparse.SUPPRESS)
+    # stops as if interrupted, for the tests of resume; the numbers do not depend on it
     p.add_argument("--stop-after", type=int, default=None, help=argparse.SUPPRESS)
-    p.set_defaults(func=run)
     return p
 
 

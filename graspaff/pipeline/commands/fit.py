@@ -7,24 +7,27 @@ from pathlib import Path
 
 import numpy as np
 
-from graspaff.pipeline.commands._args import Formatter, check_at_least, csv_floats, csv_ints
+from graspaff.mixture import OFFSET_MODES
+from graspaff.pipeline.commands._args import add_command, check_at_least, csv_floats, csv_ints
+from graspaff.pipeline.defaults import estimator_default
 from graspaff.results import atomic_write_json, check_output_file
+
+NAME = "fit"
+HELP = "fit an affordance model to demonstrations"
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    p = subparsers.add_parser(
-        "fit",
-        help="fit an affordance model to demonstrations",
-        description="Draw train / validation A / validation B without replacement from the "
-        "demonstrations (sizes --draw), then either select the number and kinds of components by ICL "
-        "(default, SPEC §3) or, with --n-watson and --n-girdle, fit that one combination (the attempt "
-        "with the best ICL on validation A is kept). Writes the model JSON and, when selecting, the "
-        "combination table beside it (MODEL.table.json).",
-        formatter_class=Formatter,
-    )
+    from graspaff.pipeline.config import DEFAULT_DRAW
+
+    p = add_command(subparsers, NAME, HELP, run, description="Draw train / validation A / validation B "
+                    "without replacement from the demonstrations (sizes --draw), then either select the "
+                    "number and kinds of components by ICL (default, SPEC §3) or, with --n-watson and "
+                    "--n-girdle, fit that one combination (the attempt with the best ICL on validation A is "
+                    "kept). Writes the model JSON and, when selecting, the combination table beside it "
+                    "(MODEL.table.json).")
     p.add_argument("demos", type=Path, help="demonstrations NPZ (graspaff demonstrate)")
     p.add_argument("--out", type=Path, required=True, help="model JSON to write")
-    p.add_argument("--offset", choices=("learned", "fixed"), default="learned",
+    p.add_argument("--offset", choices=OFFSET_MODES, default=estimator_default("offset"),
                    help="learned per-component offset or the fixed hand-measured one")
     p.add_argument("--fixed-offset", type=csv_floats, default=None, metavar="X,Y,Z",
                    help="hand-frame offset in metres (default: the demonstrations' fixed_offset)")
@@ -32,13 +35,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--n-girdle", type=int, default=None, help="fit this many girdle components (no selection)")
     p.add_argument("--max-components", type=int, default=None,
                    help="selection bound B (default: the object's, 5 hammer, 10 others)")
-    p.add_argument("--attempts", type=int, default=60, help="EM attempts per combination")
-    p.add_argument("--steps", type=int, default=20, help="EM steps per attempt")
-    p.add_argument("--zeta", type=float, default=4.0, help="ICL penalty factor")
-    p.add_argument("--draw", type=csv_ints, default="1000,250,250", metavar="TRAIN,VAL_A,VAL_B",
+    p.add_argument("--attempts", type=int, default=estimator_default("n_init"), help="EM attempts per combination")
+    p.add_argument("--steps", type=int, default=estimator_default("max_iter"), help="EM steps per attempt")
+    p.add_argument("--zeta", type=float, default=estimator_default("zeta"), help="ICL penalty factor")
+    p.add_argument("--draw", type=csv_ints, default=",".join(map(str, DEFAULT_DRAW[:3])), metavar="TRAIN,VAL_A,VAL_B",
                    help="sizes drawn without replacement")
     p.add_argument("--seed", type=int, default=0, help="seed of the draw and the EM attempts")
-    p.set_defaults(func=run)
     return p
 
 

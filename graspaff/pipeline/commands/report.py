@@ -5,20 +5,18 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from graspaff.pipeline.commands._args import Formatter
+from graspaff.pipeline.commands._args import add_command
+
+NAME = "report"
+HELP = "write the Markdown report of an experiment folder"
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    p = subparsers.add_parser(
-        "report",
-        help="write the Markdown report of an experiment folder",
-        description="Write REPORT_DIR/report.md with bar charts, the t-test table, the physics table "
-        "and model figures of the experiment in DIR.",
-        formatter_class=Formatter,
-    )
+    p = add_command(subparsers, NAME, HELP, run, description="Write REPORT_DIR/report.md with bar charts, "
+                    "the t-test table, the physics table and model figures of the experiment in DIR. "
+                    "Needs only the learning library and matplotlib.")
     p.add_argument("dir", type=Path, help="experiment folder (written by 'graspaff experiment')")
     p.add_argument("--out", type=Path, default=None, help="report folder (default: DIR/report)")
-    p.set_defaults(func=run)
     return p
 
 
