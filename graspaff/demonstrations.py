@@ -1,18 +1,18 @@
 """The demonstration data set and its file format (NPZ, readable with plain numpy).
 
-File format ``graspaff-demonstrations/1`` — a zip of ``.npy`` arrays, no pickles
+File format ``graspaff-demonstrations/2`` — a zip of ``.npy`` arrays, no pickles
 (``numpy.load(path, allow_pickle=False)`` reads it), N samples, K grasp types:
 
 ============== ========== =========================================================
 key            shape      meaning
 ============== ========== =========================================================
-format         ()  str    ``"graspaff-demonstrations/1"``
+format         ()  str    ``"graspaff-demonstrations/2"``
 object_name    ()  str    the object's name (a key of the testbed's registry, ``sim.objects.OBJECTS``)
 obj_p_hand     (N, 3) f8  hand origin in the object frame, m (as recorded: noisy)
 obj_q_hand     (N, 4) f8  hand orientation, scalar-first unit quaternion, w >= 0
 labels         (N,) i8    ground-truth grasp type, index into ``grasp_names``
 grasp_names    (K,) str   grasp type names (``ObjectSpec.grasp_names`` order)
-families       (K,) str   ``"watson"`` or ``"girdle"`` per type
+kinds          (K,) str   orientation kind per type, ``"watson"`` or ``"girdle"``
 synergies      (K,) str   hand synergy that closes each type (``"precision"``/``"power"``)
 obj_ref_points (N, 3) f8  true grasp reference point of each sample, object frame, m
 hand_s_true    (N, 3) f8  true hand-to-reference offset, hand frame, m
@@ -24,6 +24,8 @@ fixed_offset   (3,) f8    the fixed-offset baseline's hand_s, from the calibrati
 sim_success_rate (K,) f8  physical success rate per type when validated, else NaN
 params         (1,) str   JSON: generator parameters, seed, code version (see docs)
 ============== ========== =========================================================
+
+Format 1 is read too: the same members, with ``kinds`` stored as ``families``.
 
 Ground truth holds exactly: ``obj_ref_points = obj_p_hand_true + R(obj_q_hand_true) hand_s_true``.
 """
@@ -47,7 +49,9 @@ from graspaff.rotations import as_positions, as_unit_quaternions
 
 __all__ = ["FORMAT", "Demonstrations", "check_object_name"]
 
-FORMAT = "graspaff-demonstrations/1"
+FORMAT = "graspaff-demonstrations/2"
+#: The member that holds the grasp types' orientation kinds, per readable format.
+_KIND_MEMBER = {FORMAT: "kinds", "graspaff-demonstrations/1": "families"}
 
 # The file only names its object; whether the name is in the testbed's registry is for the
 # layers that know the registry to check (the pipeline before it simulates, and ``sim``).
@@ -62,7 +66,7 @@ _PER_SAMPLE = {
     "obj_q_hand_true": 4,
 }
 _KEYS = (
-    "format", "object_name", "obj_p_hand", "obj_q_hand", "labels", "grasp_names", "families",
+    "format", "object_name", "obj_p_hand", "obj_q_hand", "labels", "grasp_names", "kinds",
     "synergies", "obj_ref_points", "hand_s_true", "obj_p_hand_true", "obj_q_hand_true", "time",
     "take", "fixed_offset", "sim_success_rate", "params",
 )  # fmt: skip
@@ -101,7 +105,7 @@ class Demonstrations:
     obj_q_hand: np.ndarray
     labels: np.ndarray
     grasp_names: tuple[str, ...]
-    families: tuple[str, ...]
+    kinds: tuple[str, ...]
     synergies: tuple[str, ...]
     obj_ref_points: np.ndarray
     hand_s_true: np.ndarray
@@ -126,17 +130,17 @@ class Demonstrations:
             if getattr(self, key).shape[0] != n:
                 raise ValueError(f"{key}: has {getattr(self, key).shape[0]} rows, obj_p_hand has {n}")
         self.grasp_names = tuple(str(s) for s in self.grasp_names)
-        self.families = tuple(str(s) for s in self.families)
+        self.kinds = tuple(str(s) for s in self.kinds)
         self.synergies = tuple(str(s) for s in self.synergies)
         k = len(self.grasp_names)
-        if len(self.families) != k or len(self.synergies) != k:
+        if len(self.kinds) != k or len(self.synergies) != k:
             raise ValueError(
-                f"families, synergies: need one per grasp type ({k}), got {len(self.families)}, "
+                f"kinds, synergies: need one per grasp type ({k}), got {len(self.kinds)}, "
                 f"{len(self.synergies)}"
             )
-        bad = [f for f in self.families if f not in ("watson", "girdle")]
+        bad = [f for f in self.kinds if f not in ("watson", "girdle")]
         if bad:
-            raise ValueError(f"families: must be 'watson' or 'girdle', got {bad}")
+            raise ValueError(f"kinds: must be 'watson' or 'girdle', got {bad}")
         if not isinstance(self.params, dict):
             raise ValueError(f"params: must be a dictionary, got {type(self.params).__name__}")
         self.labels = np.asarray(self.labels)
@@ -182,7 +186,7 @@ class Demonstrations:
         return Demonstrations(
             object_name=self.object_name,
             grasp_names=self.grasp_names,
-            families=self.families,
+            kinds=self.kinds,
             synergies=self.synergies,
             fixed_offset=self.fixed_offset,
             sim_success_rate=self.sim_success_rate,
@@ -200,7 +204,7 @@ class Demonstrations:
             "obj_q_hand": self.obj_q_hand,
             "labels": self.labels,
             "grasp_names": np.array(self.grasp_names, dtype=str),
-            "families": np.array(self.families, dtype=str),
+            "kinds": np.array(self.kinds, dtype=str),
             "synergies": np.array(self.synergies, dtype=str),
             "obj_ref_points": self.obj_ref_points,
             "hand_s_true": self.hand_s_true,
@@ -256,13 +260,16 @@ class Demonstrations:
         except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
             raise InputError(f"is not a readable NPZ archive ({type(exc).__name__}: {exc})", path=path) from None
         with z:
-            missing = sorted(set(_KEYS) - set(z.files))
+            member = {key: key for key in _KEYS}
+            if "kinds" not in z.files and "families" in z.files:
+                member["kinds"] = "families"
+            missing = sorted(set(member.values()) - set(z.files))
             if missing:
                 raise InputError(f"is not a demonstrations file (missing {missing})", path=path)
             a = {}
             for key in _KEYS:
                 try:
-                    a[key] = z[key]
+                    a[key] = z[member[key]]
                 except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
                     raise InputError(f"cannot be read ({type(exc).__name__}: {exc})", path=path,
                                      field=key) from None
@@ -270,13 +277,17 @@ class Demonstrations:
             if a[key].shape != () or a[key].dtype.kind != "U":
                 raise InputError(f"must be one string, got {a[key].dtype} {a[key].shape}", path=path, field=key)
         fmt = str(a["format"][()])
-        if fmt != FORMAT:
-            raise InputError(f"{fmt!r} is not a format this reader knows ({FORMAT!r})", path=path, field="format")
-        for key in ("grasp_names", "families", "synergies", "params"):
+        if fmt not in _KIND_MEMBER:
+            raise InputError(f"{fmt!r} is not a format this reader knows ({', '.join(map(repr, _KIND_MEMBER))})",
+                             path=path, field="format")
+        if member["kinds"] != _KIND_MEMBER[fmt]:
+            raise InputError(f"a {fmt!r} file stores the kinds as {_KIND_MEMBER[fmt]!r}, this one as "
+                             f"{member['kinds']!r}", path=path, field="format")
+        for key in ("grasp_names", "kinds", "synergies", "params"):
             if a[key].ndim != 1 or a[key].dtype.kind != "U":
                 raise InputError(f"must be a 1-d string array, got {a[key].dtype} {a[key].shape}",
                                  path=path, field=key)
-        for key in set(_KEYS) - {"format", "object_name", "grasp_names", "families", "synergies", "params"}:
+        for key in set(_KEYS) - {"format", "object_name", "grasp_names", "kinds", "synergies", "params"}:
             if a[key].dtype.kind not in "iuf":
                 raise InputError(f"must be numeric, got {a[key].dtype}", path=path, field=key)
         if a["params"].shape != (1,):
@@ -299,7 +310,7 @@ class Demonstrations:
                 obj_q_hand=a["obj_q_hand"],
                 labels=a["labels"],
                 grasp_names=tuple(a["grasp_names"].tolist()),
-                families=tuple(a["families"].tolist()),
+                kinds=tuple(a["kinds"].tolist()),
                 synergies=tuple(a["synergies"].tolist()),
                 obj_ref_points=a["obj_ref_points"],
                 hand_s_true=a["hand_s_true"],

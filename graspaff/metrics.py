@@ -21,8 +21,8 @@ sample is ``empty``. Two rules decide which components are true positives (``rul
     ``k`` is the candidate holding the most samples of type ``k`` (same ties), whatever its share
     of the type; the other candidates are ``split``.
 
-Under both rules the true positive must have the orientation family expected for ``k``; with
-another it is ``wrong_family`` and ``k`` has no true positive (a smaller candidate is not
+Under both rules the true positive must have the orientation kind expected for ``k``; with
+another it is ``wrong_kind`` and ``k`` has no true positive (a smaller candidate is not
 promoted: it is still a split of the same grasp). Every component that is not a true positive is
 a false positive; every grasp type without one is a false negative. ``TPR = TP / (TP + FN) = TP /
 K`` and ``PRC = TP / (TP + FP) = TP / M`` over the model's M components (empty ones included).
@@ -56,13 +56,13 @@ from typing import Sequence
 import numpy as np
 from scipy import stats
 
-FAMILIES = ("watson", "girdle")
+KINDS = ("watson", "girdle")
 
 #: Matching rules of :func:`match_components`; the first is the default.
 MATCHING_RULES = ("purity", "majority")
 
 #: Component statuses produced by :func:`match_components`.
-STATUSES = ("tp", "impure", "split", "fragment", "wrong_family", "empty")
+STATUSES = ("tp", "impure", "split", "fragment", "wrong_kind", "empty")
 
 #: Share of a component's test samples one type needs for the component to be its candidate
 #: (``"purity"`` rule), and share of a type's test samples its true positive must hold. Exact
@@ -84,7 +84,7 @@ class ComponentMatch:
     component : int
         Index of the component in the model.
     kind : str
-        Its orientation family, ``"watson"`` or ``"girdle"``.
+        Its orientation kind, ``"watson"`` or ``"girdle"``.
     n_assigned : int
         Test samples hard-assigned to it.
     type_counts : list of int
@@ -191,11 +191,11 @@ def _as_labels(name: str, values, n: int | None = None) -> np.ndarray:
     return arr.astype(np.int64)
 
 
-def _check_families(name: str, families: Sequence[str]) -> list[str]:
+def _check_kinds(name: str, families: Sequence[str]) -> list[str]:
     out = [str(f) for f in families]
-    bad = [f for f in out if f not in FAMILIES]
+    bad = [f for f in out if f not in KINDS]
     if bad:
-        raise ValueError(f"{name}: unknown orientation families {bad}; expected one of {FAMILIES}")
+        raise ValueError(f"{name}: unknown orientation kinds {bad}; expected one of {KINDS}")
     return out
 
 
@@ -251,7 +251,7 @@ def match_components(
     true_labels,
     assigned,
     kinds: Sequence[str],
-    expected_families: Sequence[str],
+    expected_kinds: Sequence[str],
     rule: str = MATCHING_RULES[0],
 ) -> MatchResult:
     """Apply a matching rule of SPEC §4 (see the module docstring).
@@ -264,7 +264,7 @@ def match_components(
         Component each test sample is hard-assigned to, in ``0 .. M-1``.
     kinds : sequence of str, length M
         Orientation family of every model component.
-    expected_families : sequence of str, length K
+    expected_kinds : sequence of str, length K
         Orientation family expected for every grasp type.
     rule : str
         ``"purity"`` (default) or ``"majority"``, see :data:`MATCHING_RULES`.
@@ -274,13 +274,13 @@ def match_components(
     MatchResult
     """
     rule = _check_rule(rule)
-    kinds = _check_families("kinds", kinds)
-    expected = _check_families("expected_families", expected_families)
+    kinds = _check_kinds("kinds", kinds)
+    expected = _check_kinds("expected_kinds", expected_kinds)
     n_comp, n_types = len(kinds), len(expected)
     if n_comp < 1:
         raise ValueError("kinds: the model must have at least one component")
     if n_types < 1:
-        raise ValueError("expected_families: there must be at least one grasp type")
+        raise ValueError("expected_kinds: there must be at least one grasp type")
     y = _as_labels("true_labels", true_labels)
     a = _as_labels("assigned", assigned, n=y.shape[0])
     if y.size and y.max() >= n_types:
@@ -324,7 +324,7 @@ def match_components(
         elif rule == "purity" and not _at_least(int(counts[j, k]), int(type_totals[k]), MIN_COVERAGE):
             status = "fragment"
         elif kinds[j] != expected[k]:
-            status = "wrong_family"
+            status = "wrong_kind"
         else:
             status, matched = "tp", k
             type_to_component[k] = j

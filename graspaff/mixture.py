@@ -127,7 +127,7 @@ class AffordanceMixture:
 
     Parameters
     ----------
-    n_watson, n_girdle : number of components of each orientation family (total >= 1).
+    n_watson, n_girdle : number of components of each orientation kind (total >= 1).
     offset : ``"learned"`` (per-component offset ``s_j``) or ``"fixed"`` (one given offset).
     fixed_offset : (3,) hand-frame offset of the fixed variant, and the starting offset of the
         learned one; None means zero.

@@ -16,7 +16,7 @@ from typing import Literal, Mapping
 
 from graspaff.exceptions import InputError
 
-Family = Literal["watson", "girdle"]
+Kind = Literal["watson", "girdle"]
 
 
 @dataclass(frozen=True)
@@ -24,7 +24,7 @@ class GraspType:
     """One ground-truth grasp affordance of an object (SPEC §5)."""
 
     name: str
-    family: Family
+    kind: Kind
     n_samples: int
     description: str
 
@@ -47,8 +47,9 @@ class ObjectSpec:
         return tuple(g.name for g in self.grasp_types)
 
     @property
-    def families(self) -> tuple[Family, ...]:
-        return tuple(g.family for g in self.grasp_types)
+    def kinds(self) -> tuple[Kind, ...]:
+        """The orientation kind of each grasp type, ``"watson"`` or ``"girdle"``."""
+        return tuple(g.kind for g in self.grasp_types)
 
 
 def _frozen(d: dict[str, float]) -> Mapping[str, float]:
@@ -145,7 +146,7 @@ PLATE = ObjectSpec(
             "palm",
             "girdle",
             1250,
-            "plate resting on the upturned palm near its edge, thumb over the rim (waiter's hold)",
+            "plate lying on the upturned palm, fingers and thumb curled up round the rim (not a flat-handed waiter's hold)",
         ),
     ),
     max_components=10,

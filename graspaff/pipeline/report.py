@@ -590,7 +590,7 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
                     str(sc.get("n", 0)), f"{fmt(sc.get('success'), '.3f')} {fmt_ci(sc.get('ci'))}",
                     fmt(ceilings[tt], ".3f") if tt is not None and tt < len(ceilings) else "—",
                 ])
-            md += [_md_table(["component", "family", "weight", "test samples", "majority grasp", "purity",
+            md += [_md_table(["component", "kind", "weight", "test samples", "majority grasp", "purity",
                               "status", "physical", "sampled", "success [95% CI]", "type ceiling"], rows), ""]
             fig_name = f"model_{o}_{a}.png"
             fig = figures[(o, a)]

@@ -157,7 +157,7 @@ def run_task(task: dict) -> dict:
     p_test, q_test = sets["test"]
     y_test = demos.labels[idx["test"]]
     kinds = [str(k) for k in model.kinds_]
-    match = match_components(y_test, model.predict(p_test, q_test), kinds, demos.families,
+    match = match_components(y_test, model.predict(p_test, q_test), kinds, demos.kinds,
                              rule=cfg["matching"])
     test_cll = float(model.cll(p_test, q_test))
 

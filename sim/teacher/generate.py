@@ -171,7 +171,7 @@ def demonstrate_with_recording(
         obj_q_hand=q_meas,
         labels=labels,
         grasp_names=spec.grasp_names,
-        families=spec.families,
+        kinds=spec.kinds,
         synergies=tuple(f.synergy for f in fams.values()),
         obj_ref_points=ref,
         hand_s_true=hand_s,

@@ -43,7 +43,7 @@ from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
 from graspaff.rotations import canonicalize, geodesic_angle
-from sim.objects import OBJECTS, Family, get_object
+from sim.objects import OBJECTS, Kind, get_object
 from sim.teacher.variability import Sweep, Variability
 
 __all__ = [
@@ -92,8 +92,8 @@ class GraspFamily:
 
     Attributes
     ----------
-    object_name, name, family, synergy, description
-        Identity; ``family`` is the orientation family of SPEC §5, ``synergy`` the hand
+    object_name, name, kind, synergy, description
+        Identity; ``kind`` is the orientation kind of SPEC §5 (``"watson"`` or ``"girdle"``), ``synergy`` the hand
         synergy that closes it (``"precision"`` or ``"power"``).
     axis, axis_point
         Rotation axis of ``theta`` (unit, object frame) and a point on it.
@@ -106,7 +106,7 @@ class GraspFamily:
 
     object_name: str
     name: str
-    family: Family
+    kind: Kind
     synergy: str
     description: str
     axis: np.ndarray
@@ -121,7 +121,7 @@ class GraspFamily:
 
     @property
     def girdle(self) -> bool:
-        return self.family == "girdle"
+        return self.kind == "girdle"
 
     def poses(
         self,
@@ -168,7 +168,7 @@ class GraspFamily:
         m = theta.shape[0]
         return self.poses(theta, np.full(m, u), np.zeros(m), np.zeros(m), np.zeros((m, 3)))
 
-    def fit(
+    def pose_parameters(
         self, obj_p_hand, obj_q_hand, variability: Variability = Variability()
     ) -> dict[str, float]:
         """Family parameters that best reproduce one posture (how a fixture sits in the family).
@@ -469,7 +469,7 @@ def grasp_families(object_name: str) -> Mapping[str, GraspFamily]:
             e[key] = np.array(e[key], dtype=float)
             e[key].setflags(write=False)
         out[g.name] = GraspFamily(
-            object_name=spec.name, family=g.family, description=g.description, **e
+            object_name=spec.name, kind=g.kind, description=g.description, **e
         )
     return MappingProxyType(out)
 

@@ -137,11 +137,11 @@ def test_split_grasp_largest_wins(rule):
 
 
 @pytest.mark.parametrize("rule", ["purity", "majority"])
-def test_wrong_family_not_rescued_by_split(rule):
-    # largest type-0 component has the wrong family; the smaller correct-family one stays a split
+def test_wrong_kind_not_rescued_by_split(rule):
+    # largest type-0 component has the wrong kind; the smaller correct-kind one stays a split
     y, a = _labels({(0, 0): 80, (1, 0): 20, (2, 1): 50})
     m = match_components(y, a, ["watson", "girdle", "girdle"], ["girdle", "girdle"], rule=rule)
-    assert [c.status for c in m.components] == ["wrong_family", "split", "tp"]
+    assert [c.status for c in m.components] == ["wrong_kind", "split", "tp"]
     assert (m.tp, m.fp, m.fn) == (1, 2, 1)
     assert m.tpr == 0.5 and m.prc == pytest.approx(1 / 3)
 

@@ -1,4 +1,4 @@
-"""Synthetic teacher: counts, labels, families, orientation structure, ground truth, files."""
+"""Synthetic teacher: counts, labels, orientation kinds, orientation structure, ground truth, files."""
 
 from __future__ import annotations
 
@@ -9,10 +9,11 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from graspaff.demonstrations import FORMAT
+from graspaff.exceptions import InputError
+from graspaff.pipeline.commands import demonstrate as demonstrate_command
 from sim.objects import OBJECTS
 from sim.teacher import Demonstrations, Variability, demonstrate, grasp_families
-from graspaff.pipeline.commands import demonstrate as demonstrate_command
-from graspaff.demonstrations import FORMAT
 
 
 @pytest.fixture(scope="module")
@@ -25,12 +26,12 @@ def _scatter_eigs(q: np.ndarray) -> np.ndarray:
 
 
 @pytest.mark.parametrize("name", list(OBJECTS))
-def test_counts_labels_families(demos, name):
+def test_counts_labels_kinds(demos, name):
     spec = OBJECTS[name]
     d = demos[name]
     assert d.object_name == name
     assert d.grasp_names == spec.grasp_names
-    assert d.families == spec.families
+    assert d.kinds == spec.kinds
     assert d.counts() == {g.name: g.n_samples for g in spec.grasp_types}
     assert len(d) == sum(g.n_samples for g in spec.grasp_types)
     assert set(d.synergies) <= {"precision", "power"}
@@ -56,7 +57,7 @@ def test_girdle_types_cover_every_approach_angle(demos):
     for name in ("hammer", "plate"):
         d = demos[name]
         for k, fam in enumerate(grasp_families(name).values()):
-            assert fam.family == "girdle"
+            assert fam.kind == "girdle"
             m = d.labels == k
             # approach angle: azimuth of the hand about the object's (vertical / handle) z axis
             az = np.arctan2(d.obj_p_hand[m, 1], d.obj_p_hand[m, 0])
@@ -73,7 +74,7 @@ def test_watson_types_stay_tight_in_orientation(demos):
     for name in ("spray_bottle", "spoon"):
         d = demos[name]
         for k, fam in enumerate(grasp_families(name).values()):
-            assert fam.family == "watson"
+            assert fam.kind == "watson"
             q = d.obj_q_hand[d.labels == k]
             lam = _scatter_eigs(q)
             assert lam[0] > 0.99
@@ -175,8 +176,24 @@ def test_file_readable_with_plain_numpy_and_round_trips(tmp_path, demos):
     e = Demonstrations.load(path)
     for key in ("obj_p_hand", "obj_q_hand", "labels", "obj_ref_points", "hand_s_true", "time", "take", "fixed_offset"):
         np.testing.assert_array_equal(getattr(e, key), getattr(d, key))
-    assert e.params == d.params and e.synergies == d.synergies
+    assert e.params == d.params and e.synergies == d.synergies and e.kinds == d.kinds
     np.testing.assert_array_equal(np.isnan(e.sim_success_rate), np.ones(len(d.grasp_names), bool))
+
+
+def test_format_1_files_are_read_with_their_families_member(tmp_path, demos):
+    d = demos["spray_bottle"]
+    with np.load(d.save(tmp_path / "v2.npz"), allow_pickle=False) as z:
+        members = {k: z[k] for k in z.files}
+    kinds = members.pop("kinds")
+    v1 = tmp_path / "v1.npz"
+    np.savez(v1, **{**members, "families": kinds, "format": np.array("graspaff-demonstrations/1")})
+    e = Demonstrations.load(v1)
+    assert e.kinds == d.kinds == OBJECTS["spray_bottle"].kinds
+    np.testing.assert_array_equal(e.obj_q_hand, d.obj_q_hand)
+    # each format with its own member name only
+    np.savez(v1, **{**members, "families": kinds, "format": np.array(FORMAT)})
+    with pytest.raises(InputError, match="format: a 'graspaff-demonstrations/2' file stores the kinds as 'kinds'"):
+        Demonstrations.load(v1)
 
 
 def test_bad_input_raises_value_error(tmp_path):

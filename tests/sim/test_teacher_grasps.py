@@ -23,7 +23,7 @@ def test_one_family_per_grasp_type(name):
     assert tuple(fams) == spec.grasp_names
     for g in spec.grasp_types:
         f = fams[g.name]
-        assert f.family == g.family and f.synergy in ("precision", "power")
+        assert f.kind == g.kind and f.synergy in ("precision", "power")
         R = f.obj_R_hand0
         np.testing.assert_allclose(R.T @ R, np.eye(3), atol=1e-12)
         assert np.linalg.det(R) == pytest.approx(1.0)
@@ -64,12 +64,12 @@ def test_fit_recovers_known_parameters(name, grasp):
     sweep = sample_sweep(50, girdle=f.girdle, band=f.band, variability=Variability(), rng=rng)
     poses = f.sweep_poses(sweep)
     for i in (3, 31):
-        fit = f.fit(poses.obj_p_hand[i], poses.obj_q_hand[i])
+        fit = f.pose_parameters(poses.obj_p_hand[i], poses.obj_q_hand[i])
         assert fit["position_error"] < 1e-4 and fit["angle_error"] < 1e-4
         assert f.band[0] <= fit["u"] <= f.band[1]
         assert fit["z_max"] < 4.0
     # a posture far from the family is reported as such
-    far = f.fit(poses.obj_p_hand[0] + [0.0, 0.0, 0.5], poses.obj_q_hand[0])
+    far = f.pose_parameters(poses.obj_p_hand[0] + [0.0, 0.0, 0.5], poses.obj_q_hand[0])
     assert far["position_error"] > 0.05 or far["z_max"] > 10
 
 
@@ -119,10 +119,10 @@ def _fixture_postures():
 def test_known_good_fixture_lies_in_its_family(name, posture):
     f = grasp_family(name, posture["grasp_type"])
     assert posture["synergy"] in (f.synergy, "auto")
-    fit = f.fit(posture["obj_p_hand"], posture["obj_q_hand"])
+    fit = f.pose_parameters(posture["obj_p_hand"], posture["obj_q_hand"])
     # reproduced by the family, with wobbles within 1.5 standard deviations of the teacher's
     assert fit["position_error"] < 1e-4 and np.degrees(fit["angle_error"]) < 0.01, fit
     assert fit["z_max"] < 1.5, fit
     # and the family's ordinary wobble moves away from it: the check can fail
-    moved = f.fit(np.asarray(posture["obj_p_hand"]) + [0.0, 0.0, 0.02], posture["obj_q_hand"])
+    moved = f.pose_parameters(np.asarray(posture["obj_p_hand"]) + [0.0, 0.0, 0.02], posture["obj_q_hand"])
     assert moved["z_max"] > 3.0 or moved["position_error"] > 1e-3

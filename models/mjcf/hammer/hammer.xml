@@ -9,7 +9,7 @@
   handle  capsule, radius 0.015, spanning z in [0, 0.30] (caps included), 0.15 kg (wood)
   head    box 0.10 (x) x 0.024 (y) x 0.024 (z), centred on the axis, z in [0.30, 0.324], 0.45 kg
           (steel)
-  total   0.60 kg; centre of mass on the axis at z = 0.2716
+  total   0.60 kg; centre of mass on the axis at z = 0.2715
 
   One rigid body named "hammer" at the model origin, no joint: sim/scene.py attaches it and adds
   the free joint. Collision geoms use the shared class "collision", render geoms "visual".
