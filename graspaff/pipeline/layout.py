@@ -20,18 +20,23 @@ from graspaff.results import atomic_write_text, read_jsonl, to_jsonable
 
 
 def demonstrations_path(out_dir: Path, object_name: str) -> Path:
+    """The cached demonstrations of ``object_name``."""
     return Path(out_dir) / "demonstrations" / f"{object_name}.npz"
 
 
 def baseline_path(out_dir: Path, object_name: str) -> Path:
+    """The cached ceiling and floor of ``object_name``."""
     return Path(out_dir) / "baselines" / f"{object_name}.json"
 
 
 def model_relpath(object_name: str, run: int, algorithm: str) -> str:
+    """The chosen model of one (object, run, algorithm), relative to the folder (as records store it)."""
     return f"models/{object_name}/run{run:03d}_{algorithm}.json"
 
 
-def log_invocation(out: Path, t_start: float, n_done: int, executor: str, workers, version: str) -> None:
+def log_invocation(out: Path, t_start: float, n_done: int, executor: str, workers: int | None,
+                   version: str) -> None:
+    """Append one invocation's start, wall time, finished tasks, executor and code version."""
     path = out / "invocations.jsonl"
     old = path.read_text(encoding="utf-8") if path.exists() else ""
     line = json.dumps(to_jsonable({

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+from graspaff.metrics import summarize
+
+
 def summary_table(records: list[dict]) -> str:
     """Plain-text table: mean TPR, PRC, test CLL and sampled-back success per object and algorithm."""
-    from graspaff.metrics import summarize
-
     lines = [f"{'object':14s}{'algorithm':10s}{'runs':>5s}{'TPR':>8s}{'PRC':>8s}{'test CLL':>11s}{'sim':>8s}"]
     for obj, alg in sorted({(r["object"], r["algorithm"]) for r in records}):
         rs = [r for r in records if r["object"] == obj and r["algorithm"] == alg]

@@ -42,6 +42,7 @@ def _sim_summary(res, labels: np.ndarray | None = None, n_groups: int = 0) -> di
 
 
 def demonstrations_task(task: dict) -> str:
+    """The teacher's demonstrations of one object, saved where the task says; returns the path."""
     from sim.teacher import demonstrate
 
     demos = demonstrate(task["object"], task["n_per_type"], seed=task["seed"])
@@ -214,5 +215,6 @@ def run_task(task: dict) -> dict:
     return to_jsonable(record)
 
 
-def dispatch(task: dict):
+def dispatch(task: dict) -> dict:
+    """Run a ``"run"`` or ``"baseline"`` task (the runner sends both through one pool)."""
     return run_task(task) if task["kind"] == "run" else baseline_task(task)
