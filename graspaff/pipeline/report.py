@@ -46,6 +46,7 @@ from graspaff.metrics import (
     summarize,
     wilson_interval,
 )
+from graspaff.mixture import OFFSET_MODES
 from graspaff.results import (
     atomic_write_text,
     check_output_dir,
@@ -56,7 +57,8 @@ from graspaff.results import (
 )
 from graspaff.rotations import quat_to_matrix
 
-ALGORITHMS = ("learned", "fixed")
+#: The two algorithms of the comparison: the mixture's offset modes.
+ALGORITHMS = OFFSET_MODES
 
 #: (record field, label, format) of the learning measures.
 MEASURES = (
