@@ -10,6 +10,7 @@ temporary folder, where the checkout cannot be imported by accident.
 from __future__ import annotations
 
 import json
+import shutil
 import subprocess
 import sys
 import sysconfig
@@ -46,8 +47,12 @@ def _run(cmd: list[str], **kwargs) -> str:
 @pytest.fixture(scope="module")
 def installed(tmp_path_factory):
     root = tmp_path_factory.mktemp("wheel")
+    # Built from a copy: setuptools leaves build/ and *.egg-info beside the sources it builds.
+    source = root / "source"
+    shutil.copytree(REPO, source, ignore=shutil.ignore_patterns(
+        ".git", ".venv*", "build", "dist", "runs", "out", "*.egg-info", "__pycache__", ".pytest_cache"))
     _run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "--no-build-isolation",
-          "-w", root / "dist", REPO])
+          "-w", root / "dist", source])
     (wheel,) = (root / "dist").glob("graspaff-*.whl")
     env_dir = root / "venv"
     venv.create(env_dir, with_pip=False)

@@ -46,6 +46,7 @@ from graspaff.metrics import (
     summarize,
     wilson_interval,
 )
+from graspaff.mixture import OFFSET_MODES
 from graspaff.results import (
     atomic_write_text,
     check_output_dir,
@@ -56,7 +57,8 @@ from graspaff.results import (
 )
 from graspaff.rotations import quat_to_matrix
 
-ALGORITHMS = ("learned", "fixed")
+#: The two algorithms of the comparison: the mixture's offset modes.
+ALGORITHMS = OFFSET_MODES
 
 #: (record field, label, format) of the learning measures.
 MEASURES = (
@@ -298,15 +300,20 @@ def plot_model(model, obj_p_hand: np.ndarray, obj_q_hand: np.ndarray, path: Path
 
 def _figure_inputs(results_dir: Path, rec: dict) -> tuple[Any, np.ndarray, np.ndarray] | str:
     """The model of ``rec`` and its training draw (both validated), or why there is no figure."""
-    from graspaff.experiment import demonstrations_path, draw_indices, load_demonstrations
+    from graspaff.demonstrations import Demonstrations
     from graspaff.mixture import AffordanceMixture
+    from graspaff.pipeline.layout import demonstrations_path
+    from graspaff.pipeline.seeds import draw_indices
 
     model_file = results_dir / rec["model_path"]
     demos_file = demonstrations_path(results_dir, rec["object"])
     if not model_file.exists() or not demos_file.exists():
         return f"model or demonstrations file missing ({model_file.name})"
     model = AffordanceMixture.load(model_file, object_name=rec["object"])
-    demos = load_demonstrations(demos_file)
+    demos = Demonstrations.load(demos_file)
+    if demos.object_name != rec["object"]:
+        raise InputError(f"holds demonstrations of {demos.object_name!r}, not {rec['object']!r}",
+                         path=demos_file, field="object_name")
     draw = rec["params"]["draw"]
     if not all(isinstance(d, int) and d >= 1 for d in draw) or sum(draw) > len(demos):
         raise InputError(f"draw {draw} does not fit the {len(demos)} demonstrations of {demos_file}",
@@ -424,7 +431,7 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
         invocations, baselines, models, demonstrations) is malformed, or ``report_dir``
         cannot be written.
     """
-    from graspaff.experiment import read_invocations
+    from graspaff.pipeline.layout import read_invocations
 
     t0 = time.perf_counter()
     src, dst = Path(results_dir), Path(report_dir)
@@ -594,7 +601,7 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
                     fmt(ceilings[tt], ".3f") if tt is not None and tt < len(ceilings) else "—",
                     _classes(sc.get("contact_classes")),
                 ])
-            md += [_md_table(["component", "family", "weight", "test samples", "majority grasp", "purity",
+            md += [_md_table(["component", "kind", "weight", "test samples", "majority grasp", "purity",
                               "status", "physical", "sampled", "success [95% CI]", "type ceiling", "closed as"],
                              rows), ""]
             fig_name = f"model_{o}_{a}.png"

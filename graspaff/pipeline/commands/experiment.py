@@ -1,0 +1,76 @@
+"""``graspaff experiment``: the paper's protocol with sampled-back physics (SPEC §4)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from graspaff.pipeline.commands._args import add_command, csv_ints, csv_list
+
+NAME = "experiment"
+HELP = "run (or resume) the protocol: draws, model selection, scores, physics"
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    from graspaff.metrics import MATCHING_RULES
+    from graspaff.pipeline.config import ExperimentConfig
+    from graspaff.pipeline.executors import EXECUTORS
+
+    default = ExperimentConfig()
+    p = add_command(subparsers, NAME, HELP, run, description="Per object and run: draw train/val A/val B/test "
+                    "without replacement, select a model for the learned and the fixed offset, score it on "
+                    "the test draw (TPR, PRC, CLL), sample postures from it into the physical grasp test. "
+                    "Results go to OUT/results.jsonl, one line per (object, run, algorithm); rerunning the "
+                    "same command resumes.")
+    p.add_argument("--objects", type=csv_list, default=",".join(default.objects), metavar="A,B,...",
+                   help="objects, comma separated")
+    p.add_argument("--runs", type=int, default=default.runs, help="independent draws per object")
+    p.add_argument("--attempts", type=int, default=default.attempts, help="EM attempts per combination")
+    p.add_argument("--steps", type=int, default=default.steps, help="EM steps per attempt")
+    p.add_argument("--samples-back", type=int, default=default.samples_back,
+                   help="postures sampled from each chosen model (and teacher/random baselines) "
+                   "for the grasp test; 0 skips physics")
+    p.add_argument("--max-components", type=int, default=default.max_components,
+                   help="largest n_watson + n_girdle (default: the object's B, 5 hammer, 10 others)")
+    p.add_argument("--zeta", type=float, default=default.zeta, help="ICL penalty factor")
+    p.add_argument("--seed", type=int, default=default.seed, help="master seed")
+    p.add_argument("--draw", type=csv_ints, default=",".join(map(str, default.draw)),
+                   metavar="TRAIN,VAL_A,VAL_B,TEST", help="sizes drawn without replacement per run")
+    p.add_argument("--n-per-type", type=int, default=default.n_per_type,
+                   help="demonstrations per grasp type (default: the SPEC §5 counts of each object)")
+    p.add_argument("--matching", choices=MATCHING_RULES, default=default.matching,
+                   help="matching rule of TPR/PRC: 'purity' (SPEC §4: candidates >= 80%% pure, the true "
+                   "positive holds >= 1/3 of its type) or the literal 'majority' rule")
+    p.add_argument("--workers", type=int, default=None,
+                   help="worker processes of the local executor or of a local Ray instance "
+                   "(default: all cores)")
+    p.add_argument("--executor", default=EXECUTORS[0],
+                   help=f"{', '.join(map(repr, EXECUTORS))} or 'ray://host:port'")
+    p.add_argument("--out", type=Path, required=True, help="results folder")
+    p.add_argument("--quiet", action="store_true", help="no progress output")
+    # stops as if interrupted, for the tests of resume; the numbers do not depend on it
+    p.add_argument("--stop-after", type=int, default=None, help=argparse.SUPPRESS)
+    return p
+
+
+def config_from_args(args: argparse.Namespace):
+    """The :class:`graspaff.pipeline.config.ExperimentConfig` of parsed arguments."""
+    from graspaff.pipeline.config import ExperimentConfig
+
+    return ExperimentConfig(
+        objects=tuple(args.objects), runs=args.runs, attempts=args.attempts, steps=args.steps,
+        samples_back=args.samples_back, max_components=args.max_components, seed=args.seed,
+        zeta=args.zeta, draw=tuple(args.draw), n_per_type=args.n_per_type, matching=args.matching,
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    from graspaff.pipeline.runner import run_experiment
+    from graspaff.pipeline.table import summary_table
+
+    records = run_experiment(config_from_args(args), args.out, executor=args.executor,
+                             workers=args.workers, progress=not args.quiet, stop_after=args.stop_after)
+    if not args.quiet:
+        print(summary_table(records))
+    print(f"{len(records)} results in {args.out / 'results.jsonl'}")
+    return 0
