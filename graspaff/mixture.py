@@ -58,6 +58,12 @@ WEIGHT_FLOOR = 1e-12
 #: Log-responsibilities are clipped here before ``exp``: far-underflowing arguments make
 #: ``exp`` an order of magnitude slower and contribute nothing.
 _LOG_CLIP = -100.0
+_EXP_CLIP = float(np.exp(np.full(1, _LOG_CLIP))[0])
+#: Below this fraction of entries above ``_LOG_CLIP`` the E-step exponentiates only those
+#: (gathered) and fills the rest with ``exp(_LOG_CLIP)``: bit for bit what clipping and a
+#: full ``exp`` give, and ``exp`` (~5 ns an entry without AVX-512) dominates the E-step.
+#: Measured break-even of the gather on the development machine: about half the entries.
+SPARSE_EXP_FRACTION = 0.5
 _FORMAT = "graspaff.AffordanceMixture"
 #: Version 2 added ``converged``, ``center`` and ``scale``; version-1 files load without them.
 _VERSION = 2
@@ -473,26 +479,7 @@ class AffordanceMixture:
         S_all = (phi.sum(axis=0) @ to_moments).reshape(Z_DIM, Z_DIM)
         st = self._initial_state(ps, q, R, seeds)
 
-        buf = np.empty((K * M, N))
-        resp3 = buf.reshape(K, M, N)
-        mx = np.empty((K, N))
-        tot = np.empty((K, N))
-
-        def e_step(coef: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            """Responsibilities into ``buf``; returns per-attempt log-likelihood and the
-            responsibility-weighted feature sums ``(K * M, F)``."""
-            np.matmul(coef.reshape(K * M, -1), phi_t, out=buf)
-            np.max(resp3, axis=1, out=mx)
-            np.subtract(resp3, mx[:, None, :], out=resp3)
-            np.maximum(buf, _LOG_CLIP, out=buf)
-            np.exp(buf, out=buf)
-            np.sum(resp3, axis=1, out=tot)
-            loglik = (mx + np.log(tot)).sum(axis=1)
-            # Multiplying by the reciprocal is one division per sample instead of per entry.
-            np.reciprocal(tot, out=tot)
-            np.multiply(resp3, tot[:, None, :], out=resp3)
-            # (F, N) x (N, K*M) runs faster in BLAS than (K*M, N) x (N, F).
-            return loglik, (phi_t @ buf.T).T
+        e_step = _EStep(phi_t, K, M)
 
         def expected_ll(coef: np.ndarray, stats: np.ndarray) -> np.ndarray:
             return np.einsum("kmf,kmf->k", coef, stats.reshape(K, M, -1))
@@ -719,6 +706,62 @@ class AffordanceMixture:
         """Read a model written by :meth:`save`."""
         with open(path) as fh:
             return cls.from_dict(json.load(fh))
+
+
+class _EStep:
+    """The E-step of ``K`` attempts x ``M`` components on ``N`` samples, in preallocated
+    buffers: log-densities by one matrix product with the feature table, then normalised in
+    place into responsibilities, then the responsibility-weighted feature sums. The stages
+    are separate methods so that ``benchmarks/bench_em.py`` can time each on a real state.
+    """
+
+    def __init__(self, phi_t: np.ndarray, K: int, M: int) -> None:
+        self.phi_t = phi_t  # (F, N), C-contiguous
+        N = phi_t.shape[1]
+        self.buf = np.empty((K * M, N))
+        self._resp3 = self.buf.reshape(K, M, N)
+        self._mx = np.empty((K, N))
+        self._tot = np.empty((K, N))
+        # Whether the previous step had few enough entries above the clip to gather them;
+        # both branches give identical bits, so this only decides the speed.
+        self._sparse = False
+
+    def log_densities(self, coef: np.ndarray) -> None:
+        """``log(w_j g_j(x_i))`` of every attempt and component into ``buf``."""
+        np.matmul(coef.reshape(self.buf.shape[0], -1), self.phi_t, out=self.buf)
+
+    def normalise(self) -> np.ndarray:
+        """Turn ``buf`` into responsibilities; returns each attempt's log-likelihood."""
+        resp3, mx, tot, flat = self._resp3, self._mx, self._tot, self.buf.reshape(-1)
+        np.max(resp3, axis=1, out=mx)
+        np.subtract(resp3, mx[:, None, :], out=resp3)
+        if self._sparse:
+            keep = np.flatnonzero(flat > _LOG_CLIP)
+            values = np.exp(flat[keep])
+            flat.fill(_EXP_CLIP)
+            flat[keep] = values
+            n_kept = keep.size
+        else:
+            np.maximum(flat, _LOG_CLIP, out=flat)
+            np.exp(flat, out=flat)
+            n_kept = np.count_nonzero(flat > _EXP_CLIP)
+        self._sparse = n_kept < SPARSE_EXP_FRACTION * flat.size
+        np.sum(resp3, axis=1, out=tot)
+        loglik = (mx + np.log(tot)).sum(axis=1)
+        # Multiplying by the reciprocal is one division per sample instead of per entry.
+        np.reciprocal(tot, out=tot)
+        np.multiply(resp3, tot[:, None, :], out=resp3)
+        return loglik
+
+    def moments(self) -> np.ndarray:
+        """``(K * M, F)`` responsibility-weighted feature sums."""
+        # (F, N) x (N, K*M) runs faster in BLAS than (K*M, N) x (N, F).
+        return (self.phi_t @ self.buf.T).T
+
+    def __call__(self, coef: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per-attempt log-likelihood and feature sums of the responsibilities of ``coef``."""
+        self.log_densities(coef)
+        return self.normalise(), self.moments()
 
 
 def _param_names() -> list[str]:

@@ -154,6 +154,32 @@ def test_batched_attempts_equal_one_at_a_time():
     assert len(np.unique(np.round(batch.ell, 6))) > 1, "attempts should differ"
 
 
+def test_gathered_exp_gives_the_bits_of_the_full_exp(monkeypatch):
+    """The E-step exponentiates only entries above the clip when few are (a speed choice
+    made from the previous step); forcing either branch on every step changes no bit."""
+    from graspaff import mixture
+
+    p, q = _mixed_data(2)
+    fits, clipped = [], []
+    real_exp = np.exp
+
+    def counting_exp(x, *args, **kwargs):
+        clipped.append(np.count_nonzero(x == mixture._LOG_CLIP))
+        return real_exp(x, *args, **kwargs)
+
+    for fraction in (0.0, 2.0):  # never gather / always gather after the first step
+        monkeypatch.setattr(mixture, "SPARSE_EXP_FRACTION", fraction)
+        monkeypatch.setattr(mixture.np, "exp", counting_exp)
+        m = AffordanceMixture(2, 2, n_init=8, max_iter=10, random_state=3)
+        fits.append(m._fit_attempts(p, q, np.random.SeedSequence(3).spawn(8)))
+        monkeypatch.undo()
+    assert max(clipped) > 0, "the data must leave entries below the clip"
+    dense, sparse = fits
+    for name in ("means", "covariances", "offsets", "kappas", "log_weights"):
+        np.testing.assert_array_equal(getattr(sparse.state, name), getattr(dense.state, name), err_msg=name)
+    np.testing.assert_array_equal(sparse.log_likelihood_history, dense.log_likelihood_history)
+
+
 def test_batched_validation_icl_matches_direct_scores(rings):
     train, val = rings
     model = AffordanceMixture(1, 2, n_init=4, random_state=2)
