@@ -396,8 +396,9 @@ class AffordanceMixture:
         out[:, nw:] = log_c_girdle(kappas[:, nw:])
         return out
 
-    def _coefficients(self, st: _Attempts) -> np.ndarray:
-        """(K, M, N_FEATURES) weights with ``log(w_j g_j) = weights . moment_features``."""
+    def _coefficients(self, st: _Attempts, to_moments: np.ndarray) -> np.ndarray:
+        """(K, M, F) weights with ``log(w_j g_j) = weights . moment_features``, for the
+        feature basis whose moment map is ``to_moments``."""
         G = gaussian_quadratic(st.means, st.precisions, st.log_dets, st.offsets)
         K, M = st.kappas.shape
         lin = st.kappas[..., None] * (
@@ -406,7 +407,7 @@ class AffordanceMixture:
         G[..., :, 12] += 0.5 * lin
         G[..., 12, :] += 0.5 * lin
         G[..., 12, 12] += st.log_weights - st.log_norms
-        return (G.reshape(K * M, Z_DIM * Z_DIM) @ moment_map().T).reshape(K, M, -1)
+        return (G.reshape(K * M, Z_DIM * Z_DIM) @ to_moments.T).reshape(K, M, -1)
 
     def _m_step(self, st: _Attempts, S: np.ndarray, S_all: np.ndarray, N: int) -> _Attempts:
         nw = int(self.n_watson)
@@ -473,11 +474,17 @@ class AffordanceMixture:
         ps = (p - self.center_) / self.scale_
         R = quat_to_matrix(q)
         N, M, K, T = len(p), self.n_components, len(seeds), int(self.max_iter)
-        to_moments = moment_map()
-        phi = moment_features(ps, q)  # (N, F)
+        # A fixed offset is folded into the reference points y = x + R s0: EM then runs with
+        # offset zero in the 19-column offset-free basis instead of the 71-column one.
+        offset_free = self.offset == "fixed"
+        s0 = self._fixed_offset() / self.scale_
+        to_moments = moment_map(offset_free)
+        phi = moment_features(ps + R @ s0 if offset_free else ps, q, offset_free)  # (N, F)
         phi_t = np.ascontiguousarray(phi.T)
         S_all = (phi.sum(axis=0) @ to_moments).reshape(Z_DIM, Z_DIM)
         st = self._initial_state(ps, q, R, seeds)
+        if offset_free:
+            st.offsets.fill(0.0)
 
         e_step = _EStep(phi_t, K, M)
 
@@ -489,7 +496,7 @@ class AffordanceMixture:
         ll_hist = np.zeros((K, T))
         n_iter = np.zeros(K, dtype=int)
         active = np.ones(K, dtype=bool)
-        coef = self._coefficients(st)
+        coef = self._coefficients(st, to_moments)
         prev_ll = np.full(K, -np.inf)
         for t in range(T):
             loglik, stats = e_step(coef)
@@ -500,7 +507,7 @@ class AffordanceMixture:
             if not active.all():
                 new = _select(active, new, st)
             st = new
-            coef = self._coefficients(st)
+            coef = self._coefficients(st, to_moments)
             ell_hist[:, t] = expected_ll(coef, stats)
             n_iter += active
             if self.tol > 0:
@@ -514,10 +521,13 @@ class AffordanceMixture:
         val_icl = None
         if validation is not None:
             vp, vq = validation
-            phi_v = moment_features((vp - self.center_) / self.scale_, vq)
+            vps = (vp - self.center_) / self.scale_
+            phi_v = moment_features(vps + quat_to_matrix(vq) @ s0 if offset_free else vps, vq, offset_free)
             L = (coef.reshape(K * M, -1) @ phi_v.T).reshape(K, M, -1)
             cll = L.max(axis=1).sum(axis=1) - len(vp) * log_jac
             val_icl = -2.0 * cll + self.zeta * self.n_parameters() * np.log(len(vp))
+        if offset_free:
+            st.offsets = np.broadcast_to(s0, st.offsets.shape).copy()
         return _AttemptResults(
             state=st,
             ell=ell - N * log_jac,

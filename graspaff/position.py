@@ -16,7 +16,10 @@ Two representations live here:
   The feature table is stored in a compact basis (:data:`N_FEATURES` = 71 columns: the 35
   quartic monomials of ``q``, ``q q^T`` times ``x`` and ``x x^T``) that spans the same
   functions as the entries of ``z z^T`` on rotations, with a fixed linear map
-  (:func:`moment_map`) between the two.
+  (:func:`moment_map`) between the two. A model whose offset is fixed needs only the
+  *offset-free* basis (:data:`N_OFFSET_FREE_FEATURES` = 19 columns: ``q q^T``, ``y`` and
+  ``y y^T`` of the reference point ``y = x + R s``): with ``s = 0`` the ``R R`` and ``R x``
+  entries of ``z z^T`` never enter a quadratic form or an M-step.
 
 The offset/mean/covariance M-step is :func:`update_offset_gaussian`, with the paper's
 parallel order and the joint ``(mu, s)`` solve (see its docstring for the unidentifiable
@@ -44,6 +47,8 @@ _QQ = list(combinations_with_replacement(range(4), 2))
 _XX = list(combinations_with_replacement(range(3), 2))
 #: Columns of the compact per-sample feature table.
 N_FEATURES = len(_QUARTIC) + 3 * len(_QQ) + len(_XX)
+#: Columns of the offset-free feature table (``s = 0``).
+N_OFFSET_FREE_FEATURES = len(_QQ) + 3 + len(_XX)
 
 #: Relative size below which a direction of the offset is treated as unidentifiable: the
 #: rotations of a component's samples spread by less than about 0.6 degrees about it.
@@ -80,13 +85,25 @@ def _z_vectors(obj_p_hand: np.ndarray, obj_R_hand: np.ndarray) -> np.ndarray:
     return np.concatenate([obj_R_hand.reshape(n, 9), obj_p_hand, np.ones((n, 1))], axis=1)
 
 
-def _compact_features(obj_p_hand: np.ndarray, obj_q_hand: np.ndarray) -> np.ndarray:
+def _compact_features(obj_p_hand: np.ndarray, obj_q_hand: np.ndarray, offset_free: bool = False) -> np.ndarray:
     q = obj_q_hand
-    quartic = np.stack([q[:, a] * q[:, b] * q[:, c] * q[:, d] for a, b, c, d in _QUARTIC], 1)
     qq = np.stack([q[:, a] * q[:, b] for a, b in _QQ], 1)
-    qqx = (qq[:, :, None] * obj_p_hand[:, None, :]).reshape(len(q), -1)
     xx = np.stack([obj_p_hand[:, a] * obj_p_hand[:, b] for a, b in _XX], 1)
+    if offset_free:
+        return np.concatenate([qq, obj_p_hand, xx], axis=1)
+    quartic = np.stack([q[:, a] * q[:, b] * q[:, c] * q[:, d] for a, b, c, d in _QUARTIC], 1)
+    qqx = (qq[:, :, None] * obj_p_hand[:, None, :]).reshape(len(q), -1)
     return np.concatenate([quartic, qqx, xx], axis=1)
+
+
+def _offset_free_entries() -> np.ndarray:
+    """Mask of the ``vec(z z^T)`` entries that the offset-free basis spans: all but the
+    ``R R`` and ``R x`` blocks."""
+    is_r = np.arange(Z_DIM) < 9
+    is_x = (np.arange(Z_DIM) >= 9) & (np.arange(Z_DIM) < 12)
+    rr = is_r[:, None] & is_r[None, :]
+    rx = (is_r[:, None] & is_x[None, :]) | (is_x[:, None] & is_r[None, :])
+    return ~(rr | rx).reshape(-1)
 
 
 @lru_cache(maxsize=1)
@@ -99,8 +116,10 @@ def _basis_maps() -> tuple[np.ndarray, np.ndarray]:
     on what ran before it. Their exact values are integers (``to_moments``) and quarters
     (``qq_from_z``), so they are snapped to those.
 
-    Returns ``(to_moments, qq_from_z)``: ``features @ to_moments`` gives ``vec(z z^T)``
-    (169 columns, row-major); ``q q^T = qq_from_z @ z`` (shape (4, 4, 13)).
+    Returns ``(to_moments, qq_from_z, offset_free_to_moments)``: ``features @ to_moments``
+    gives ``vec(z z^T)`` (169 columns, row-major); ``q q^T = qq_from_z @ z`` (shape
+    (4, 4, 13)); offset-free features times ``offset_free_to_moments`` give ``vec(z z^T)``
+    with the ``R R`` and ``R x`` blocks zero (integers too).
     """
     rng = np.random.default_rng(0)
     n = 400
@@ -114,34 +133,44 @@ def _basis_maps() -> tuple[np.ndarray, np.ndarray]:
     zr = np.concatenate([z[:, :9], z[:, 12:]], axis=1)
     qq = (q[:, :, None] * q[:, None, :]).reshape(n, 16)
     coef = np.round(4.0 * np.linalg.lstsq(zr, qq, rcond=None)[0]) / 4.0
+    spanned = _offset_free_entries()
+    free_feats = _compact_features(x, q, offset_free=True)
+    offset_free = np.zeros((N_OFFSET_FREE_FEATURES, Z_DIM * Z_DIM))
+    offset_free[:, spanned] = np.round(np.linalg.lstsq(free_feats, moments[:, spanned], rcond=None)[0])
     if not (
         np.allclose(feats @ to_moments, moments, atol=1e-10)
         and np.allclose(zr @ coef, qq, atol=1e-12)
+        and np.allclose(free_feats @ offset_free[:, spanned], moments[:, spanned], atol=1e-10)
     ):
         raise RuntimeError("moment basis is not exact; quat_to_matrix convention changed?")
     qq_from_z = np.zeros((4, 4, Z_DIM))
     qq_from_z[:, :, :9] = coef[:9].T.reshape(4, 4, 9)
     qq_from_z[:, :, 12] = coef[9].reshape(4, 4)
-    return to_moments, qq_from_z
+    return to_moments, qq_from_z, offset_free
 
 
-def moment_features(obj_p_hand: np.ndarray, obj_q_hand: np.ndarray) -> np.ndarray:
+def moment_features(obj_p_hand: np.ndarray, obj_q_hand: np.ndarray, offset_free: bool = False) -> np.ndarray:
     """Per-sample feature table ``(N, N_FEATURES)`` of the batched EM.
 
     ``features @ moment_map()`` equals ``vec(z_i z_i^T)`` with ``z_i = (vec R_i, x_i, 1)``;
     positions should be centred and scaled to O(1) first so that the quadratic forms built
-    on it do not cancel catastrophically.
+    on it do not cancel catastrophically. With ``offset_free`` the table has
+    ``N_OFFSET_FREE_FEATURES`` columns and ``obj_p_hand`` should be the reference points
+    ``x + R s`` of a fixed offset ``s``, which then enters as zero (see :func:`moment_map`).
     """
-    return _compact_features(np.asarray(obj_p_hand, float), np.asarray(obj_q_hand, float))
+    return _compact_features(np.asarray(obj_p_hand, float), np.asarray(obj_q_hand, float), offset_free)
 
 
-def moment_map() -> np.ndarray:
+def moment_map(offset_free: bool = False) -> np.ndarray:
     """``(N_FEATURES, 169)`` map from :func:`moment_features` to row-major ``vec(z z^T)``.
 
     So ``sum_i a_i z_i z_i^T = (a @ features @ moment_map()).reshape(13, 13)``, and a
-    quadratic form ``z^T G z`` equals ``features @ (moment_map() @ vec(G))``.
+    quadratic form ``z^T G z`` equals ``features @ (moment_map() @ vec(G))``. The
+    ``offset_free`` map (``(N_OFFSET_FREE_FEATURES, 169)``) leaves the ``R R`` and ``R x``
+    blocks zero; both identities hold for every ``G`` that is zero there, as the quadratic
+    forms of components with offset zero are.
     """
-    return _basis_maps()[0]
+    return _basis_maps()[2 if offset_free else 0]
 
 
 def qq_from_z() -> np.ndarray:
