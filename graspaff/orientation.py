@@ -334,13 +334,12 @@ def _solve_decreasing(func, d: np.ndarray, lo: np.ndarray, hi: np.ndarray, k0: n
     return k
 
 
-def _kappa_from_dispersion(d: ArrayLike, func, uniform: float, bracket, guess) -> np.ndarray:
+def _kappa_from_dispersion(d: ArrayLike, func, uniform: float, d_min: float, bracket, guess) -> np.ndarray:
     arr = np.asarray(d, dtype=np.float64)
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"d must be finite, got {arr[~np.isfinite(arr)].ravel()[:3].tolist()}")
     flat = np.maximum(arr.ravel(), 0.0)
     out = np.zeros_like(flat)
-    d_min = float(func(np.array([KAPPA_MAX]))[0][0])
     out[flat <= d_min] = KAPPA_MAX
     solve = (flat > d_min) & (flat < uniform)
     if solve.any():
@@ -373,7 +372,8 @@ def watson_kappa_from_dispersion(d: ArrayLike) -> np.ndarray:
     safeguarded Newton from the Sra-Karp approximation refines it to ~1e-15 relative.
     """
     return _kappa_from_dispersion(
-        d, _watson_dispersion_and_slope, WATSON_UNIFORM_DISPERSION, _watson_bracket, _watson_guess
+        d, _watson_dispersion_and_slope, WATSON_UNIFORM_DISPERSION, _WATSON_D_MIN, _watson_bracket,
+        _watson_guess,
     )
 
 
@@ -394,8 +394,15 @@ def girdle_kappa_from_dispersion(d: ArrayLike) -> np.ndarray:
     ``1/(k+2) <= 1 - L(k) <= 1/k``); safeguarded Newton refines it.
     """
     return _kappa_from_dispersion(
-        d, _girdle_dispersion_and_slope, GIRDLE_UNIFORM_DISPERSION, _girdle_bracket, _girdle_guess
+        d, _girdle_dispersion_and_slope, GIRDLE_UNIFORM_DISPERSION, _GIRDLE_D_MIN, _girdle_bracket,
+        _girdle_guess,
     )
+
+
+# Dispersions of KAPPA_MAX (every smaller one maps to KAPPA_MAX), evaluated once instead of
+# on every call of the M-step.
+_WATSON_D_MIN = float(_watson_dispersion_and_slope(np.array([KAPPA_MAX]))[0][0])
+_GIRDLE_D_MIN = float(_girdle_dispersion_and_slope(np.array([KAPPA_MAX]))[0][0])
 
 
 # --------------------------------------------------------------------------------------

@@ -33,7 +33,6 @@ from itertools import combinations_with_replacement
 from typing import Literal
 
 import numpy as np
-from scipy import stats
 
 from graspaff.rotations import quat_to_matrix
 
@@ -77,7 +76,12 @@ def offset_gaussian_log_pdf(
     (N,) array of ``log N(R_i s + x_i - mu; 0, V)``.
     """
     delta = obj_R_hand @ np.asarray(hand_s, float) + obj_p_hand - mean
-    return stats.multivariate_normal(mean=np.zeros(3), cov=covariance).logpdf(delta).reshape(-1)
+    # Closed form rather than scipy.stats.multivariate_normal, whose constructor (a
+    # docstring-formatting frozen distribution and an eigendecomposition) cost ~0.17 ms a call,
+    # most of scoring the 440 components of a model selection four times.
+    precision, log_det = precision_and_log_det(np.asarray(covariance, float))
+    maha = np.einsum("ni,ij,nj->n", delta, precision, delta)
+    return -0.5 * (maha + log_det + 3.0 * np.log(2.0 * np.pi))
 
 
 def _z_vectors(obj_p_hand: np.ndarray, obj_R_hand: np.ndarray) -> np.ndarray:
