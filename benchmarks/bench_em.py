@@ -5,8 +5,14 @@ Both fit the same N poses with M components, ``n_init`` restarts of ``max_iter``
 girdle components), scikit-learn ``GaussianMixture(covariance_type="full",
 init_params="random")`` on the 7 columns (position + quaternion). Throughput is
 sample x component x iteration x restart per second; each timing is the best of
-``--repeats`` runs. Then one full model selection (``select_model`` at
-``--max-components``, every combination with ``n_init`` x ``max_iter``, in-process).
+``--repeats`` runs. Then where one fit's time goes (``--stages``: every stage of the real
+fit timed in place, per component count and offset mode), and one full model selection
+(``select_model`` at ``--max-components``, every combination with ``n_init`` x ``max_iter``,
+in-process) per offset mode.
+
+``--object NAME`` replaces the two synthetic rings by a teacher draw of that object
+(``sim.teacher.demonstrate``, 1000 / 250 / 250 samples as ``graspaff experiment`` draws
+them) and runs both offset modes, the fixed one with the object's hand-measured offset.
 
 Run: ``python benchmarks/bench_em.py`` (the issue's sizes) or ``--quick``. On a shared
 machine use ``--threads 1 --clock cpu``: process CPU time is what each library itself
@@ -25,6 +31,7 @@ import numpy as np
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.mixture import GaussianMixture
 
+import graspaff.mixture as mixture
 from graspaff import AffordanceMixture, combinations, select_model, two_rings
 
 
@@ -45,6 +52,91 @@ def _data(n: int, seed: int):
     return d.obj_p_hand, d.obj_q_hand
 
 
+def _object_sets(name: str, n: int):
+    """Train / validation A / validation B of a teacher draw, and the hand-measured offset."""
+    from graspaff.experiment import draw_indices
+    from sim.teacher import demonstrate
+
+    d = demonstrate(name, None, seed=0)
+    idx = draw_indices(d.labels.shape[0], (n, n // 4, n // 4, 0), seed=1)
+    pair = {k: (d.obj_p_hand[v], d.obj_q_hand[v]) for k, v in idx.items()}
+    return pair["train"], pair["val_a"], pair["val_b"], np.asarray(d.fixed_offset, dtype=float)
+
+
+#: Stages of one fit, each a function or method that ``fit`` calls: (label, owner, name).
+STAGES = (
+    ("set-up: feature table", AffordanceMixture, "_feature_table"),
+    ("set-up: initial conditions", AffordanceMixture, "_initial_state"),
+    ("coefficients (G -> feature basis)", AffordanceMixture, "_coefficients"),
+    ("E-step product", mixture._EStep, "log_densities"),
+    ("E-step max / exp / normalise", mixture._EStep, "normalise"),
+    ("M-step moments product", mixture._EStep, "moments"),
+    ("M-step: offset, mean, covariance", mixture, "update_offset_gaussian"),
+    ("M-step: precisions, log det", mixture, "precision_and_log_det"),
+    ("M-step: scatter_eigh", mixture, "scatter_eigh"),
+    ("M-step: kappa inversion (Watson)", mixture, "watson_kappa_from_dispersion"),
+    ("M-step: kappa inversion (girdle)", mixture, "girdle_kappa_from_dispersion"),
+    ("M-step: log-normalisers", AffordanceMixture, "_log_norms"),
+    ("M-step (all of it)", AffordanceMixture, "_m_step"),
+)
+
+
+def _timed_stages(clock):
+    """Wrap every stage so that calling it adds its time to the returned dict; returns the
+    dict and a function that undoes the wrapping."""
+    totals = dict.fromkeys([label for label, _, _ in STAGES], 0.0)
+    originals = []
+    for label, owner, name in STAGES:
+        fn = getattr(owner, name)
+        originals.append((owner, name, fn))
+
+        def timed(*a, _fn=fn, _label=label, **k):
+            t0 = clock()
+            try:
+                return _fn(*a, **k)
+            finally:
+                totals[_label] += clock() - t0
+
+        setattr(owner, name, timed)
+
+    def restore() -> None:
+        for owner, name, fn in originals:
+            setattr(owner, name, fn)
+
+    return totals, restore
+
+
+def stage_breakdown(train, val, M: int, offset: str, fixed_offset, args, clock) -> None:
+    """Print where one fit (``fit`` with validation, as model selection calls it) spends its
+    time; best of ``--repeats`` for the total, the stages from that same run."""
+    model = AffordanceMixture(M // 2, M - M // 2, offset=offset, fixed_offset=fixed_offset,
+                              n_init=args.n_init, max_iter=args.max_iter, random_state=0)
+    best = None
+    for _ in range(args.repeats):
+        totals, restore = _timed_stages(clock)
+        try:
+            t0 = clock()
+            model.fit(*train, validation=val)
+            total = clock() - t0
+        finally:
+            restore()
+        t0 = clock()
+        model.icl(*val)
+        totals["row scores (icl, cll on one set)"] = clock() - t0
+        if best is None or total < best[0]:
+            best = (total, totals)
+    total, totals = best
+    print(f"one fit, M={M} ({M // 2} Watson + {M - M // 2} girdle), offset={offset}: "
+          f"{total * 1e3:.0f} ms")
+    inside = sum(v for k, v in totals.items() if k.startswith(("set-up", "coefficients", "E-step"))
+                 or k in ("M-step moments product", "M-step (all of it)"))
+    for label, value in totals.items():
+        print(f"    {label:38s} {value * 1e3:8.1f} ms  {100 * value / total:5.1f} %")
+    rest = total - inside
+    print(f"    {'rest (loop, ELL sums, validation ICL)':38s} {rest * 1e3:8.1f} ms  "
+          f"{100 * rest / total:5.1f} %")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="M in {2, 5}, selection up to 3")
@@ -54,6 +146,10 @@ def main() -> None:
     parser.add_argument("--max-iter", type=int, default=20)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--max-components", type=int, default=None, help="0 skips selection")
+    parser.add_argument("--object", default=None,
+                        help="teacher data of this object instead of two rings; both offsets")
+    parser.add_argument("--stages", action="store_true",
+                        help="per-stage breakdown of one fit per component count and offset")
     parser.add_argument("--threads", type=int, default=None,
                         help="BLAS threads for both libraries (default: BLAS's own choice)")
     parser.add_argument("--clock", choices=sorted(CLOCKS), default="wall",
@@ -74,11 +170,17 @@ def run(args: argparse.Namespace) -> None:
     comps = args.components or ([2, 5] if args.quick else [2, 5, 10])
     max_comp = args.max_components if args.max_components is not None else (3 if args.quick else 10)
     clock = CLOCKS[args.clock]
-    p, q = _data(args.n, 0)
+    if args.object is None:
+        (p, q), val_a, val_b = _data(args.n, 0), _data(args.n // 4, 1), _data(args.n // 4, 2)
+        offsets, fixed_offset = ("learned",), None
+    else:
+        (p, q), val_a, val_b, fixed_offset = _object_sets(args.object, args.n)
+        offsets = ("learned", "fixed")
     X = np.hstack([p, q])
     print(f"python {platform.python_version()}, numpy {np.__version__}, {os.cpu_count()} CPUs; "
           f"N={args.n}, restarts={args.n_init}, iterations={args.max_iter}, tol=0, "
-          f"best of {args.repeats}, BLAS threads {args.threads or 'default'}, {args.clock} clock")
+          f"best of {args.repeats}, BLAS threads {args.threads or 'default'}, {args.clock} clock, "
+          f"data {args.object or 'two rings'}, load average {os.getloadavg()[0]:.1f}")
     print(f"{'M':>3s} {'graspaff s':>11s} {'sklearn s':>10s} {'graspaff /s':>12s} "
           f"{'sklearn /s':>11s} {'ratio':>6s}")
     for M in comps:
@@ -93,16 +195,19 @@ def run(args: argparse.Namespace) -> None:
             t_ref = _best_time(lambda: ref.fit(X), args.repeats, clock)
         print(f"{M:3d} {t_ours:11.3f} {t_ref:10.3f} {work / t_ours:12.3g} {work / t_ref:11.3g} "
               f"{t_ref / t_ours:6.1f}")
-    if max_comp > 0:
-        val_a, val_b = _data(args.n // 4, 1), _data(args.n // 4, 2)
-        n_combos = len(combinations(max_comp))
+    if args.stages:
+        for M in comps:
+            for offset in offsets:
+                stage_breakdown((p, q), val_a, M, offset, fixed_offset, args, clock)
+    n_combos = len(combinations(max_comp)) if max_comp > 0 else 0
+    for offset in offsets if max_comp > 0 else ():
         t0 = clock()
-        model, _ = select_model((p, q), val_a, val_b, max_comp, random_state=0,
-                                n_init=args.n_init, max_iter=args.max_iter)
+        model, _ = select_model((p, q), val_a, val_b, max_comp, random_state=0, offset=offset,
+                                fixed_offset=fixed_offset, n_init=args.n_init, max_iter=args.max_iter)
         dt = clock() - t0
-        print(f"model selection, max_components={max_comp}: {n_combos} combinations x "
-              f"{args.n_init} attempts x {args.max_iter} steps on {args.n} samples: {dt:.1f} s "
-              f"(chose {model.n_watson} Watson + {model.n_girdle} girdle)")
+        print(f"model selection, offset={offset}, max_components={max_comp}: {n_combos} "
+              f"combinations x {args.n_init} attempts x {args.max_iter} steps on {args.n} samples: "
+              f"{dt:.1f} s (chose {model.n_watson} Watson + {model.n_girdle} girdle)")
 
 
 if __name__ == "__main__":

@@ -462,6 +462,17 @@ class AffordanceMixture:
                 getattr(new, name)[empty] = getattr(st, name)[empty]
         return new
 
+    def _feature_table(self, ps: np.ndarray, q: np.ndarray, R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(N, F)`` feature table of scaled positions ``ps`` and its moment map.
+
+        A fixed offset is folded into the reference points ``y = x + R s0``: EM then runs with
+        offset zero in the 19-column offset-free basis instead of the 71-column one.
+        """
+        if self.offset == "fixed":
+            s0 = self._fixed_offset() / self.scale_
+            return moment_features(ps + R @ s0, q, offset_free=True), moment_map(offset_free=True)
+        return moment_features(ps, q), moment_map()
+
     def _fit_attempts(
         self,
         p: np.ndarray,
@@ -474,12 +485,8 @@ class AffordanceMixture:
         ps = (p - self.center_) / self.scale_
         R = quat_to_matrix(q)
         N, M, K, T = len(p), self.n_components, len(seeds), int(self.max_iter)
-        # A fixed offset is folded into the reference points y = x + R s0: EM then runs with
-        # offset zero in the 19-column offset-free basis instead of the 71-column one.
         offset_free = self.offset == "fixed"
-        s0 = self._fixed_offset() / self.scale_
-        to_moments = moment_map(offset_free)
-        phi = moment_features(ps + R @ s0 if offset_free else ps, q, offset_free)  # (N, F)
+        phi, to_moments = self._feature_table(ps, q, R)
         phi_t = np.ascontiguousarray(phi.T)
         S_all = (phi.sum(axis=0) @ to_moments).reshape(Z_DIM, Z_DIM)
         st = self._initial_state(ps, q, R, seeds)
@@ -521,12 +528,12 @@ class AffordanceMixture:
         val_icl = None
         if validation is not None:
             vp, vq = validation
-            vps = (vp - self.center_) / self.scale_
-            phi_v = moment_features(vps + quat_to_matrix(vq) @ s0 if offset_free else vps, vq, offset_free)
+            phi_v = self._feature_table((vp - self.center_) / self.scale_, vq, quat_to_matrix(vq))[0]
             L = (coef.reshape(K * M, -1) @ phi_v.T).reshape(K, M, -1)
             cll = L.max(axis=1).sum(axis=1) - len(vp) * log_jac
             val_icl = -2.0 * cll + self.zeta * self.n_parameters() * np.log(len(vp))
         if offset_free:
+            s0 = self._fixed_offset() / self.scale_
             st.offsets = np.broadcast_to(s0, st.offsets.shape).copy()
         return _AttemptResults(
             state=st,
