@@ -305,6 +305,8 @@ class AffordanceMixture:
         obj_p_hand: Any,
         obj_q_hand: Any,
         validation: tuple[Any, Any] | None = None,
+        *,
+        race: tuple[int, int] | None = None,
     ) -> "AffordanceMixture":
         """Fit by EM from ``n_init`` random starts, advanced together.
 
@@ -314,6 +316,10 @@ class AffordanceMixture:
         obj_q_hand : (N, 4) hand orientations, unit quaternions (w, x, y, z).
         validation : optional ``(obj_p_hand, obj_q_hand)``; if given the attempt with the
             best (lowest) ICL on it is kept, otherwise the one with the best training ELL.
+        race : optional ``(steps, keep)``, an approximate shortcut, off by default: after
+            ``steps`` EM steps only the ``keep`` attempts with the highest training
+            log-likelihood go on; the others are dropped. Not the paper's protocol (see
+            docs/mixture.md for how often it changes the selected model).
 
         Returns
         -------
@@ -330,8 +336,9 @@ class AffordanceMixture:
             if not isinstance(validation, (tuple, list)) or len(validation) != 2:
                 raise ValueError("validation must be a pair (obj_p_hand, obj_q_hand)")
             val = _check_pair(*validation, name="validation")
+        check_race(race, self.n_init)
         seeds = _as_seed_sequence(self.random_state).spawn(self.n_init)
-        res = self._fit_attempts(p, q, seeds, val)
+        res = self._fit_attempts(p, q, seeds, val, race)
         score = res.val_icl if res.val_icl is not None else -res.ell
         best = int(np.argmin(score))
         self._set_fitted(res, best)
@@ -479,8 +486,10 @@ class AffordanceMixture:
         q: np.ndarray,
         seeds: Sequence[np.random.SeedSequence],
         validation: tuple[np.ndarray, np.ndarray] | None = None,
+        race: tuple[int, int] | None = None,
     ) -> _AttemptResults:
-        """Run EM for every seeded attempt at once (arrays validated by the caller)."""
+        """Run EM for every seeded attempt at once (arrays validated by the caller); with
+        ``race`` the results are those of the attempts that were kept, in seed order."""
         self.center_, self.scale_ = self._frame(p)
         ps = (p - self.center_) / self.scale_
         R = quat_to_matrix(q)
@@ -496,7 +505,7 @@ class AffordanceMixture:
         e_step = _EStep(phi_t, K, M)
 
         def expected_ll(coef: np.ndarray, stats: np.ndarray) -> np.ndarray:
-            return np.einsum("kmf,kmf->k", coef, stats.reshape(K, M, -1))
+            return np.einsum("kmf,kmf->k", coef, stats.reshape(coef.shape))
 
         ell_hist = np.zeros((K, T))
         ell_before = np.zeros((K, T))
@@ -506,6 +515,13 @@ class AffordanceMixture:
         coef = self._coefficients(st, to_moments)
         prev_ll = np.full(K, -np.inf)
         for t in range(T):
+            if race is not None and t == race[0] and race[1] < K:
+                keep = np.sort(np.argsort(-ll_hist[:, t - 1], kind="stable")[: race[1]])
+                st = _Attempts(**{f: getattr(st, f)[keep] for f in _Attempts.__dataclass_fields__})
+                coef, n_iter, active, prev_ll = coef[keep], n_iter[keep], active[keep], prev_ll[keep]
+                ell_hist, ell_before, ll_hist = ell_hist[keep], ell_before[keep], ll_hist[keep]
+                K = len(keep)
+                e_step = _EStep(phi_t, K, M)
             loglik, stats = e_step(coef)
             ll_hist[:, t] = loglik
             ell_before[:, t] = expected_ll(coef, stats)
@@ -779,6 +795,21 @@ class _EStep:
         """Per-attempt log-likelihood and feature sums of the responsibilities of ``coef``."""
         self.log_densities(coef)
         return self.normalise(), self.moments()
+
+
+def check_race(race: Any, n_init: int) -> None:
+    """Validate the ``race`` argument of :meth:`AffordanceMixture.fit`."""
+    if race is None:
+        return
+    ok = (
+        isinstance(race, (tuple, list))
+        and len(race) == 2
+        and all(isinstance(v, Integral) and not isinstance(v, bool) for v in race)
+    )
+    if not ok or race[0] < 1 or not 1 <= race[1] <= n_init:
+        raise ValueError(
+            f"race must be None or (steps >= 1, keep in 1..n_init={n_init}) integers, got {race!r}"
+        )
 
 
 def _param_names() -> list[str]:

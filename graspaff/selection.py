@@ -15,7 +15,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from graspaff.mixture import AffordanceMixture
+from graspaff.mixture import AffordanceMixture, check_race
 
 Pair = tuple[Any, Any]
 
@@ -61,9 +61,10 @@ def _fit_one(
     train: Pair,
     val_a: Pair,
     val_b: Pair,
+    race: tuple[int, int] | None = None,
 ) -> tuple[AffordanceMixture, SelectionRow]:
     model = AffordanceMixture(n_watson=n_watson, n_girdle=n_girdle, random_state=seed, **params)
-    model.fit(*train, validation=val_a)
+    model.fit(*train, validation=val_a, race=race)
     row = SelectionRow(
         n_watson=n_watson,
         n_girdle=n_girdle,
@@ -90,6 +91,7 @@ def select_model(
     *,
     random_state: Any = None,
     executor: Executor | None = None,
+    race: tuple[int, int] | None = None,
     **mixture_params: Any,
 ) -> tuple[AffordanceMixture, list[SelectionRow]]:
     """Choose the number and kinds of components by ICL on two validation sets.
@@ -103,6 +105,9 @@ def select_model(
         the executor.
     executor : any ``concurrent.futures.Executor``; one task per combination. Default:
         in-process, one after another.
+    race : optional ``(steps, keep)``: the approximate, opt-in shortcut of
+        :meth:`AffordanceMixture.fit` (after ``steps`` EM steps only the ``keep`` best
+        attempts by training log-likelihood go on). Off by default, the paper's protocol.
     **mixture_params : passed to every :class:`AffordanceMixture` (offset, fixed_offset,
         n_init, max_iter, zeta, ...); not ``n_watson``/``n_girdle``/``random_state``.
 
@@ -118,7 +123,9 @@ def select_model(
             raise ValueError(f"mixture_params must not contain {reserved!r}; select_model sets it")
     sets = [_check_set(s, n) for s, n in ((train, "train"), (val_a, "val_a"), (val_b, "val_b"))]
     # Validate the shared parameters once, before any work is submitted.
-    AffordanceMixture(**mixture_params)._check_params()
+    shared = AffordanceMixture(**mixture_params)
+    shared._check_params()
+    check_race(race, shared.n_init)
     if isinstance(random_state, np.random.SeedSequence):
         root = random_state
     elif random_state is None or (isinstance(random_state, Integral) and random_state >= 0):
@@ -128,7 +135,7 @@ def select_model(
             f"random_state must be None, a non-negative int or a SeedSequence, got {random_state!r}"
         )
     combos = combinations(max_components)
-    args = [(nw, ng, combination_seed(root, nw, ng), mixture_params, *sets) for nw, ng in combos]
+    args = [(nw, ng, combination_seed(root, nw, ng), mixture_params, *sets, race) for nw, ng in combos]
     if executor is None:
         results = [_fit_one(*a) for a in args]
     else:

@@ -262,3 +262,26 @@ def test_tol_stops_attempts_independently():
     single = model._fit_attempts(p, q, seeds[:1])
     assert batch.n_iter[0] == single.n_iter[0]
     np.testing.assert_allclose(batch.state.means[0], single.state.means[0], rtol=1e-8, atol=1e-12)
+
+
+def test_racing_keeps_the_attempts_with_the_best_log_likelihood_and_changes_nothing_else():
+    p, q = _mixed_data(3)
+    model = AffordanceMixture(1, 2, n_init=8, max_iter=12, random_state=5)
+    seeds = np.random.SeedSequence(5).spawn(8)
+    full = model._fit_attempts(p, q, seeds)
+    raced = model._fit_attempts(p, q, seeds, race=(4, 3))
+    keep = np.sort(np.argsort(-full.log_likelihood_history[:, 3])[:3])
+    assert raced.ell.shape == (3,) and raced.ell_history.shape == (3, 12)
+    np.testing.assert_allclose(raced.state.means, full.state.means[keep], rtol=1e-8, atol=1e-12)
+    np.testing.assert_allclose(raced.state.kappas, full.state.kappas[keep], rtol=1e-8)
+    np.testing.assert_allclose(raced.ell, full.ell[keep], rtol=1e-10)
+    np.testing.assert_allclose(raced.log_likelihood_history, full.log_likelihood_history[keep], rtol=1e-10)
+    # The kept ones are the leaders at the race, not simply the first three.
+    assert not np.array_equal(keep, np.arange(3))
+
+
+@pytest.mark.parametrize("race", [(0, 3), (4, 0), (4, 9), (4.0, 3), "fast", (1, 2, 3), (True, 2)])
+def test_bad_race_is_refused_naming_it(race):
+    p, q = _mixed_data(3)
+    with pytest.raises(ValueError, match="race must be"):
+        AffordanceMixture(1, 1, n_init=8, max_iter=3).fit(p, q, race=race)

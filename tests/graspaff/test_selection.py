@@ -67,3 +67,16 @@ def test_select_model_bad_input(sets):
         select_model(train, val_a, val_b, 2, random_state=-1)
     assert isinstance(AffordanceMixture().get_params()["n_init"], int)
     assert np.isfinite(select_model(train, val_a, val_b, 1, n_init=2, max_iter=2)[1][0].icl_val_a)
+
+
+def test_select_model_races_only_when_asked(sets):
+    _, train, val_a, val_b = sets
+    kw = dict(random_state=4, n_init=6, max_iter=8)
+    plain, plain_table = select_model(train, val_a, val_b, 2, **kw)
+    raced, raced_table = select_model(train, val_a, val_b, 2, race=(3, 2), **kw)
+    again, again_table = select_model(train, val_a, val_b, 2, race=None, **kw)
+    assert again_table == plain_table
+    assert [(r.n_watson, r.n_girdle) for r in raced_table] == [(r.n_watson, r.n_girdle) for r in plain_table]
+    assert raced_table != plain_table  # 2 of 6 attempts go on: some combination ends elsewhere
+    with pytest.raises(ValueError, match="race must be"):
+        select_model(train, val_a, val_b, 2, race=(3, 7), **kw)
