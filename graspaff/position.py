@@ -111,7 +111,7 @@ def _offset_free_entries() -> np.ndarray:
 
 
 @lru_cache(maxsize=1)
-def _basis_maps() -> tuple[np.ndarray, np.ndarray]:
+def _basis_maps() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Fixed linear maps of the moment machinery, found numerically so they stay consistent
     with :func:`graspaff.rotations.quat_to_matrix` by construction.
 
