@@ -6,7 +6,9 @@ Measures, in one run:
   posture: close + settle, then six 1 s perturbations = 3500 steps of 2 ms);
 * the harness overhead: its 1-thread wall time divided by the time of a bare Python loop of
   ``mujoco.mj_step`` that simulates the same trials (same model, same initial states, same
-  controls, same total number of steps) on one ``MjData``.
+  controls, same total number of steps) on one ``MjData`` — for ``DEFAULT_PROTOCOL``;
+* the placement protocol's cost per simulated step relative to that bare loop (its grip uses
+  one model per trial, which a bare loop would have to rebuild, so it is compared per step).
 
 The postures are the hammer's known-good fixtures (half precision, half power), so every trial
 runs all its steps. Usage::
@@ -30,14 +32,14 @@ import numpy as np
 from graspaff.results import atomic_write_json  # noqa: E402
 from sim import evaluate_postures  # noqa: E402
 from sim.grasp_test import (  # noqa: E402
-    CLOSE_STEPS,
-    GRAVITY,
-    PUSH_DIRECTIONS,
-    PUSH_STEPS,
-    SETTLE_STEPS,
+    DEFAULT_PROTOCOL,
+    PLACEMENT_PROTOCOL,
     _closing_targets,
-    _control_vector,
+    _hold_control,
     _initial_states,
+    _release_control,
+    _Steps,
+    push_control,
 )
 from sim.scene import load_scene  # noqa: E402
 
@@ -60,6 +62,8 @@ def bare_loop(p: np.ndarray, q: np.ndarray, synergy: list[str]) -> tuple[float, 
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS.value
     init = _initial_states(scene, p, q, data)
     after = np.empty(mujoco.mj_stateSize(model, spec))
+    protocol = DEFAULT_PROTOCOL
+    n = _Steps.of(protocol, model.opt.timestep)
     steps = 0
     elapsed = 0.0
 
@@ -69,34 +73,39 @@ def bare_loop(p: np.ndarray, q: np.ndarray, synergy: list[str]) -> tuple[float, 
         data.mocap_pos[0] = control[-7:-4]
         data.mocap_quat[0] = control[-4:]
 
+    def run(controls: np.ndarray) -> float:
+        """Seconds of mj_step for one step per control row."""
+        total = 0.0
+        for control in controls:
+            apply(control)
+            t0 = time.perf_counter()
+            mujoco.mj_step(model, data)
+            total += time.perf_counter() - t0
+        return total
+
     for i in range(p.shape[0]):
         targets = _closing_targets(scene, synergy[i])
-        held = _control_vector(scene, targets, True, p[i], q[i])
-        free = _control_vector(scene, targets, False, p[i], q[i])
+        held = _hold_control(scene, targets, 1.0, p[i], q[i], protocol.release)
         mujoco.mj_resetData(model, data)
         mujoco.mj_setState(model, data, init[i], spec)
         apply(held)
         t0 = time.perf_counter()
-        for _ in range(CLOSE_STEPS):
+        for _ in range(n.close):
             mujoco.mj_step(model, data)
         elapsed += time.perf_counter() - t0
-        apply(free)
-        t0 = time.perf_counter()
-        for _ in range(SETTLE_STEPS):
-            mujoco.mj_step(model, data)
-        elapsed += time.perf_counter() - t0
+        release = _release_control(scene, targets, p[i], q[i], n, protocol.release)
+        elapsed += run(release)
         mujoco.mj_getState(model, data, after, spec)
-        steps += CLOSE_STEPS + SETTLE_STEPS
-        for direction in PUSH_DIRECTIONS:
+        steps += n.close + release.shape[0]
+        for control in push_control(scene, targets, p[i], q[i], protocol.push_load):
             mujoco.mj_resetData(model, data)
             mujoco.mj_setState(model, data, after, spec)
-            apply(free)
-            data.ctrl[scene.perturb_act] = scene.obj_mass * GRAVITY * direction
+            apply(control)
             t0 = time.perf_counter()
-            for _ in range(PUSH_STEPS):
+            for _ in range(n.push):
                 mujoco.mj_step(model, data)
             elapsed += time.perf_counter() - t0
-            steps += PUSH_STEPS
+            steps += n.push
     return elapsed, steps
 
 
@@ -107,6 +116,18 @@ def harness(p: np.ndarray, q: np.ndarray, synergy: list[str], n_threads: int) ->
     if not res.success.all():
         raise RuntimeError(f"known-good postures failed: {res.summary()}")
     return elapsed, int(res.success.size)
+
+
+def placement(p: np.ndarray, q: np.ndarray, synergy: list[str]) -> tuple[float, int]:
+    """Seconds of the placement protocol (1 thread) on the same postures, and its steps (every
+    trial that is still held after the settle runs its six pushes)."""
+    t0 = time.perf_counter()
+    res = evaluate_postures("hammer", p, q, synergy=synergy, n_threads=1, protocol=PLACEMENT_PROTOCOL)
+    elapsed = time.perf_counter() - t0
+    n = res.meta["steps"]
+    pre = n["close"] + n["grip"] + n["release"] + n["settle"]
+    pushed = int(np.isfinite(res.push_displacement).all(axis=1).sum())
+    return elapsed, p.shape[0] * pre + pushed * len(res.push_displacement[0]) * n["push"]
 
 
 def main() -> None:
@@ -121,10 +142,10 @@ def main() -> None:
     load_scene("hammer")  # compile outside the timings
     evaluate_postures("hammer", p[:2], q[:2], synergy=syn[:2], n_threads=1)  # warm-up
 
-    bare = min(bare_loop(p, q, syn)[0] for _ in range(args.repeats))
-    steps = args.trials * (CLOSE_STEPS + SETTLE_STEPS + len(PUSH_DIRECTIONS) * PUSH_STEPS)
+    bare, steps = min(bare_loop(p, q, syn) for _ in range(args.repeats))
     t1 = min(harness(p, q, syn, 1)[0] for _ in range(args.repeats))
     t2 = min(harness(p, q, syn, 2)[0] for _ in range(args.repeats))
+    tp, steps_p = min(placement(p, q, syn) for _ in range(args.repeats))
 
     figures = {
         "trials": args.trials,
@@ -139,6 +160,9 @@ def main() -> None:
         "steps_per_s_2thread": steps / t2,
         "overhead_1thread": t1 / bare,
         "speedup_2thread": t1 / t2,
+        "placement_1thread_s": tp,
+        "placement_steps": steps_p,
+        "placement_step_cost_vs_bare": (tp / steps_p) / (bare / steps),
         "cpus": os.cpu_count(),
         "machine": platform.processor() or platform.machine(),
         "mujoco": mujoco.__version__,
@@ -150,6 +174,8 @@ def main() -> None:
     print(f"{'evaluate_postures 2 threads':28s}{t2:10.2f}{args.trials / t2:10.2f}{steps / t2:12.0f}")
     print(f"overhead (1 thread / bare) = {t1 / bare:.3f}  (required <= 1.25)")
     print(f"2-thread speed-up          = {t1 / t2:.3f}  (required >= 1.6)")
+    print(f"placement protocol, 1 thread: {tp:.2f} s for {steps_p} steps; cost per step / bare = "
+          f"{(tp / steps_p) / (bare / steps):.3f}")
     if args.out:
         atomic_write_json(args.out, figures)
 

@@ -50,18 +50,21 @@ def markdown(results: dict) -> str:
         f"Physical grasp test of teacher postures, {results['n_per_type']} per type, seed "
         f"{results['seed']}, code {results['code_version']}; success with 95% Wilson interval.",
         "",
-        "| object | grasp type | synergy | noise off | noise on | failures (noise off) | failures (noise on) |",
-        "| --- | --- | --- | --- | --- | --- | --- |",
+        "| object | grasp type | synergy | noise off | type-true (noise off) | noise on | failures (noise off) "
+        "| failures (noise on) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for name, r in results["objects"].items():
         off, on = r["noise_off"], r["noise_on"]
         for t in off["types"]:
             a, b = off["types"][t], on["types"][t]
             lines.append(
-                f"| {name} | {t} | {a['synergy']} | {_cell(a)} | {_cell(b)} | {_failures(a)} | {_failures(b)} |"
+                f"| {name} | {t} | {a['synergy']} | {_cell(a)} | {a['n_type_true']}/{a['n']} | {_cell(b)} "
+                f"| {_failures(a)} | {_failures(b)} |"
             )
         lines.append(
-            f"| **{name}** | **all** | | **{_cell(off['overall'])}** | **{_cell(on['overall'])}** "
+            f"| **{name}** | **all** | | **{_cell(off['overall'])}** "
+            f"| {off['overall']['n_type_true']}/{off['overall']['n']} | **{_cell(on['overall'])}** "
             f"| {_failures(off['overall'])} | {_failures(on['overall'])} |"
         )
     lines += ["", f"Criterion (noise off): overall >= {OVERALL_MIN:.0%}, every type >= {PER_TYPE_MIN:.0%}."]
@@ -78,10 +81,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--threads", type=int, default=None)
     ap.add_argument("--out", type=Path, default=Path("runs/teacher_calibration"))
     ap.add_argument("--tune", metavar="OBJECT:TYPE", default=None, help="tune one family instead")
+    ap.add_argument("--protocol", choices=("default", "placement"), default="default",
+                    help="grasp-test protocol: sim.DEFAULT_PROTOCOL or sim.PLACEMENT_PROTOCOL (issue 9)")
     args = ap.parse_args(argv)
+    from sim.grasp_test import DEFAULT_PROTOCOL, PLACEMENT_PROTOCOL
+
+    protocol = {"default": DEFAULT_PROTOCOL, "placement": PLACEMENT_PROTOCOL}[args.protocol]
     if args.tune:
         obj, _, grasp = args.tune.partition(":")
-        result = tune_family(grasp_family(obj, grasp), seed=args.seed, n_threads=args.threads)
+        result = tune_family(grasp_family(obj, grasp), seed=args.seed, n_threads=args.threads, protocol=protocol)
         print(json.dumps(result))
         return 0
     if args.n < 1:
@@ -90,7 +98,8 @@ def main(argv: list[str] | None = None) -> int:
     for name in args.objects:
         t0 = time.time()
         runs = {
-            key: physics_calibration(name, args.n, noise=noise, seed=args.seed, n_threads=args.threads)
+            key: physics_calibration(name, args.n, noise=noise, seed=args.seed, n_threads=args.threads,
+                                     protocol=protocol)
             for key, noise in (("noise_off", False), ("noise_on", True))
         }
         off = runs["noise_off"]

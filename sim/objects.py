@@ -14,7 +14,9 @@ from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Literal, Mapping
 
-Family = Literal["watson", "girdle"]
+from graspaff.exceptions import InputError
+
+Kind = Literal["watson", "girdle"]
 
 
 @dataclass(frozen=True)
@@ -22,7 +24,7 @@ class GraspType:
     """One ground-truth grasp affordance of an object (SPEC §5)."""
 
     name: str
-    family: Family
+    kind: Kind
     n_samples: int
     description: str
 
@@ -45,8 +47,9 @@ class ObjectSpec:
         return tuple(g.name for g in self.grasp_types)
 
     @property
-    def families(self) -> tuple[Family, ...]:
-        return tuple(g.family for g in self.grasp_types)
+    def kinds(self) -> tuple[Kind, ...]:
+        """The orientation kind of each grasp type, ``"watson"`` or ``"girdle"``."""
+        return tuple(g.kind for g in self.grasp_types)
 
 
 def _frozen(d: dict[str, float]) -> Mapping[str, float]:
@@ -143,7 +146,7 @@ PLATE = ObjectSpec(
             "palm",
             "girdle",
             1250,
-            "plate resting on the upturned palm near its edge, thumb over the rim (waiter's hold)",
+            "plate lying on the upturned palm, fingers and thumb curled up round the rim (not a flat-handed waiter's hold)",
         ),
     ),
     max_components=10,
@@ -181,9 +184,9 @@ OBJECTS: Mapping[str, ObjectSpec] = MappingProxyType(
 
 
 def get_object(name: str) -> ObjectSpec:
-    """Return the spec of ``name``; an unknown name raises ``ValueError`` listing the known ones."""
+    """Return the spec of ``name``; an unknown name raises ``InputError`` listing the known ones."""
     try:
         return OBJECTS[name]
     except (KeyError, TypeError):
         known = ", ".join(sorted(OBJECTS))
-        raise ValueError(f"object_name: unknown object {name!r}; known objects: {known}") from None
+        raise InputError(f"unknown object {name!r}; known objects: {known}", field="object_name") from None

@@ -9,7 +9,7 @@ count of one grasp type does not change the others):
 2. the tracker records the session (:func:`sim.teacher.tracker.simulate_recording`: two
    sensors, per-sensor noise when ``noise`` is on, optional cable artefact) and the
    object-frame postures are computed back from the two sensors' readings;
-3. the fixed-offset calibration session (:func:`sim.teacher.calibration.calibrate_fixed_offset`);
+3. the fixed-offset calibration session (:func:`sim.teacher.fixed_offset.calibrate_fixed_offset`);
 4. optionally (``validate_in_sim``) every posture is closed with its type's synergy in the
    grasp test and only the ones that hold are kept.
 """
@@ -20,10 +20,11 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from graspaff.results import code_version
+from graspaff.demonstrations import FORMAT, Demonstrations
+from graspaff.exceptions import InputError
+from graspaff.results import code_version, library_versions
 from sim.objects import get_object
-from sim.teacher.calibration import calibrate_fixed_offset
-from sim.teacher.demonstrations import FORMAT, Demonstrations
+from sim.teacher.fixed_offset import calibrate_fixed_offset
 from sim.teacher.grasps import grasp_families
 from sim.teacher.tracker import (
     CableArtefact,
@@ -84,7 +85,10 @@ def demonstrate_with_recording(
     spec = get_object(object_name)
     counts = resolve_counts(spec.name, n_per_type)
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed: must be an integer >= 0, got {seed!r}")
+        raise InputError(f"must be an integer >= 0, got {seed!r}", field="seed")
+    for name, flag in (("noise", noise), ("validate_in_sim", validate_in_sim)):
+        if not isinstance(flag, (bool, np.bool_)):  # "no" is truthy: only a real boolean is unambiguous
+            raise InputError(f"must be True or False, got {flag!r}", field=name)
     variability = Variability() if variability is None else variability
     if not isinstance(variability, Variability):
         raise ValueError(f"variability: must be a Variability, got {type(variability).__name__}")
@@ -140,6 +144,7 @@ def demonstrate_with_recording(
         "format": FORMAT,
         "seed": int(seed),
         "code_version": code_version(),
+        "versions": library_versions(),
         "noise": bool(noise),
         "n_per_type": counts,
         "variability": variability.to_dict(),
@@ -166,7 +171,7 @@ def demonstrate_with_recording(
         obj_q_hand=q_meas,
         labels=labels,
         grasp_names=spec.grasp_names,
-        families=spec.families,
+        kinds=spec.kinds,
         synergies=tuple(f.synergy for f in fams.values()),
         obj_ref_points=ref,
         hand_s_true=hand_s,

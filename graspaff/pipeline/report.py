@@ -2,7 +2,7 @@
 
 Contents (``R/report.md``, figures beside it):
 
-* parameters, code version(s) and run time;
+* parameters, code version(s), library versions (mujoco, numpy, scipy) and run time;
 * the matching rule of the results (:mod:`graspaff.metrics`);
 * TPR, PRC, ARI, test CLL (and the physically judged TPR/PRC) per object and algorithm: mean,
   standard deviation, two-sample t-test (:func:`graspaff.metrics.compare_algorithms`), bar chart
@@ -35,6 +35,7 @@ from typing import Any, Iterable
 
 import numpy as np
 
+from graspaff.exceptions import InputError
 from graspaff.metrics import (
     CEILING_FRACTION,
     MIN_COVERAGE,
@@ -45,10 +46,19 @@ from graspaff.metrics import (
     summarize,
     wilson_interval,
 )
-from graspaff.results import atomic_write_text, read_json, read_jsonl
+from graspaff.mixture import OFFSET_MODES
+from graspaff.results import (
+    atomic_write_text,
+    check_output_dir,
+    check_record,
+    format_versions,
+    read_json,
+    read_jsonl,
+)
 from graspaff.rotations import quat_to_matrix
 
-ALGORITHMS = ("learned", "fixed")
+#: The two algorithms of the comparison: the mixture's offset modes.
+ALGORITHMS = OFFSET_MODES
 
 #: (record field, label, format) of the learning measures.
 MEASURES = (
@@ -288,24 +298,39 @@ def plot_model(model, obj_p_hand: np.ndarray, obj_q_hand: np.ndarray, path: Path
     return path
 
 
-def _model_figure(results_dir: Path, rec: dict, path: Path) -> str | None:
-    """Draw the representative model of ``rec``; returns why not when its files are missing."""
+def _figure_inputs(results_dir: Path, rec: dict) -> tuple[Any, np.ndarray, np.ndarray] | str:
+    """The model of ``rec`` and its training draw (both validated), or why there is no figure."""
+    from graspaff.demonstrations import Demonstrations
     from graspaff.mixture import AffordanceMixture
-    from graspaff.experiment import demonstrations_path, draw_indices, load_demonstrations
+    from graspaff.pipeline.layout import demonstrations_path
+    from graspaff.pipeline.seeds import draw_indices
 
     model_file = results_dir / rec["model_path"]
     demos_file = demonstrations_path(results_dir, rec["object"])
     if not model_file.exists() or not demos_file.exists():
         return f"model or demonstrations file missing ({model_file.name})"
-    model = AffordanceMixture.from_dict(read_json(model_file))
-    demos = load_demonstrations(demos_file)
-    idx = draw_indices(demos.labels.shape[0], rec["params"]["draw"], rec["stage_seeds"]["draw"])["train"]
-    title = f"{rec['object']}, {rec['algorithm']} offset, run {rec['run']}"
-    plot_model(model, demos.obj_p_hand[idx], demos.obj_q_hand[idx], path, title)
-    return None
+    model = AffordanceMixture.load(model_file, object_name=rec["object"])
+    demos = Demonstrations.load(demos_file)
+    if demos.object_name != rec["object"]:
+        raise InputError(f"holds demonstrations of {demos.object_name!r}, not {rec['object']!r}",
+                         path=demos_file, field="object_name")
+    draw = rec["params"]["draw"]
+    if not all(isinstance(d, int) and d >= 1 for d in draw) or sum(draw) > len(demos):
+        raise InputError(f"draw {draw} does not fit the {len(demos)} demonstrations of {demos_file}",
+                         field=f"{results_dir / 'results.jsonl'} ({rec['object']}, run {rec['run']}): params")
+    idx = draw_indices(len(demos), draw, rec["stage_seeds"]["draw"])["train"]
+    return model, demos.obj_p_hand[idx], demos.obj_q_hand[idx]
 
 
 # --------------------------------------------------------------------------- the report
+
+
+def _classes(counts: dict | None) -> str:
+    """How a component's successful postures closed (``GraspResults.contact_class`` counts),
+    so a component of a precision type that closes as wraps shows it."""
+    if not counts:
+        return "—"
+    return ", ".join(f"{k} {v}" for k, v in counts.items() if v) or "—"
 
 
 def _md_table(header: list[str], rows: list[list[str]]) -> str:
@@ -314,14 +339,82 @@ def _md_table(header: list[str], rows: list[list[str]]) -> str:
     return "\n".join(lines)
 
 
+def _check_summary(s: Any, part: str, path: Path, group: bool = False) -> None:
+    """One success summary of a baseline file: ``success``, ``ci``, ``reasons`` (not in a group),
+    ``per_group`` (each a summary of ``n`` postures)."""
+    if group and not (isinstance(s, dict) and isinstance(s.get("n"), int)):
+        raise InputError("must be a summary of 'n' postures with 'success' and 'ci'", path=path, field=part)
+    if not isinstance(s, dict) or not (group or isinstance(s.get("reasons"), dict)):
+        raise InputError("must be a summary with 'success', 'ci' and 'reasons'", path=path, field=part)
+    if not (s.get("success") is None or (isinstance(s["success"], (int, float)) and 0 <= s["success"] <= 1)):
+        raise InputError(f"success must be in [0, 1] or null, got {s.get('success')!r}", path=path, field=part)
+    if not isinstance(s.get("ci"), list) or len(s["ci"]) != 2:
+        raise InputError(f"ci must be [low, high], got {s.get('ci')!r}", path=path, field=part)
+    if "per_group" in s:
+        if not isinstance(s["per_group"], list):
+            raise InputError("per_group must be a list", path=path, field=part)
+        for i, g in enumerate(s["per_group"]):
+            _check_summary(g, f"{part}.per_group[{i}]", path, group=True)
+
+
 def _baselines(results_dir: Path) -> dict[str, dict]:
+    """The cached baselines of the folder, each validated."""
     out = {}
     folder = results_dir / "baselines"
     if folder.is_dir():
         for p in sorted(folder.glob("*.json")):
             b = read_json(p)
+            if not isinstance(b, dict) or not isinstance(b.get("object"), str):
+                raise InputError("must be a dictionary naming its object", path=p, field="object")
+            for part in ("ceiling_auto", "ceiling_own", "floor"):
+                _check_summary(b.get(part), part, p)
+            if "per_group" in b["ceiling_auto"] and not isinstance(b.get("grasp_names"), list):
+                raise InputError("must list the grasp types of ceiling_auto.per_group", path=p, field="grasp_names")
             out[b["object"]] = b
     return out
+
+
+def _check_report_record(rec: dict) -> None:
+    """The fields a report reads from a results line, beyond :func:`check_record`'s."""
+    check_record(rec)
+    timing = rec.get("timing")
+    if not isinstance(timing, dict) or not all(
+        isinstance(timing.get(k), (int, float)) for k in ("select_s", "sim_s", "total_s")
+    ):
+        raise InputError("must hold select_s, sim_s and total_s in seconds", field="timing")
+    match = rec.get("match")
+    m = rec["n_watson"] + rec["n_girdle"]
+    try:
+        components = MatchResult.from_dict(match).components
+    except (AttributeError, KeyError, TypeError, ValueError) as exc:
+        raise InputError(f"is not a matching result ({type(exc).__name__}: {exc})", field="match") from None
+    if sorted(c.component for c in components) != list(range(m)):
+        raise InputError(f"must hold each of the {m} components once", field="match")
+    if not isinstance(rec.get("weights"), list) or len(rec["weights"]) != rec["n_watson"] + rec["n_girdle"]:
+        raise InputError(f"must be {rec['n_watson'] + rec['n_girdle']} weights (n_watson + n_girdle)",
+                         field="weights")
+    if not isinstance(rec.get("stage_seeds"), dict) or not isinstance(rec["stage_seeds"].get("draw"), int):
+        raise InputError("must hold the draw's seed", field="stage_seeds")
+    if not isinstance(rec["params"].get("draw"), list):
+        raise InputError("must hold the draw sizes", field="params")
+
+
+def _library_sets(config: dict, records: list[dict]) -> list[str]:
+    """The distinct library-version sets recorded in ``config.json`` and the results lines."""
+    found = {format_versions(v) for v in [config.get("versions")] + [r.get("versions") for r in records] if v}
+    return sorted(found) or [format_versions(None)]
+
+
+def recorded_versions(results_dir: str | os.PathLike) -> list[str]:
+    """The library versions (mujoco, numpy, scipy) an experiment folder was made with.
+
+    One entry per distinct set (more than one only in a folder written under several); an
+    entry ``"unrecorded"`` for results older than the versions record.
+    """
+    src = Path(results_dir)
+    config = read_json(src / "config.json") if (src / "config.json").exists() else {}
+    return _library_sets(config if isinstance(config, dict) else {},
+                         read_jsonl(src / "results.jsonl", check=check_record))
 
 
 def _reasons(counts: dict) -> str:
@@ -333,22 +426,34 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
 
     Raises
     ------
-    ValueError
-        When ``results_dir`` holds no results.
+    InputError
+        When ``results_dir`` holds no results, or any file it reads (results, config,
+        invocations, baselines, models, demonstrations) is malformed, or ``report_dir``
+        cannot be written.
     """
+    from graspaff.pipeline.layout import read_invocations
+
     t0 = time.perf_counter()
     src, dst = Path(results_dir), Path(report_dir)
-    records = read_jsonl(src / "results.jsonl")
+    records = read_jsonl(src / "results.jsonl", check=_check_report_record)
     if not records:
-        raise ValueError(f"results_dir: no results in {src / 'results.jsonl'}")
-    dst.mkdir(parents=True, exist_ok=True)
+        raise InputError(f"no results in {src / 'results.jsonl'}", field="results_dir")
+    check_output_dir(dst, "out")
     records.sort(key=lambda r: (r["object"], r["run"], r["algorithm"]))
     objs = ordered_objects(records)
     baselines = _baselines(src)
     records = [judge_record(r, baselines.get(r["object"])) for r in records]
     stats = aggregate(records)
-    invocations = read_jsonl(src / "invocations.jsonl")
+    invocations = read_invocations(src)
+    # every file the figures need is read (and validated) before anything is written
+    reps = {(o, a): representative(records, o, a) for o in objs for a in ALGORITHMS}
+    figures = {key: _figure_inputs(src, rec) for key, rec in reps.items() if rec is not None}
     config = read_json(src / "config.json") if (src / "config.json").exists() else {}
+    if not isinstance(config, dict) or not isinstance(config.get("fingerprint", {}), dict):
+        raise InputError("must be a dictionary with a 'fingerprint' dictionary", path=src / "config.json",
+                         field="fingerprint")
+    library_sets = _library_sets(config, records)
+    dst.mkdir(parents=True, exist_ok=True)
 
     md: list[str] = ["# graspaff experiment report", ""]
     versions = sorted({r["code_version"] for r in records})
@@ -356,6 +461,7 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
     md += [
         f"Results folder: `{src}`  ",
         f"Code version: {', '.join(f'`{v}`' for v in versions)}  ",
+        f"Library versions: {'; '.join(f'`{v}`' for v in library_sets)}  ",
         f"Runs per object: {', '.join(f'{o} {n}' for o, n in n_runs.items())}  ",
         f"Wall time of the invocations: {sum(i['wall_s'] for i in invocations):.1f} s "
         f"({len(invocations)} invocation(s)); task time summed over workers: "
@@ -470,7 +576,7 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
            "positive for.", ""]
     for o in objs:
         for a in ALGORITHMS:
-            rec = representative(records, o, a)
+            rec = reps[(o, a)]
             if rec is None:
                 continue
             names = rec.get("grasp_names") or []
@@ -493,12 +599,18 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
                     fmt(c["purity"], ".2f"), c["status"], c["physical_status"],
                     str(sc.get("n", 0)), f"{fmt(sc.get('success'), '.3f')} {fmt_ci(sc.get('ci'))}",
                     fmt(ceilings[tt], ".3f") if tt is not None and tt < len(ceilings) else "—",
+                    _classes(sc.get("contact_classes")),
                 ])
-            md += [_md_table(["component", "family", "weight", "test samples", "majority grasp", "purity",
-                              "status", "physical", "sampled", "success [95% CI]", "type ceiling"], rows), ""]
+            md += [_md_table(["component", "kind", "weight", "test samples", "majority grasp", "purity",
+                              "status", "physical", "sampled", "success [95% CI]", "type ceiling", "closed as"],
+                             rows), ""]
             fig_name = f"model_{o}_{a}.png"
-            why = _model_figure(src, rec, dst / fig_name)
-            md += [f"![{o} {a}]({fig_name})" if why is None else f"(no figure: {why})", ""]
+            fig = figures[(o, a)]
+            if isinstance(fig, str):
+                md += [f"(no figure: {fig})", ""]
+            else:
+                plot_model(*fig, dst / fig_name, f"{o}, {a} offset, run {rec['run']}")
+                md += [f"![{o} {a}]({fig_name})", ""]
 
     md += [f"Report written in {time.perf_counter() - t0:.1f} s.", ""]
     path = dst / "report.md"
