@@ -54,7 +54,7 @@ def _data(n: int, seed: int):
 
 def _object_sets(name: str, n: int):
     """Train / validation A / validation B of a teacher draw, and the hand-measured offset."""
-    from graspaff.experiment import draw_indices
+    from graspaff.pipeline.seeds import draw_indices
     from sim.teacher import demonstrate
 
     d = demonstrate(name, None, seed=0)

@@ -29,7 +29,8 @@ def _runs(text: str) -> list[int]:
 
 def measure(name: str, runs: list[int], race: tuple[int, int], out: str, algorithms: list[str]) -> None:
     """Append one line per (run, algorithm) to ``out``."""
-    from graspaff.experiment import DEFAULT_DRAW, draw_indices, stage_seed
+    from graspaff.pipeline.config import DEFAULT_DRAW
+    from graspaff.pipeline.seeds import draw_indices, stage_seed
     from graspaff.selection import select_model
     from sim.objects import get_object
     from sim.teacher import demonstrate
