@@ -59,6 +59,12 @@ WEIGHT_FLOOR = 1e-12
 #: Log-responsibilities are clipped here before ``exp``: far-underflowing arguments make
 #: ``exp`` an order of magnitude slower and contribute nothing.
 _LOG_CLIP = -100.0
+_EXP_CLIP = float(np.exp(np.full(1, _LOG_CLIP))[0])
+#: Below this fraction of entries above ``_LOG_CLIP`` the E-step exponentiates only those
+#: (gathered) and fills the rest with ``exp(_LOG_CLIP)``: bit for bit what clipping and a
+#: full ``exp`` give, and ``exp`` (~5 ns an entry without AVX-512) dominates the E-step.
+#: Measured break-even of the gather on the development machine: about half the entries.
+SPARSE_EXP_FRACTION = 0.5
 _FORMAT = "graspaff.AffordanceMixture"
 #: Version 2 added ``converged``, ``center`` and ``scale``; version 3 the object the model was
 #: learned for and the writer's library versions. Files of versions 1 and 2 load without them.
@@ -301,6 +307,8 @@ class AffordanceMixture:
         obj_p_hand: Any,
         obj_q_hand: Any,
         validation: tuple[Any, Any] | None = None,
+        *,
+        race: tuple[int, int] | None = None,
     ) -> "AffordanceMixture":
         """Fit by EM from ``n_init`` random starts, advanced together.
 
@@ -310,6 +318,10 @@ class AffordanceMixture:
         obj_q_hand : (N, 4) hand orientations, unit quaternions (w, x, y, z).
         validation : optional ``(obj_p_hand, obj_q_hand)``; if given the attempt with the
             best (lowest) ICL on it is kept, otherwise the one with the best training ELL.
+        race : optional ``(steps, keep)``, an approximate shortcut, off by default: after
+            ``steps`` EM steps only the ``keep`` attempts with the highest training
+            log-likelihood go on; the others are dropped. Not the paper's protocol (see
+            docs/mixture.md for how often it changes the selected model).
 
         Returns
         -------
@@ -326,8 +338,9 @@ class AffordanceMixture:
             if not isinstance(validation, (tuple, list)) or len(validation) != 2:
                 raise ValueError("validation must be a pair (obj_p_hand, obj_q_hand)")
             val = _check_pair(*validation, name="validation")
+        check_race(race, self.n_init)
         seeds = _as_seed_sequence(self.random_state).spawn(self.n_init)
-        res = self._fit_attempts(p, q, seeds, val)
+        res = self._fit_attempts(p, q, seeds, val, race)
         score = res.val_icl if res.val_icl is not None else -res.ell
         best = int(np.argmin(score))
         self._set_fitted(res, best)
@@ -392,8 +405,9 @@ class AffordanceMixture:
         out[:, nw:] = log_c_girdle(kappas[:, nw:])
         return out
 
-    def _coefficients(self, st: _Attempts) -> np.ndarray:
-        """(K, M, N_FEATURES) weights with ``log(w_j g_j) = weights . moment_features``."""
+    def _coefficients(self, st: _Attempts, to_moments: np.ndarray) -> np.ndarray:
+        """(K, M, F) weights with ``log(w_j g_j) = weights . moment_features``, for the
+        feature basis whose moment map is ``to_moments``."""
         G = gaussian_quadratic(st.means, st.precisions, st.log_dets, st.offsets)
         K, M = st.kappas.shape
         lin = st.kappas[..., None] * (
@@ -402,7 +416,7 @@ class AffordanceMixture:
         G[..., :, 12] += 0.5 * lin
         G[..., 12, :] += 0.5 * lin
         G[..., 12, 12] += st.log_weights - st.log_norms
-        return (G.reshape(K * M, Z_DIM * Z_DIM) @ moment_map().T).reshape(K, M, -1)
+        return (G.reshape(K * M, Z_DIM * Z_DIM) @ to_moments.T).reshape(K, M, -1)
 
     def _m_step(self, st: _Attempts, S: np.ndarray, S_all: np.ndarray, N: int) -> _Attempts:
         nw = int(self.n_watson)
@@ -457,56 +471,59 @@ class AffordanceMixture:
                 getattr(new, name)[empty] = getattr(st, name)[empty]
         return new
 
+    def _feature_table(self, ps: np.ndarray, q: np.ndarray, R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(N, F)`` feature table of scaled positions ``ps`` and its moment map.
+
+        A fixed offset is folded into the reference points ``y = x + R s0``: EM then runs with
+        offset zero in the 19-column offset-free basis instead of the 71-column one.
+        """
+        if self.offset == "fixed":
+            s0 = self._fixed_offset() / self.scale_
+            return moment_features(ps + R @ s0, q, offset_free=True), moment_map(offset_free=True)
+        return moment_features(ps, q), moment_map()
+
     def _fit_attempts(
         self,
         p: np.ndarray,
         q: np.ndarray,
         seeds: Sequence[np.random.SeedSequence],
         validation: tuple[np.ndarray, np.ndarray] | None = None,
+        race: tuple[int, int] | None = None,
     ) -> _AttemptResults:
-        """Run EM for every seeded attempt at once (arrays validated by the caller)."""
+        """Run EM for every seeded attempt at once (arrays validated by the caller); with
+        ``race`` the results are those of the attempts that were kept, in seed order."""
         self.center_, self.scale_ = self._frame(p)
         ps = (p - self.center_) / self.scale_
         R = quat_to_matrix(q)
         N, M, K, T = len(p), self.n_components, len(seeds), int(self.max_iter)
-        to_moments = moment_map()
-        phi = moment_features(ps, q)  # (N, F)
+        offset_free = self.offset == "fixed"
+        phi, to_moments = self._feature_table(ps, q, R)
         phi_t = np.ascontiguousarray(phi.T)
         S_all = (phi.sum(axis=0) @ to_moments).reshape(Z_DIM, Z_DIM)
         st = self._initial_state(ps, q, R, seeds)
+        if offset_free:
+            st.offsets.fill(0.0)
 
-        buf = np.empty((K * M, N))
-        resp3 = buf.reshape(K, M, N)
-        mx = np.empty((K, N))
-        tot = np.empty((K, N))
-
-        def e_step(coef: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            """Responsibilities into ``buf``; returns per-attempt log-likelihood and the
-            responsibility-weighted feature sums ``(K * M, F)``."""
-            np.matmul(coef.reshape(K * M, -1), phi_t, out=buf)
-            np.max(resp3, axis=1, out=mx)
-            np.subtract(resp3, mx[:, None, :], out=resp3)
-            np.maximum(buf, _LOG_CLIP, out=buf)
-            np.exp(buf, out=buf)
-            np.sum(resp3, axis=1, out=tot)
-            loglik = (mx + np.log(tot)).sum(axis=1)
-            # Multiplying by the reciprocal is one division per sample instead of per entry.
-            np.reciprocal(tot, out=tot)
-            np.multiply(resp3, tot[:, None, :], out=resp3)
-            # (F, N) x (N, K*M) runs faster in BLAS than (K*M, N) x (N, F).
-            return loglik, (phi_t @ buf.T).T
+        e_step = _EStep(phi_t, K, M)
 
         def expected_ll(coef: np.ndarray, stats: np.ndarray) -> np.ndarray:
-            return np.einsum("kmf,kmf->k", coef, stats.reshape(K, M, -1))
+            return np.einsum("kmf,kmf->k", coef, stats.reshape(coef.shape))
 
         ell_hist = np.zeros((K, T))
         ell_before = np.zeros((K, T))
         ll_hist = np.zeros((K, T))
         n_iter = np.zeros(K, dtype=int)
         active = np.ones(K, dtype=bool)
-        coef = self._coefficients(st)
+        coef = self._coefficients(st, to_moments)
         prev_ll = np.full(K, -np.inf)
         for t in range(T):
+            if race is not None and t == race[0] and race[1] < K:
+                keep = np.sort(np.argsort(-ll_hist[:, t - 1], kind="stable")[: race[1]])
+                st = _Attempts(**{f: getattr(st, f)[keep] for f in _Attempts.__dataclass_fields__})
+                coef, n_iter, active, prev_ll = coef[keep], n_iter[keep], active[keep], prev_ll[keep]
+                ell_hist, ell_before, ll_hist = ell_hist[keep], ell_before[keep], ll_hist[keep]
+                K = len(keep)
+                e_step = _EStep(phi_t, K, M)
             loglik, stats = e_step(coef)
             ll_hist[:, t] = loglik
             ell_before[:, t] = expected_ll(coef, stats)
@@ -515,7 +532,7 @@ class AffordanceMixture:
             if not active.all():
                 new = _select(active, new, st)
             st = new
-            coef = self._coefficients(st)
+            coef = self._coefficients(st, to_moments)
             ell_hist[:, t] = expected_ll(coef, stats)
             n_iter += active
             if self.tol > 0:
@@ -529,10 +546,13 @@ class AffordanceMixture:
         val_icl = None
         if validation is not None:
             vp, vq = validation
-            phi_v = moment_features((vp - self.center_) / self.scale_, vq)
+            phi_v = self._feature_table((vp - self.center_) / self.scale_, vq, quat_to_matrix(vq))[0]
             L = (coef.reshape(K * M, -1) @ phi_v.T).reshape(K, M, -1)
             cll = L.max(axis=1).sum(axis=1) - len(vp) * log_jac
             val_icl = -2.0 * cll + self.zeta * self.n_parameters() * np.log(len(vp))
+        if offset_free:
+            s0 = self._fixed_offset() / self.scale_
+            st.offsets = np.broadcast_to(s0, st.offsets.shape).copy()
         return _AttemptResults(
             state=st,
             ell=ell - N * log_jac,
@@ -860,6 +880,77 @@ def _check_fitted_dict(f: Any, n_watson: int, n_girdle: int, version: int) -> No
             v is None or (isinstance(v, (int, float)) and not isinstance(v, bool)) for v in h
         ):
             raise InputError(f"must be a list of {n_iter} numbers (one per EM step)", field=f"fitted.{name}")
+
+
+class _EStep:
+    """The E-step of ``K`` attempts x ``M`` components on ``N`` samples, in preallocated
+    buffers: log-densities by one matrix product with the feature table, then normalised in
+    place into responsibilities, then the responsibility-weighted feature sums. The stages
+    are separate methods so that ``benchmarks/bench_em.py`` can time each on a real state.
+    """
+
+    def __init__(self, phi_t: np.ndarray, K: int, M: int) -> None:
+        self.phi_t = phi_t  # (F, N), C-contiguous
+        N = phi_t.shape[1]
+        self.buf = np.empty((K * M, N))
+        self._resp3 = self.buf.reshape(K, M, N)
+        self._mx = np.empty((K, N))
+        self._tot = np.empty((K, N))
+        # Whether the previous step had few enough entries above the clip to gather them;
+        # both branches give identical bits, so this only decides the speed.
+        self._sparse = False
+
+    def log_densities(self, coef: np.ndarray) -> None:
+        """``log(w_j g_j(x_i))`` of every attempt and component into ``buf``."""
+        np.matmul(coef.reshape(self.buf.shape[0], -1), self.phi_t, out=self.buf)
+
+    def normalise(self) -> np.ndarray:
+        """Turn ``buf`` into responsibilities; returns each attempt's log-likelihood."""
+        resp3, mx, tot, flat = self._resp3, self._mx, self._tot, self.buf.reshape(-1)
+        np.max(resp3, axis=1, out=mx)
+        np.subtract(resp3, mx[:, None, :], out=resp3)
+        if self._sparse:
+            keep = np.flatnonzero(flat > _LOG_CLIP)
+            values = np.exp(flat[keep])
+            flat.fill(_EXP_CLIP)
+            flat[keep] = values
+            n_kept = keep.size
+        else:
+            np.maximum(flat, _LOG_CLIP, out=flat)
+            np.exp(flat, out=flat)
+            n_kept = np.count_nonzero(flat > _EXP_CLIP)
+        self._sparse = n_kept < SPARSE_EXP_FRACTION * flat.size
+        np.sum(resp3, axis=1, out=tot)
+        loglik = (mx + np.log(tot)).sum(axis=1)
+        # Multiplying by the reciprocal is one division per sample instead of per entry.
+        np.reciprocal(tot, out=tot)
+        np.multiply(resp3, tot[:, None, :], out=resp3)
+        return loglik
+
+    def moments(self) -> np.ndarray:
+        """``(K * M, F)`` responsibility-weighted feature sums."""
+        # (F, N) x (N, K*M) runs faster in BLAS than (K*M, N) x (N, F).
+        return (self.phi_t @ self.buf.T).T
+
+    def __call__(self, coef: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per-attempt log-likelihood and feature sums of the responsibilities of ``coef``."""
+        self.log_densities(coef)
+        return self.normalise(), self.moments()
+
+
+def check_race(race: Any, n_init: int) -> None:
+    """Validate the ``race`` argument of :meth:`AffordanceMixture.fit`."""
+    if race is None:
+        return
+    ok = (
+        isinstance(race, (tuple, list))
+        and len(race) == 2
+        and all(isinstance(v, Integral) and not isinstance(v, bool) for v in race)
+    )
+    if not ok or race[0] < 1 or not 1 <= race[1] <= n_init:
+        raise ValueError(
+            f"race must be None or (steps >= 1, keep in 1..n_init={n_init}) integers, got {race!r}"
+        )
 
 
 def _param_names() -> list[str]:

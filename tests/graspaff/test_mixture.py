@@ -154,6 +154,32 @@ def test_batched_attempts_equal_one_at_a_time():
     assert len(np.unique(np.round(batch.ell, 6))) > 1, "attempts should differ"
 
 
+def test_gathered_exp_gives_the_bits_of_the_full_exp(monkeypatch):
+    """The E-step exponentiates only entries above the clip when few are (a speed choice
+    made from the previous step); forcing either branch on every step changes no bit."""
+    from graspaff import mixture
+
+    p, q = _mixed_data(2)
+    fits, clipped = [], []
+    real_exp = np.exp
+
+    def counting_exp(x, *args, **kwargs):
+        clipped.append(np.count_nonzero(x == mixture._LOG_CLIP))
+        return real_exp(x, *args, **kwargs)
+
+    for fraction in (0.0, 2.0):  # never gather / always gather after the first step
+        monkeypatch.setattr(mixture, "SPARSE_EXP_FRACTION", fraction)
+        monkeypatch.setattr(mixture.np, "exp", counting_exp)
+        m = AffordanceMixture(2, 2, n_init=8, max_iter=10, random_state=3)
+        fits.append(m._fit_attempts(p, q, np.random.SeedSequence(3).spawn(8)))
+        monkeypatch.undo()
+    assert max(clipped) > 0, "the data must leave entries below the clip"
+    dense, sparse = fits
+    for name in ("means", "covariances", "offsets", "kappas", "log_weights"):
+        np.testing.assert_array_equal(getattr(sparse.state, name), getattr(dense.state, name), err_msg=name)
+    np.testing.assert_array_equal(sparse.log_likelihood_history, dense.log_likelihood_history)
+
+
 def test_batched_validation_icl_matches_direct_scores(rings):
     train, val = rings
     model = AffordanceMixture(1, 2, n_init=4, random_state=2)
@@ -236,3 +262,26 @@ def test_tol_stops_attempts_independently():
     single = model._fit_attempts(p, q, seeds[:1])
     assert batch.n_iter[0] == single.n_iter[0]
     np.testing.assert_allclose(batch.state.means[0], single.state.means[0], rtol=1e-8, atol=1e-12)
+
+
+def test_racing_keeps_the_attempts_with_the_best_log_likelihood_and_changes_nothing_else():
+    p, q = _mixed_data(3)
+    model = AffordanceMixture(1, 2, n_init=8, max_iter=12, random_state=5)
+    seeds = np.random.SeedSequence(5).spawn(8)
+    full = model._fit_attempts(p, q, seeds)
+    raced = model._fit_attempts(p, q, seeds, race=(4, 3))
+    keep = np.sort(np.argsort(-full.log_likelihood_history[:, 3])[:3])
+    assert raced.ell.shape == (3,) and raced.ell_history.shape == (3, 12)
+    np.testing.assert_allclose(raced.state.means, full.state.means[keep], rtol=1e-8, atol=1e-12)
+    np.testing.assert_allclose(raced.state.kappas, full.state.kappas[keep], rtol=1e-8)
+    np.testing.assert_allclose(raced.ell, full.ell[keep], rtol=1e-10)
+    np.testing.assert_allclose(raced.log_likelihood_history, full.log_likelihood_history[keep], rtol=1e-10)
+    # The kept ones are the leaders at the race, not simply the first three.
+    assert not np.array_equal(keep, np.arange(3))
+
+
+@pytest.mark.parametrize("race", [(0, 3), (4, 0), (4, 9), (4.0, 3), "fast", (1, 2, 3), (True, 2)])
+def test_bad_race_is_refused_naming_it(race):
+    p, q = _mixed_data(3)
+    with pytest.raises(ValueError, match="race must be"):
+        AffordanceMixture(1, 1, n_init=8, max_iter=3).fit(p, q, race=race)
