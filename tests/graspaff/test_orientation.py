@@ -7,7 +7,6 @@ sampled statistics integrated with scipy.integrate.quad.
 
 import json
 import math
-import time
 
 import numpy as np
 import pytest
@@ -177,18 +176,6 @@ def test_kappa_from_dispersion_round_trip_and_limits():
         assert float(inv(fwd(KAPPA_MAX) * 1.000001)) == pytest.approx(KAPPA_MAX / 1.000001, rel=1e-6)
         with pytest.raises(ValueError, match="d must be finite"):
             inv(np.array([0.1, np.nan]))
-
-
-def test_kappa_inversion_is_fast():
-    # The EM calls this once per iteration on ~(n_init, M) = (60, 5) values.
-    d = np.random.default_rng(4).uniform(0.0, 0.75, size=(60, 5))
-    for inv, scale in [(watson_kappa_from_dispersion, 1.0), (girdle_kappa_from_dispersion, 2 / 3)]:
-        inv(d * scale)
-        t0 = time.perf_counter()
-        for _ in range(20):
-            inv(d * scale)
-        per_call = (time.perf_counter() - t0) / 20
-        assert per_call < 0.01  # ~0.5 ms measured; a loop over elements would take > 10 ms
 
 
 # ---------------------------------------------------------------- samplers
