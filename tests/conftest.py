@@ -1,5 +1,22 @@
 """Suite-wide hooks."""
 
+import os
+
+import pytest
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _baseline_cache_in_tmp(tmp_path_factory):
+    # Experiments default to the user's baseline cache (~/.cache/graspaff); the suite must never
+    # write there. Set in os.environ so the CLI's subprocesses and workers inherit it.
+    old = os.environ.get("GRASPAFF_CACHE")
+    os.environ["GRASPAFF_CACHE"] = str(tmp_path_factory.mktemp("graspaff-cache"))
+    yield
+    if old is None:
+        del os.environ["GRASPAFF_CACHE"]
+    else:
+        os.environ["GRASPAFF_CACHE"] = old
+
 
 def pytest_terminal_summary(terminalreporter, config):
     # pytest -q hides the header where pytest-randomly names the order's seed; a failure that

@@ -22,6 +22,7 @@ import time
 from pathlib import Path
 
 from graspaff.exceptions import InputError
+from graspaff.pipeline import cache
 from graspaff.pipeline.config import ALGORITHMS, ExperimentConfig
 from graspaff.pipeline.executors import check_executor_spec, check_workers, make_executor
 from graspaff.pipeline.layout import (
@@ -133,6 +134,11 @@ def _check_cached_baseline(path: Path, object_name: str, config: ExperimentConfi
         raise InputError(f"must be a dictionary, got {type(b).__name__}", path=path)
     _check_record_provenance(b, {"object": object_name, "samples": config.samples_back, "seed": int(config.seed),
                                  "code_version": version, "versions": versions}, path, field="baseline")
+    _check_baseline_summaries(b, path, object_name, config)
+
+
+def _check_baseline_summaries(b: dict, path: Path, object_name: str, config: ExperimentConfig) -> None:
+    """Ceiling and floor of a baseline must be summaries of this run's numbers of postures."""
     n_ceiling = min(config.samples_back, config.dataset_size(object_name))
     for part, n in (("ceiling_auto", n_ceiling), ("ceiling_own", n_ceiling), ("floor", config.samples_back)):
         s = b.get(part)
@@ -145,6 +151,36 @@ def _check_cached_baseline(path: Path, object_name: str, config: ExperimentConfi
             raise InputError("must hold 'success' in [0, 1], 'ci' and 'reasons'", path=path, field=part)
 
 
+def _baseline_tasks(out: Path, config: ExperimentConfig, version: str, cache_dir: Path | None) -> list[dict]:
+    """The baselines still to compute; those the cache holds are copied into ``out`` instead.
+
+    Runs after the demonstrations exist (an entry's key hashes them). A baseline copied from
+    the cache records the entry it came from in its ``source``; one computed records the entry
+    it will be stored as (``None`` without a cache).
+    """
+    tasks = []
+    for o in config.objects:
+        bp = baseline_path(out, o)
+        if bp.exists():
+            continue
+        task = {"kind": "baseline", "object": o, "samples": config.samples_back, "seed": int(config.seed),
+                "demos": str(demonstrations_path(out, o)), "path": str(bp), "code_version": version,
+                "source": {"origin": "computed", "cache_entry": None}}
+        if cache_dir is not None:
+            inputs = cache.baseline_inputs(o, config.samples_back, config.seed,
+                                           load_demonstrations(demonstrations_path(out, o)))
+            entry = cache.entry_path(cache_dir, o, cache.cache_key(inputs))
+            if entry.exists():
+                b = cache.load(entry, inputs)
+                _check_baseline_summaries(b, entry, o, config)
+                atomic_write_json(bp, {**b, "code_version": version,
+                                       "source": {"origin": "cache", "cache_entry": str(entry)}})
+                continue
+            task.update(source={"origin": "computed", "cache_entry": str(entry)}, cache_inputs=inputs)
+        tasks.append(task)
+    return tasks
+
+
 def run_experiment(
     config: ExperimentConfig,
     out_dir: str | os.PathLike,
@@ -153,6 +189,8 @@ def run_experiment(
     workers: int | None = None,
     progress: bool = True,
     stop_after: int | None = None,
+    cache_dir: str | os.PathLike | None = None,
+    use_cache: bool = True,
 ) -> list[dict]:
     """Run (or resume) the protocol; return all result records of the configured objects and runs.
 
@@ -169,6 +207,12 @@ def run_experiment(
         Report every finished task on stderr.
     stop_after : int, optional
         Stop after this many finished tasks, as if interrupted (tests of resume).
+    cache_dir : path-like, optional
+        Folder of the baseline cache (:mod:`~graspaff.pipeline.cache`; default
+        :func:`~graspaff.pipeline.cache.default_cache_dir`). A baseline found there is copied
+        into ``out_dir`` instead of simulated; one computed is stored there.
+    use_cache : bool
+        ``False``: neither read nor write the cache (every baseline is simulated).
 
     Raises
     ------
@@ -176,7 +220,7 @@ def run_experiment(
         For bad arguments, an unusable output folder, or anything in it that this
         configuration, code version or these library versions did not make (every stored
         record, model file, cached demonstrations and baseline is checked) — all before any
-        work starts.
+        work starts; or, once the demonstrations exist, for a cache entry that does not verify.
     """
     config.validate()
     executor = check_executor_spec(executor)
@@ -184,6 +228,10 @@ def run_experiment(
     if stop_after is not None and (isinstance(stop_after, bool) or not isinstance(stop_after, int) or stop_after < 0):
         raise InputError(f"must be an integer >= 0, got {stop_after!r}", field="stop_after")
     out = check_output_dir(out_dir, "out")
+    if use_cache:
+        cache_dir = check_output_dir(cache.default_cache_dir() if cache_dir is None else cache_dir, "cache_dir")
+    else:
+        cache_dir = None
     version = code_version()
     versions = library_versions()
     _check_config_file(out, config, version, versions)
@@ -199,16 +247,11 @@ def run_experiment(
             demo_tasks.append({"object": o, "n_per_type": config.n_per_type,
                                "seed": stage_seed(config.seed, o, "demonstrations"), "path": str(path)})
     seed = int(config.seed)
-    base_tasks = []
     if config.samples_back > 0:
         for o in config.objects:
             bp = baseline_path(out, o)
             if bp.exists():
                 _check_cached_baseline(bp, o, config, version, versions)
-                continue
-            base_tasks.append({"kind": "baseline", "object": o, "samples": config.samples_back, "seed": seed,
-                               "demos": str(demonstrations_path(out, o)), "path": str(bp),
-                               "code_version": version})
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_json(out / "config.json", {"fingerprint": config.fingerprint(), "code_version": version,
                                             "versions": versions})
@@ -224,7 +267,8 @@ def run_experiment(
     ]
     t_start = time.time()
     n_done = 0
-    total = len(demo_tasks) + len(base_tasks) + len(run_tasks)
+    n_base = sum(config.samples_back > 0 and not baseline_path(out, o).exists() for o in config.objects)
+    total = len(demo_tasks) + n_base + len(run_tasks)
     bar = Progress(total, "experiment", enabled=progress)
     try:
         with make_executor(executor, workers) as ex:
@@ -234,9 +278,17 @@ def run_experiment(
                 if stop_after is not None and n_done >= stop_after:
                     break
             if stop_after is None or n_done < stop_after:
+                base_tasks = _baseline_tasks(out, config, version, cache_dir) if config.samples_back > 0 else []
+                for _ in range(n_base - len(base_tasks)):
+                    n_done += 1
+                    bar.advance("baseline from the cache")
                 for task, res in ex.imap_unordered(dispatch, base_tasks + run_tasks):
                     if task["kind"] == "run":
                         store.append(res)
+                    elif task.get("cache_inputs") is not None:
+                        # stored by the driver, so workers of a cluster need no access to the cache
+                        cache.store(task["source"]["cache_entry"], task["cache_inputs"],
+                                    {k: v for k, v in res.items() if k not in ("source", "code_version")})
                     n_done += 1
                     bar.advance(_describe(task, res))
                     if stop_after is not None and n_done >= stop_after:

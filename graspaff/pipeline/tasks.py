@@ -127,6 +127,7 @@ def baseline_task(task: dict) -> dict:
         "seconds": time.perf_counter() - t0,
         "code_version": task["code_version"],
         "versions": library_versions(),
+        "source": task["source"],
     }
     atomic_write_json(task["path"], out)
     return out

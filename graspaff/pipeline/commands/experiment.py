@@ -47,6 +47,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--executor", default=EXECUTORS[0],
                    help=f"{', '.join(map(repr, EXECUTORS))} or 'ray://host:port'")
     p.add_argument("--out", type=Path, required=True, help="results folder")
+    cache = p.add_mutually_exclusive_group()
+    cache.add_argument("--cache-dir", type=Path, default=None,
+                       help="baseline cache: ceilings and floors computed once per object, protocol, "
+                       "seed, size, code and library versions, reused by every experiment (default: "
+                       "$GRASPAFF_CACHE, else $XDG_CACHE_HOME/graspaff, else ~/.cache/graspaff)")
+    cache.add_argument("--no-cache", action="store_true", help="neither read nor write the baseline cache")
     p.add_argument("--quiet", action="store_true", help="no progress output")
     # stops as if interrupted, for the tests of resume; the numbers do not depend on it
     p.add_argument("--stop-after", type=int, default=None, help=argparse.SUPPRESS)
@@ -69,7 +75,8 @@ def run(args: argparse.Namespace) -> int:
     from graspaff.pipeline.table import summary_table
 
     records = run_experiment(config_from_args(args), args.out, executor=args.executor,
-                             workers=args.workers, progress=not args.quiet, stop_after=args.stop_after)
+                             workers=args.workers, progress=not args.quiet, stop_after=args.stop_after,
+                             cache_dir=args.cache_dir, use_cache=not args.no_cache)
     if not args.quiet:
         print(summary_table(records))
     print(f"{len(records)} results in {args.out / 'results.jsonl'}")
