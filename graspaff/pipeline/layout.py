@@ -4,7 +4,8 @@
     results.jsonl                  one line per finished (object, run, algorithm)
     invocations.jsonl              wall time of every invocation (for the report)
     demonstrations/<object>.npz    the teacher's demonstrations (cached)
-    baselines/<object>.json        ceiling and floor of the object (cached)
+    baselines/<object>.json        ceiling and floor of the object (a copy of the baseline cache's entry
+                                   or computed here; its ``source`` says which)
     models/<object>/run<NNN>_<algorithm>.json   the chosen model
 """
 
