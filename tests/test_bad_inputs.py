@@ -253,6 +253,30 @@ def _(c):
     return cli_error(["experiment", *TINY_EXPERIMENT, "--out", c.case / "plain"])
 
 
+@case("experiment-cache-dir-file", "`experiment --cache-dir FILE` (a regular file)",
+      r"cache_dir: .* exists and is not a folder")
+def _(c):
+    (c.case / "plain").write_text("x")
+    out = c.case / "exp"
+    msg = cli_error(["experiment", *TINY_EXPERIMENT, "--cache-dir", c.case / "plain", "--out", out])
+    assert not out.exists()
+    return msg
+
+
+@case("experiment-edited-cache-entry", "a number of a baseline cache entry edited, then a new experiment",
+      r"cache/baselines/hammer-<key>.json: sha256: the baseline does not match its checksum")
+def _(c):
+    cache = c.case / "cache"
+    with redirect_stdout(io.StringIO()):
+        assert main(["experiment", *TINY_EXPERIMENT, "--samples-back", "3", "--cache-dir", str(cache),
+                     "--out", str(c.case / "a")]) == 0
+    (entry,) = (cache / "baselines").glob("hammer-*.json")
+    e = json.loads(entry.read_text())
+    e["baseline"]["floor"]["successes"] += 1
+    entry.write_text(json.dumps(e))
+    return cli_error(["experiment", *TINY_EXPERIMENT, "--samples-back", "3", "--cache-dir", cache, "--out", c.case / "b"])
+
+
 @case("demonstrate-log-unwritable", "`demonstrate --log FILE/x.log` (was: NPZ written, then a traceback)",
       r"log: .* is a file, not a folder")
 def _(c):
@@ -721,8 +745,9 @@ def run_case(ctx: Ctx, fn: Callable[[Ctx], str]) -> str:
     shutil.rmtree(ctx.case, ignore_errors=True)
     ctx.case.mkdir()
     msg = fn(ctx)
-    return (msg.replace(str(ctx.root), "<tmp>").replace(format_versions(library_versions()), "<installed versions>")
-            .replace(repr(code_version()), "'<code version>'"))
+    msg = (msg.replace(str(ctx.root), "<tmp>").replace(format_versions(library_versions()), "<installed versions>")
+           .replace(repr(code_version()), "'<code version>'"))
+    return re.sub(r"-[0-9a-f]{64}\.json", "-<key>.json", msg)
 
 
 def table(ctx: Ctx) -> str:
@@ -739,7 +764,7 @@ def table(ctx: Ctx) -> str:
         "`graspaff <command>: error: ...`, exit status 2, nothing written). The rows below are the "
         "output of `tests/test_bad_inputs.py`, which checks each message (`<tmp>`: the test's "
         "folder; `<installed versions>`: mujoco, numpy and scipy as installed; `<code version>`: "
-        "`git describe` of the checkout). Regenerate with "
+        "`git describe` of the checkout; `<key>`: a baseline cache key, which hashes the code). Regenerate with "
         "`.venv/bin/python tests/test_bad_inputs.py > docs/bad_inputs.md`.",
         "",
         f"{len(rows)} bad inputs.",

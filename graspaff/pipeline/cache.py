@@ -50,12 +50,14 @@ def _code_files() -> list[tuple[str, Path]]:
     learning library and the pipeline modules that compute a baseline."""
     from importlib import resources
 
-    import sim
+    import sim.objects
 
     lib_dir = Path(__file__).resolve().parents[1]
     files = []
-    # sim.models is installed from the checkout's models/ folder, so it is not under sim/
-    for prefix, folder in (("sim", Path(sim.__file__).resolve().parent),
+    # sim.models is installed from the checkout's models/ folder, so it is not under sim/; the
+    # package is found through a module of it, as a folder named sim on sys.path (tests/sim)
+    # can shadow the package itself
+    for prefix, folder in (("sim", Path(sim.objects.__file__).resolve().parent),
                            ("sim/models", Path(str(resources.files("sim.models"))))):
         files += [(f"{prefix}/{p.relative_to(folder)}", p) for p in folder.rglob("*")
                   if p.is_file() and "__pycache__" not in p.parts]
