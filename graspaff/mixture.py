@@ -23,7 +23,7 @@ from typing import Any, Sequence
 import numpy as np
 from scipy.special import logsumexp
 
-from graspaff.exceptions import NotFittedError
+from graspaff.exceptions import InputError, NotFittedError
 from graspaff.orientation import (
     DimrothWatson,
     Girdle,
@@ -45,7 +45,6 @@ from graspaff.position import (
     qq_from_z,
     update_offset_gaussian,
 )
-from graspaff.exceptions import InputError
 from graspaff.results import MAX_FILE_EXTENT_M, atomic_write_text, library_versions, read_json, to_jsonable
 from graspaff.rotations import as_positions, as_unit_quaternions, quat_to_matrix
 

@@ -8,9 +8,8 @@ import numpy as np
 import pytest
 
 from graspaff.exceptions import InputError
-from graspaff.results import check_output_dir, check_output_file
 from graspaff.mixture import AffordanceMixture
-from graspaff.results import check_versions, library_versions
+from graspaff.results import check_output_dir, check_output_file, check_versions, library_versions
 from graspaff.synthetic import two_rings
 
 
