@@ -228,13 +228,22 @@ def adjusted_rand_index(labels_true, labels_pred) -> float:
     """
     y = _as_labels("labels_true", labels_true)
     a = _as_labels("labels_pred", labels_pred, n=y.shape[0])
-    n = y.shape[0]
-    if n < 2:
+    if y.shape[0] < 2:
         return 1.0
     _, yi = np.unique(y, return_inverse=True)
     _, ai = np.unique(a, return_inverse=True)
-    table = np.zeros((yi.max() + 1, ai.max() + 1), dtype=np.float64)
-    np.add.at(table, (yi.ravel(), ai.ravel()), 1.0)
+    table = np.zeros((yi.max() + 1, ai.max() + 1), dtype=np.int64)
+    np.add.at(table, (yi.ravel(), ai.ravel()), 1)
+    return _ari_of_table(table)
+
+
+def _ari_of_table(table: np.ndarray) -> float:
+    """:func:`adjusted_rand_index` from the contingency table of the two partitions (either
+    orientation; rows or columns of zeros change nothing)."""
+    n = int(table.sum())
+    if n < 2:
+        return 1.0
+    table = table.astype(np.float64)
 
     def pairs(c):
         return float(np.sum(c * (c - 1.0)) / 2.0)
@@ -353,7 +362,7 @@ def match_components(
         components=comps,
         type_to_component=type_to_component,
         rule=rule,
-        ari=adjusted_rand_index(y, a),
+        ari=_ari_of_table(counts),
     )
 
 

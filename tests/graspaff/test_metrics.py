@@ -268,6 +268,17 @@ def test_ari_agrees_with_sklearn():
         adjusted_rand_index([0, 1], [0])
 
 
+def test_match_ari_is_the_ari_of_its_labels():
+    # match_components reads the ARI off its own contingency table, whose empty components and
+    # unseen types are rows and columns of zeros
+    rng = np.random.default_rng(5)
+    for n in (0, 1, 60):
+        y = rng.integers(0, 3, n)  # type 3 never occurs
+        a = rng.integers(1, 5, n)  # component 0 stays empty
+        match = match_components(y, a, ["watson"] * 6, ["girdle"] * 4)
+        assert match.ari == adjusted_rand_index(y, a)
+
+
 def test_match_reports_the_ari_of_its_assignment():
     y, a = _labels({(0, 0): 30, (1, 1): 100, (2, 0): 70})
     m = match_components(y, a, ["girdle"] * 3, ["girdle", "girdle"])
