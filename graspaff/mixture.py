@@ -763,13 +763,13 @@ class AffordanceMixture:
             raise InputError(f"missing: the model was never fitted, so it has nothing to say about {object_name!r}",
                              field="fitted")
         if f is not None:
-            _check_fitted_dict(f, int(model.n_watson), int(model.n_girdle), version)
+            orientations = _check_fitted_dict(f, int(model.n_watson), int(model.n_girdle), version)
             model.weights_ = np.asarray(f["weights"], dtype=float)
             model.kinds_ = list(f["kinds"])
             model.means_ = np.asarray(f["means"], dtype=float)
             model.covariances_ = np.asarray(f["covariances"], dtype=float)
             model.offsets_ = np.asarray(f["offsets"], dtype=float)
-            model.orientations_ = [orientation_from_dict(o) for o in f["orientations"]]
+            model.orientations_ = orientations
             model.n_iter_ = int(f["n_iter"])
             if version >= 2:
                 model.converged_ = bool(f["converged"])
@@ -819,8 +819,9 @@ def _field_array(f: dict, name: str, shape: tuple[int, ...]) -> np.ndarray:
     return a
 
 
-def _check_fitted_dict(f: Any, n_watson: int, n_girdle: int, version: int) -> None:
-    """Validate the ``fitted`` part of a model dictionary (see :meth:`AffordanceMixture.from_dict`)."""
+def _check_fitted_dict(f: Any, n_watson: int, n_girdle: int, version: int) -> list[DimrothWatson | Girdle]:
+    """Validate the ``fitted`` part of a model dictionary (see :meth:`AffordanceMixture.from_dict`);
+    returns its orientation densities, which validating them has built."""
     if not isinstance(f, dict):
         raise InputError(f"must be a dictionary, got {type(f).__name__}", field="fitted")
     if version >= 2:
@@ -859,13 +860,14 @@ def _check_fitted_dict(f: Any, n_watson: int, n_girdle: int, version: int) -> No
     ori = f.get("orientations")
     if not isinstance(ori, list) or len(ori) != m:
         raise InputError(f"must be a list of {m} densities", field="fitted.orientations")
+    orientations = []
     for j, (o, kind) in enumerate(zip(ori, want)):
         if not isinstance(o, dict) or o.get("kind") != kind:
             got = o.get("kind") if isinstance(o, dict) else type(o).__name__
             raise InputError(f"component {j} must be a {kind} density (as fitted.kinds says), got {got!r}",
                              field="fitted.orientations")
         try:
-            orientation_from_dict(o)
+            orientations.append(orientation_from_dict(o))
         except KeyError as exc:
             raise InputError(f"component {j}: missing {exc}", field="fitted.orientations") from None
         except (ValueError, TypeError) as exc:
@@ -879,6 +881,7 @@ def _check_fitted_dict(f: Any, n_watson: int, n_girdle: int, version: int) -> No
             v is None or (isinstance(v, (int, float)) and not isinstance(v, bool)) for v in h
         ):
             raise InputError(f"must be a list of {n_iter} numbers (one per EM step)", field=f"fitted.{name}")
+    return orientations
 
 
 class _EStep:
