@@ -471,9 +471,7 @@ def _results(
     reason = np.array([o.reason for o in outcomes], dtype=str)
     settle = np.array([o.settle_motion for o in outcomes], dtype=np.float64).reshape(-1, 2)
     push = np.array([o.push_motion for o in outcomes], dtype=np.float64).reshape(-1, len(PUSH_DIRECTIONS), 2)
-    worst = push.max(axis=1)
-    if protocol.reference == "placement":
-        worst = np.fmax(settle, worst)
+    worst = _worst_motion(settle, push, protocol)
     tested = np.isfinite(push).all(axis=(1, 2))
     worst[~tested] = np.nan
     records = None
@@ -894,10 +892,10 @@ def grasp_lever_ratio(scene: Scene, data: mujoco.MjData) -> float:
     return float(np.linalg.norm(com - centre)) / spread
 
 
-def _grip_model(scene: Scene, data: mujoco.MjData, target_force: float) -> tuple[mujoco.MjModel, float]:
+def _grip_model(scene: Scene, data: mujoco.MjData, target_force: float) -> mujoco.MjModel:
     """The scene's model with the finger servos' force limits scaled to squeeze with about
     ``target_force`` (N, total normal force), from the end-of-close state in ``data`` (after
-    ``mj_forward``); and the scale.
+    ``mj_forward``).
 
     At the end of the close the fingers press on the object with their force limits (their
     targets lie beyond the contact); contact forces of a static grasp scale with the joint
@@ -907,11 +905,10 @@ def _grip_model(scene: Scene, data: mujoco.MjData, target_force: float) -> tuple
     """
     found = _normal_force(scene, data)
     if found <= target_force:
-        return scene.model, 1.0
-    s = target_force / found
+        return scene.model
     model = scene.model.__copy__()
-    model.actuator_forcerange[scene.hand_act] *= s
-    return model, s
+    model.actuator_forcerange[scene.hand_act] *= target_force / found
+    return model
 
 
 def _hold_posture(scene: Scene, data: mujoco.MjData) -> np.ndarray:
@@ -951,7 +948,7 @@ def _grip_and_release(
     for k in range(closed.shape[0]):
         _set(scene, datas[0], closed[k], _hold_control(scene, targets[k], 1.0, p[k], q[k], protocol.release))
         wanted.append(protocol.grip_force_target(scene.obj_mass, scene.obj_friction, grasp_lever_ratio(scene, datas[0])))
-        models.append(_grip_model(scene, datas[0], wanted[-1])[0])
+        models.append(_grip_model(scene, datas[0], wanted[-1]))
     control = np.stack([_release_control(scene, targets[k], p[k], q[k], steps, protocol.release) for k in range(len(models))])
     states = _rollout(scene, runner, datas, closed, control, control.shape[1], models=models)
     return models, states, _unstable(scene, states, closed[:, 0], protocol.max_speed), np.array(wanted)
@@ -1102,14 +1099,21 @@ def grade(
         Hand bodies touching the object at the end of each push.
     protocol : GraspProtocol
     """
-    worst = np.asarray(push_motion, dtype=np.float64).max(axis=0)
-    if protocol.reference == "placement":
-        worst = np.fmax(np.asarray(settle_motion, dtype=np.float64), worst)
+    worst = _worst_motion(settle_motion, push_motion, protocol)
     if worst[0] > protocol.max_displacement or worst[1] > protocol.max_rotation:
         return "slip"
     if min(push_contacts) < protocol.min_contact_bodies:
         return "lost_contact"
     return "ok"
+
+
+def _worst_motion(settle_motion: ArrayLike, push_motion: ArrayLike, protocol: GraspProtocol) -> np.ndarray:
+    """Worst (displacement, rotation) over the pushes (axis -2 of ``push_motion``) and, with
+    ``reference="placement"``, the release and settle: what :func:`grade` judges."""
+    worst = np.asarray(push_motion, dtype=np.float64).max(axis=-2)
+    if protocol.reference == "placement":
+        worst = np.fmax(np.asarray(settle_motion, dtype=np.float64), worst)
+    return worst
 
 
 def _drop_unstable_motion(out: dict[int, _Outcome]) -> dict[int, _Outcome]:
