@@ -25,11 +25,10 @@ import sys
 import time
 from pathlib import Path
 
-
-from graspaff.results import atomic_write_json, atomic_write_text, code_version  # noqa: E402
-from sim.objects import OBJECTS  # noqa: E402
-from sim.teacher.calibration import physics_calibration, tune_family  # noqa: E402
-from sim.teacher.grasps import grasp_family  # noqa: E402
+from graspaff.results import atomic_write_json, atomic_write_text, code_version
+from sim.objects import OBJECTS
+from sim.teacher.calibration import physics_calibration, tune_family
+from sim.teacher.grasps import grasp_family
 
 OVERALL_MIN = 0.90
 PER_TYPE_MIN = 0.80

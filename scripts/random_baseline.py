@@ -24,11 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
-REPO = Path(__file__).resolve().parents[1]
-
-from graspaff.results import atomic_write_json  # noqa: E402
-from sim.baseline import MARGIN, object_aabb, sample_postures  # noqa: E402
-from sim.objects import OBJECTS, get_object  # noqa: E402
+from graspaff.results import atomic_write_json
+from sim.baseline import MARGIN, object_aabb, sample_postures
+from sim.objects import OBJECTS, get_object
 
 def run(objects: list[str], n: int, seed: int, margin: float = MARGIN, n_threads: int | None = None) -> dict:
     """Sample and test ``n`` postures per object; one ``SeedSequence`` child stream per object."""
