@@ -7,6 +7,7 @@ import pytest
 from graspaff.pipeline.cli import main as cli
 from graspaff.metrics import match_components
 from graspaff.results import read_jsonl
+from sim.objects import get_object
 
 #: One object, one run, no physics: only the matching changes between the two rules.
 TINY = ["--objects", "hammer", "--runs", "1", "--attempts", "2", "--steps", "3", "--max-components", "2",
@@ -42,7 +43,7 @@ def test_rule_is_recorded_and_applied(runs):
                 for k, n in enumerate(c["type_counts"]):
                     y += [k] * n
                     a += [c["component"]] * n
-            m = match_components(y, a, r["kinds"], ["girdle", "girdle"], rule=rule)
+            m = match_components(y, a, r["kinds"], get_object("hammer").kinds, rule=rule)
             assert (m.tpr, m.prc) == (r["tpr"], r["prc"])
             assert [c.status for c in m.components] == [c["status"] for c in r["match"]["components"]]
 
