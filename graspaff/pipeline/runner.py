@@ -253,11 +253,12 @@ def run_experiment(
             if bp.exists():
                 _check_cached_baseline(bp, o, config, version, versions)
     out.mkdir(parents=True, exist_ok=True)
-    atomic_write_json(out / "config.json", {"fingerprint": config.fingerprint(), "code_version": version,
+    fingerprint = config.fingerprint()
+    atomic_write_json(out / "config.json", {"fingerprint": fingerprint, "code_version": version,
                                             "versions": versions})
     finished = store.finished()
     run_tasks = [
-        {"kind": "run", "object": o, "run": r, "algorithm": a, "seed": seed, "config": config.fingerprint(),
+        {"kind": "run", "object": o, "run": r, "algorithm": a, "seed": seed, "config": fingerprint,
          "max_components": config.components_bound(o), "demos": str(demonstrations_path(out, o)),
          "out_dir": str(out), "code_version": version}
         for r in range(config.runs)
