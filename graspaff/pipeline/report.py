@@ -390,9 +390,8 @@ def _check_report_record(rec: dict) -> None:
         raise InputError(f"is not a matching result ({type(exc).__name__}: {exc})", field="match") from None
     if sorted(c.component for c in components) != list(range(m)):
         raise InputError(f"must hold each of the {m} components once", field="match")
-    if not isinstance(rec.get("weights"), list) or len(rec["weights"]) != rec["n_watson"] + rec["n_girdle"]:
-        raise InputError(f"must be {rec['n_watson'] + rec['n_girdle']} weights (n_watson + n_girdle)",
-                         field="weights")
+    if not isinstance(rec.get("weights"), list) or len(rec["weights"]) != m:
+        raise InputError(f"must be {m} weights (n_watson + n_girdle)", field="weights")
     if not isinstance(rec.get("stage_seeds"), dict) or not isinstance(rec["stage_seeds"].get("draw"), int):
         raise InputError("must hold the draw's seed", field="stage_seeds")
     if not isinstance(rec["params"].get("draw"), list):
