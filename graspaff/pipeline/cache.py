@@ -150,8 +150,9 @@ def load(path: str | os.PathLike, inputs: dict[str, Any]) -> dict[str, Any]:
     if not isinstance(e, dict) or e.get("format") != FORMAT:
         got = e.get("format") if isinstance(e, dict) else type(e).__name__
         raise InputError(f"is {got!r}, not a {FORMAT} entry{hint}", path=path, field="format")
-    if e.get("key") != cache_key(inputs):
-        raise InputError(f"is {e.get('key')!r}, this run looks up {cache_key(inputs)!r}{hint}", path=path, field="key")
+    key = cache_key(inputs)
+    if e.get("key") != key:
+        raise InputError(f"is {e.get('key')!r}, this run looks up {key!r}{hint}", path=path, field="key")
     got = e.get("inputs") if isinstance(e.get("inputs"), dict) else {}
     diff = sorted(k for k in set(got) | set(inputs) if got.get(k) != inputs.get(k))
     if diff:
