@@ -781,14 +781,18 @@ def ctx(tmp_path_factory) -> Ctx:
     return build(tmp_path_factory.mktemp("bad"))
 
 
-@pytest.mark.parametrize("name, what, expect, fn", CASES, ids=[c[0] for c in CASES])
-def test_bad_input_is_refused(ctx, name, what, expect, fn):
-    msg = run_case(ctx, fn)
-    assert re.search(expect, msg), msg
+@pytest.fixture(scope="module")
+def documented() -> dict[str, str]:
+    """The message of every case in ``docs/bad_inputs.md``, by case name."""
     text = DOC.read_text()
     assert text.startswith("# Bad inputs"), "docs/bad_inputs.md has stray output: regenerate it"
-    documented = {m.group(1): m.group(2) for m in re.finditer(r"^\| `([^`]+)` \| .* \| `(.*)` \|$",
-                                                               text, re.MULTILINE)}
+    return {m.group(1): m.group(2) for m in re.finditer(r"^\| `([^`]+)` \| .* \| `(.*)` \|$", text, re.MULTILINE)}
+
+
+@pytest.mark.parametrize("name, what, expect, fn", CASES, ids=[c[0] for c in CASES])
+def test_bad_input_is_refused(ctx, documented, name, what, expect, fn):
+    msg = run_case(ctx, fn)
+    assert re.search(expect, msg), msg
     assert documented.get(name) == msg.replace("|", "\\|"), "docs/bad_inputs.md is stale: regenerate it"
 
 
