@@ -28,10 +28,9 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-
-from graspaff.results import atomic_write_json  # noqa: E402
-from sim import evaluate_postures  # noqa: E402
-from sim.grasp_test import (  # noqa: E402
+from graspaff.results import atomic_write_json
+from sim import evaluate_postures
+from sim.grasp_test import (
     DEFAULT_PROTOCOL,
     PLACEMENT_PROTOCOL,
     _closing_targets,
@@ -41,7 +40,7 @@ from sim.grasp_test import (  # noqa: E402
     _Steps,
     push_control,
 )
-from sim.scene import load_scene  # noqa: E402
+from sim.scene import load_scene
 
 FIXTURE = Path(__file__).resolve().parent.parent / "tests" / "sim" / "fixtures" / "known_good" / "hammer.json"
 
