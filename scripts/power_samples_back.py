@@ -29,13 +29,18 @@ import numpy as np
 from scipy import optimize, stats
 
 from graspaff.metrics import CEILING_FRACTION, wilson_interval
+from sim.objects import get_object
 
 POWER = 0.8
 ALPHA = 0.05
-#: Smallest grasp-type share of the demonstrations per object (SPEC §5 counts, sim.objects), and
-#: the object's "auto" ceiling measured by the one-run-per-object study of docs/experiments.md.
-OBJECT_DESIGN = {"hammer": (1 / 2, 0.964), "spray_bottle": (1 / 6, 0.806), "plate": (1 / 2, 0.454),
-                 "spoon": (1 / 3, 0.544)}
+#: The object's "auto" ceiling measured by the one-run-per-object study of docs/experiments.md.
+OBJECT_CEILING = {"hammer": 0.964, "spray_bottle": 0.806, "plate": 0.454, "spoon": 0.544}
+
+
+def smallest_share(name: str) -> float:
+    """Smallest grasp-type share of the object's demonstrations (SPEC §5 counts, ``sim.objects``)."""
+    counts = [g.n_samples for g in get_object(name).grasp_types]
+    return min(counts) / sum(counts)
 
 
 @functools.lru_cache(maxsize=None)
@@ -113,7 +118,8 @@ def main(argv: list[str] | None = None) -> int:
     print("   object's measured ceiling:")
     print("   object        share ceiling | " + " | ".join(f"f={f:.1f}" for f in fractions)
           + " | power at 500 for f=0.5 / 0.6")
-    for o, (share, c) in OBJECT_DESIGN.items():
+    for o, c in OBJECT_CEILING.items():
+        share = smallest_share(o)
         row = [smallest_n(f * c, c) for f in fractions]
         n500 = int(500 * share)
         print(f"   {o:13s} {share:5.3f} {c:7.3f} | "
