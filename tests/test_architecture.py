@@ -44,7 +44,7 @@ def _lint(cwd: Path) -> subprocess.CompletedProcess:
 def test_the_import_contracts_are_kept():
     res = _lint(ROOT)
     assert res.returncode == 0, res.stdout + res.stderr
-    assert "3 kept, 0 broken" in res.stdout
+    assert f"{len(_contracts())} kept, 0 broken" in res.stdout
 
 
 def test_the_library_layer_lists_every_library_module():
