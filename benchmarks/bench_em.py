@@ -199,8 +199,10 @@ def run(args: argparse.Namespace) -> None:
         for M in comps:
             for offset in offsets:
                 stage_breakdown((p, q), val_a, M, offset, fixed_offset, args, clock)
-    n_combos = len(combinations(max_comp)) if max_comp > 0 else 0
-    for offset in offsets if max_comp > 0 else ():
+    if max_comp <= 0:
+        return
+    n_combos = len(combinations(max_comp))
+    for offset in offsets:
         t0 = clock()
         model, _ = select_model((p, q), val_a, val_b, max_comp, random_state=0, offset=offset,
                                 fixed_offset=fixed_offset, n_init=args.n_init, max_iter=args.max_iter)
