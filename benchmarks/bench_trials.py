@@ -2,13 +2,15 @@
 
 Measures, in one run:
 
-* trials per second of ``sim.evaluate_postures`` at 1 and 2 rollout threads (a trial = one
-  posture: close + settle, then six 1 s perturbations = 3500 steps of 2 ms);
+* trials per second of ``sim.evaluate_postures`` at 1 and 2 rollout threads;
 * the harness overhead: its 1-thread wall time divided by the time of a bare Python loop of
   ``mujoco.mj_step`` that simulates the same trials (same model, same initial states, same
-  controls, same total number of steps) on one ``MjData`` — for ``DEFAULT_PROTOCOL``;
-* the placement protocol's cost per simulated step relative to that bare loop (its grip uses
-  one model per trial, which a bare loop would have to rebuild, so it is compared per step).
+  controls, same total number of steps) on one ``MjData``. The bare loop replays
+  ``FORMER_PROTOCOL`` (close + settle, then six 1 s pushes = 3500 steps of 2 ms), whose controls
+  are fixed in advance;
+* the default protocol's cost per simulated step relative to that bare loop, at 1 and 2
+  threads (its grip uses one model per trial and its pushes start from targets read after the
+  settle, which a bare loop would have to rebuild, so it is compared per step).
 
 The postures are the hammer's known-good fixtures (half precision, half power), so every trial
 runs all its steps. Usage::
@@ -32,7 +34,7 @@ from graspaff.results import atomic_write_json
 from sim import evaluate_postures
 from sim.grasp_test import (
     DEFAULT_PROTOCOL,
-    PLACEMENT_PROTOCOL,
+    FORMER_PROTOCOL,
     _closing_targets,
     _hold_control,
     _initial_states,
@@ -61,7 +63,7 @@ def bare_loop(p: np.ndarray, q: np.ndarray, synergy: list[str]) -> tuple[float, 
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS.value
     init = _initial_states(scene, p, q, data)
     after = np.empty(mujoco.mj_stateSize(model, spec))
-    protocol = DEFAULT_PROTOCOL
+    protocol = FORMER_PROTOCOL
     n = _Steps.of(protocol, model.opt.timestep)
     steps = 0
     elapsed = 0.0
@@ -110,18 +112,18 @@ def bare_loop(p: np.ndarray, q: np.ndarray, synergy: list[str]) -> tuple[float, 
 
 def harness(p: np.ndarray, q: np.ndarray, synergy: list[str], n_threads: int) -> tuple[float, int]:
     t0 = time.perf_counter()
-    res = evaluate_postures("hammer", p, q, synergy=synergy, n_threads=n_threads)
+    res = evaluate_postures("hammer", p, q, synergy=synergy, n_threads=n_threads, protocol=FORMER_PROTOCOL)
     elapsed = time.perf_counter() - t0
     if not res.success.all():
         raise RuntimeError(f"known-good postures failed: {res.summary()}")
     return elapsed, int(res.success.size)
 
 
-def placement(p: np.ndarray, q: np.ndarray, synergy: list[str]) -> tuple[float, int]:
-    """Seconds of the placement protocol (1 thread) on the same postures, and its steps (every
-    trial that is still held after the settle runs its six pushes)."""
+def default_protocol(p: np.ndarray, q: np.ndarray, synergy: list[str], n_threads: int) -> tuple[float, int]:
+    """Seconds of the default protocol on the same postures, and its steps (every trial that
+    is still held after the settle runs its six pushes)."""
     t0 = time.perf_counter()
-    res = evaluate_postures("hammer", p, q, synergy=synergy, n_threads=1, protocol=PLACEMENT_PROTOCOL)
+    res = evaluate_postures("hammer", p, q, synergy=synergy, n_threads=n_threads, protocol=DEFAULT_PROTOCOL)
     elapsed = time.perf_counter() - t0
     n = res.meta["steps"]
     pre = n["close"] + n["grip"] + n["release"] + n["settle"]
@@ -144,7 +146,8 @@ def main() -> None:
     bare, steps = min(bare_loop(p, q, syn) for _ in range(args.repeats))
     t1 = min(harness(p, q, syn, 1)[0] for _ in range(args.repeats))
     t2 = min(harness(p, q, syn, 2)[0] for _ in range(args.repeats))
-    tp, steps_p = min(placement(p, q, syn) for _ in range(args.repeats))
+    tp, steps_p = min(default_protocol(p, q, syn, 1) for _ in range(args.repeats))
+    tp2, _ = min(default_protocol(p, q, syn, 2) for _ in range(args.repeats))
 
     figures = {
         "trials": args.trials,
@@ -159,9 +162,11 @@ def main() -> None:
         "steps_per_s_2thread": steps / t2,
         "overhead_1thread": t1 / bare,
         "speedup_2thread": t1 / t2,
-        "placement_1thread_s": tp,
-        "placement_steps": steps_p,
-        "placement_step_cost_vs_bare": (tp / steps_p) / (bare / steps),
+        "default_1thread_s": tp,
+        "default_2thread_s": tp2,
+        "default_steps": steps_p,
+        "default_step_cost_vs_bare": (tp / steps_p) / (bare / steps),
+        "default_speedup_2thread": tp / tp2,
         "cpus": os.cpu_count(),
         "machine": platform.processor() or platform.machine(),
         "mujoco": mujoco.__version__,
@@ -173,8 +178,9 @@ def main() -> None:
     print(f"{'evaluate_postures 2 threads':28s}{t2:10.2f}{args.trials / t2:10.2f}{steps / t2:12.0f}")
     print(f"overhead (1 thread / bare) = {t1 / bare:.3f}  (required <= 1.25)")
     print(f"2-thread speed-up          = {t1 / t2:.3f}  (required >= 1.6)")
-    print(f"placement protocol, 1 thread: {tp:.2f} s for {steps_p} steps; cost per step / bare = "
-          f"{(tp / steps_p) / (bare / steps):.3f}")
+    print(f"default protocol: {tp:.2f} s (1 thread), {tp2:.2f} s (2 threads) for {steps_p} steps; "
+          f"cost per step / bare = {(tp / steps_p) / (bare / steps):.3f}  (required <= 1.25), "
+          f"2-thread speed-up = {tp / tp2:.3f}  (required >= 1.6)")
     if args.out:
         atomic_write_json(args.out, figures)
 

@@ -7,14 +7,16 @@ tracker noise off and once with it on.  Writes ``calibration.json`` (everything,
 failure reasons) and ``calibration.md`` (the table for the README) into ``--out``, atomically,
 after every object, so an interrupted run keeps what it finished.
 
-The criterion (issue 4): with noise off, >= 90 % success over all of an object's postures and
->= 80 % for every type.
+The criterion (issues 4 and 9): with noise off, >= 90 % of an object's postures and >= 80 % of
+every type's hold *as their type* (a precision type as a ``pinch``, a power type as a ``wrap``).
+The calibration runs on the SPEC seed 0; the families were tuned on other draws
+(``sim.teacher.calibration.retune_family``: tuning seeds 10 and 11, held-out seed 99).
 
     .venv/bin/python scripts/calibrate_teacher.py --n 100 --out runs/teacher_calibration
 
-``--tune OBJECT:TYPE`` instead searches a correction of that family's nominal pose
-(``sim.teacher.calibration.tune_family``) and prints it, for writing into ``grasps.py`` after
-a change of the hand or an object.
+``--tune OBJECT:TYPE`` instead re-tunes that family (``sim.teacher.calibration.retune_family``:
+settle it into its own grasp, then search corrections) and prints the family's nominal pose,
+for writing into ``grasps.py`` after a change of the hand, an object or the grasp test.
 """
 
 from __future__ import annotations
@@ -26,12 +28,13 @@ import time
 from pathlib import Path
 
 from graspaff.results import atomic_write_json, atomic_write_text, code_version
-from sim.objects import OBJECTS
-from sim.teacher.calibration import physics_calibration, tune_family
+from sim.objects import OBJECTS, get_object
+from sim.teacher.calibration import physics_calibration, retune_family
 from sim.teacher.grasps import grasp_family
 
 OVERALL_MIN = 0.90
 PER_TYPE_MIN = 0.80
+GRIP_LIMIT_WEIGHTS, GRIP_LIMIT_FLOOR = 10.0, 10.0  # issue 9: median grip <= 10 m g + 10 N per object
 
 
 def _cell(s: dict) -> str:
@@ -49,9 +52,9 @@ def markdown(results: dict) -> str:
         f"Physical grasp test of teacher postures, {results['n_per_type']} per type, seed "
         f"{results['seed']}, code {results['code_version']}; success with 95% Wilson interval.",
         "",
-        "| object | grasp type | synergy | noise off | type-true (noise off) | noise on | failures (noise off) "
-        "| failures (noise on) |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| object | grasp type | synergy | noise off | type-true (noise off) | noise on | type-true (noise on) "
+        "| grip N (noise off) | failures (noise off) | failures (noise on) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for name, r in results["objects"].items():
         off, on = r["noise_off"], r["noise_on"]
@@ -59,16 +62,21 @@ def markdown(results: dict) -> str:
             a, b = off["types"][t], on["types"][t]
             lines.append(
                 f"| {name} | {t} | {a['synergy']} | {_cell(a)} | {a['n_type_true']}/{a['n']} | {_cell(b)} "
-                f"| {_failures(a)} | {_failures(b)} |"
+                f"| {b['n_type_true']}/{b['n']} | {a['median_grip_force']:.1f} | {_failures(a)} | {_failures(b)} |"
             )
+        o, n = off["overall"], on["overall"]
         lines.append(
-            f"| **{name}** | **all** | | **{_cell(off['overall'])}** "
-            f"| {off['overall']['n_type_true']}/{off['overall']['n']} | **{_cell(on['overall'])}** "
-            f"| {_failures(off['overall'])} | {_failures(on['overall'])} |"
+            f"| **{name}** | **all** | | **{_cell(o)}** | **{o['n_type_true']}/{o['n']}** | **{_cell(n)}** "
+            f"| **{n['n_type_true']}/{n['n']}** | **{o['median_grip_force']:.1f}** (limit {r['grip_limit']:.1f}) "
+            f"| {_failures(o)} | {_failures(n)} |"
         )
-    lines += ["", f"Criterion (noise off): overall >= {OVERALL_MIN:.0%}, every type >= {PER_TYPE_MIN:.0%}."]
+    lines += [
+        "",
+        f"Criteria (noise off): type-true overall >= {OVERALL_MIN:.0%}, every type >= {PER_TYPE_MIN:.0%}; median grip "
+        "force over the successes <= 10 m g + 10 N.",
+    ]
     for name, r in results["objects"].items():
-        lines.append(f"- {name}: {'PASS' if r['pass'] else 'FAIL'}")
+        lines.append(f"- {name}: holding {'PASS' if r['pass'] else 'FAIL'}, grip {'PASS' if r['grip_pass'] else 'FAIL'}")
     return "\n".join(lines) + "\n"
 
 
@@ -80,16 +88,21 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--threads", type=int, default=None)
     ap.add_argument("--out", type=Path, default=Path("runs/teacher_calibration"))
     ap.add_argument("--tune", metavar="OBJECT:TYPE", default=None, help="tune one family instead")
-    ap.add_argument("--protocol", choices=("default", "placement"), default="default",
-                    help="grasp-test protocol: sim.DEFAULT_PROTOCOL or sim.PLACEMENT_PROTOCOL (issue 9)")
+    ap.add_argument("--protocol", choices=("reference", "former"), default="reference",
+                    help="grasp-test protocol by name (sim.PROTOCOLS; default the corrected test of issue 9)")
     args = ap.parse_args(argv)
-    from sim.grasp_test import DEFAULT_PROTOCOL, PLACEMENT_PROTOCOL
+    from sim.grasp_test import GRAVITY, PROTOCOLS
 
-    protocol = {"default": DEFAULT_PROTOCOL, "placement": PLACEMENT_PROTOCOL}[args.protocol]
+    protocol = PROTOCOLS[args.protocol]
     if args.tune:
         obj, _, grasp = args.tune.partition(":")
-        result = tune_family(grasp_family(obj, grasp), seed=args.seed, n_threads=args.threads, protocol=protocol)
-        print(json.dumps(result))
+        family, log = retune_family(grasp_family(obj, grasp), n_threads=args.threads, protocol=protocol)
+        print(json.dumps({
+            "log": log,
+            "obj_R_hand0": {"x_axis": family.obj_R_hand0[:, 0].round(5).tolist(),
+                            "z_axis": family.obj_R_hand0[:, 2].round(5).tolist()},
+            "hand_s0": family.hand_s0.round(5).tolist(),
+        }))
         return 0
     if args.n < 1:
         ap.error("--n must be >= 1")
@@ -102,10 +115,13 @@ def main(argv: list[str] | None = None) -> int:
             for key, noise in (("noise_off", False), ("noise_on", True))
         }
         off = runs["noise_off"]
-        ok = off["overall"]["success_fraction"] >= OVERALL_MIN and all(
-            t["success_fraction"] >= PER_TYPE_MIN for t in off["types"].values()
+        ok = off["overall"]["n_type_true"] >= OVERALL_MIN * off["overall"]["n"] and all(
+            t["n_type_true"] >= PER_TYPE_MIN * t["n"] for t in off["types"].values()
         )
-        results["objects"][name] = {**runs, "pass": bool(ok), "seconds": time.time() - t0}
+        limit = GRIP_LIMIT_WEIGHTS * get_object(name).mass * GRAVITY + GRIP_LIMIT_FLOOR
+        grip_ok = off["overall"]["median_grip_force"] <= limit
+        results["objects"][name] = {**runs, "pass": bool(ok), "grip_limit": limit, "grip_pass": bool(grip_ok),
+                                    "seconds": time.time() - t0}
         atomic_write_json(args.out / "calibration.json", results)
         atomic_write_text(args.out / "calibration.md", markdown(results))
         print(
@@ -114,7 +130,7 @@ def main(argv: list[str] | None = None) -> int:
             flush=True,
         )
     print((args.out / "calibration.md").read_text())
-    return 0 if all(r["pass"] for r in results["objects"].values()) else 1
+    return 0 if all(r["pass"] and r["grip_pass"] for r in results["objects"].values()) else 1
 
 
 if __name__ == "__main__":

@@ -8,8 +8,9 @@ Public API
 evaluate_postures(object_name, obj_p_hand, obj_q_hand, *, synergy="auto", seed=0, n_threads=None,
                   protocol=DEFAULT_PROTOCOL, record=False)
     The SPEC §7 grasp test (``sim.grasp_test``).
-GraspProtocol, DEFAULT_PROTOCOL, PLACEMENT_PROTOCOL, contact_class
-    Its durations, limits and loads as a value; the grasp class of a contact set.
+GraspProtocol, DEFAULT_PROTOCOL, FORMER_PROTOCOL, PROTOCOLS, contact_class
+    Its durations, limits and loads as a value (the corrected test of issue 9, the former one,
+    both by name); the grasp class of a contact set.
 GraspResults, TrialRecord
     Its per-posture results and summary, and the recorded motion (``sim.results``).
 KNOWN_OBJECTS
@@ -33,7 +34,8 @@ _LAZY = {
     "evaluate_postures": "sim.grasp_test",
     "GraspProtocol": "sim.grasp_test",
     "DEFAULT_PROTOCOL": "sim.grasp_test",
-    "PLACEMENT_PROTOCOL": "sim.grasp_test",
+    "FORMER_PROTOCOL": "sim.grasp_test",
+    "PROTOCOLS": "sim.grasp_test",
     "contact_class": "sim.grasp_test",
     "GraspResults": "sim.results",
     "TrialRecord": "sim.results",

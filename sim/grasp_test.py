@@ -2,9 +2,10 @@
 
 Protocol for one posture (``obj_p_hand``, ``obj_q_hand``: the hand frame in the object frame),
 with the durations, limits and loads of a :class:`GraspProtocol` (defaults: the module
-constants below). Two are named: :data:`DEFAULT_PROTOCOL` (the former test: weld hold dropped
-at once after the close, no grip phase, the actuators' full squeeze, motion judged from the
-post-settle pose) and :data:`PLACEMENT_PROTOCOL` (all the steps below, SPEC §7 made precise):
+constants below). :data:`DEFAULT_PROTOCOL` (by name ``"reference"``) runs all the steps below,
+SPEC §7 made precise (issue 9); :data:`FORMER_PROTOCOL` (``"former"``) is the test the project
+used before it, kept for comparison: weld hold dropped at once after the close, no grip phase,
+the actuators' full squeeze, motion judged from the post-settle pose.
 
 0. *Placement* (t = 0): the object sits at rest at the world origin (world frame = object
    frame) on a free joint; the hand's free joint and its mocap body are put at the posture;
@@ -69,6 +70,7 @@ import math
 import os
 from collections.abc import Collection, Iterable, Sequence
 from dataclasses import dataclass
+from types import MappingProxyType
 
 import mujoco
 import numpy as np
@@ -166,8 +168,8 @@ class GraspProtocol:
     """
 
     close_time: float = CLOSE_TIME
-    grip_time: float = 0.0
-    release_time: float = 0.0
+    grip_time: float = GRIP_TIME
+    release_time: float = RELEASE_TIME
     settle_time: float = SETTLE_TIME
     push_time: float = PUSH_TIME
     penetration_limit: float = PENETRATION_LIMIT
@@ -179,9 +181,9 @@ class GraspProtocol:
     grip_margin: float = GRIP_MARGIN
     grip_floor: float = GRIP_FLOOR
     grip_load: float = PUSH_LOAD
-    release: str = "drop"
-    human_grip: bool = False
-    reference: str = "settle"
+    release: str = "ramp"
+    human_grip: bool = True
+    reference: str = "placement"
     approach: bool = False
     approach_step: float = APPROACH_STEP
     approach_max: float = APPROACH_MAX
@@ -230,15 +232,29 @@ def _check_number(protocol: GraspProtocol, name: str, *, positive: bool) -> None
 
 
 DEFAULT_PROTOCOL = GraspProtocol()
-"""The protocol every figure of the project rests on so far: weld hold dropped at once, the
-fingers' full squeeze, motion judged from the post-settle pose."""
-
-PLACEMENT_PROTOCOL = GraspProtocol(
-    grip_time=GRIP_TIME, release_time=RELEASE_TIME, release="ramp", human_grip=True, reference="placement"
-)
 """SPEC §7 made precise (issue 9): a human-range grip, the hold ramped down, motion judged
-from the pose at placement. Not yet the default: the known-good fixtures and the teacher are
-tuned to :data:`DEFAULT_PROTOCOL` (see ``docs/sim.md``)."""
+from the pose at placement. Every figure of the project rests on it."""
+
+FORMER_PROTOCOL = GraspProtocol(
+    grip_time=0.0, release_time=0.0, release="drop", human_grip=False, reference="settle"
+)
+"""The test the project used before issue 9, for comparison only (``docs/sim.md``): the weld
+dropped at once after the close, the fingers' full squeeze, motion judged from the post-settle
+pose, so the jump at the release and a grip of 30-400 x m g go unnoticed."""
+
+PROTOCOLS = MappingProxyType({"reference": DEFAULT_PROTOCOL, "former": FORMER_PROTOCOL})
+"""The named protocols ``evaluate_postures(..., protocol=NAME)`` accepts."""
+
+
+def get_protocol(protocol: GraspProtocol | str) -> GraspProtocol:
+    """A :class:`GraspProtocol` itself, or the one of :data:`PROTOCOLS` named ``protocol``."""
+    if isinstance(protocol, GraspProtocol):
+        return protocol
+    if isinstance(protocol, str) and protocol in PROTOCOLS:
+        return PROTOCOLS[protocol]
+    raise ValueError(
+        f"protocol must be a sim.GraspProtocol or one of {list(PROTOCOLS)}, got {protocol!r}"
+    )
 
 
 @dataclass(frozen=True)
@@ -328,7 +344,7 @@ def evaluate_postures(
     synergy: str | Sequence[str] = "auto",
     seed: int = 0,
     n_threads: int | None = None,
-    protocol: GraspProtocol = DEFAULT_PROTOCOL,
+    protocol: GraspProtocol | str = DEFAULT_PROTOCOL,
     record: bool = False,
 ) -> GraspResults:
     """Run the SPEC §7 grasp test for every posture.
@@ -350,8 +366,9 @@ def evaluate_postures(
         results (which the tests check); the seed only exercises that independence.
     n_threads : int, optional
         Rollout threads (default: the CPUs this process may use). Results do not depend on it.
-    protocol : GraspProtocol
-        Durations, limits and loads (default :data:`DEFAULT_PROTOCOL`, SPEC §7).
+    protocol : GraspProtocol or str
+        Durations, limits and loads (default :data:`DEFAULT_PROTOCOL`, SPEC §7), or a name of
+        :data:`PROTOCOLS` (``"reference"``, ``"former"``).
     record : bool
         Also return per trial the object's pose in the hand frame over time
         (``GraspResults.records``).
@@ -379,8 +396,7 @@ def evaluate_postures(
     threads = _check_n_threads(n_threads)
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
         raise ValueError(f"seed must be an integer, got {seed!r}")
-    if not isinstance(protocol, GraspProtocol):
-        raise ValueError(f"protocol must be a sim.GraspProtocol, got {type(protocol).__name__}")
+    protocol = get_protocol(protocol)
     if not isinstance(record, (bool, np.bool_)):
         raise ValueError(f"record must be a bool, got {record!r}")
     return run_trials(
@@ -591,6 +607,47 @@ def _placement_report(scene: Scene, data: mujoco.MjData, p: np.ndarray, q: np.nd
     return depth, int(np.unique(scene.model.geom_bodyid[geoms]).size)
 
 
+def placement_penetration(object_name: str, obj_p_hand: ArrayLike, obj_q_hand: ArrayLike) -> np.ndarray:
+    """Deepest hand–object penetration (m, 0 when clear) of each posture at placement, with the
+    fingers at the ``open`` synergy: step 1 of the test without running it."""
+    scene, data, p, q = _placement_inputs(object_name, obj_p_hand, obj_q_hand)
+    return np.array([_placement_report(scene, data, p[k], q[k])[0] for k in range(p.shape[0])])
+
+
+def back_off(
+    object_name: str,
+    obj_p_hand: ArrayLike,
+    obj_q_hand: ArrayLike,
+    *,
+    step: float = APPROACH_STEP,
+    max_offset: float = APPROACH_MAX,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Each posture moved back along the hand's −z in ``step`` increments until the open hand
+    does not penetrate the object (at most ``max_offset``): the approach of step 1 as a function.
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray)
+        The placed ``obj_p_hand`` (N, 3) and the back-off distance of each posture (N,), m;
+        postures that start clear are returned unchanged with distance 0.
+    """
+    scene, data, p, q = _placement_inputs(object_name, obj_p_hand, obj_q_hand)
+    placed, offsets = p.copy(), np.zeros(p.shape[0])
+    for k in range(p.shape[0]):
+        if _placement_report(scene, data, p[k], q[k])[0] > 0.0:
+            placed[k], offsets[k], _ = _clear(scene, data, p[k], q[k], step, max_offset)
+    return placed, offsets
+
+
+def _placement_inputs(object_name: str, obj_p_hand: ArrayLike, obj_q_hand: ArrayLike):
+    p = as_positions(obj_p_hand, "obj_p_hand")
+    q = as_unit_quaternions(obj_q_hand, "obj_q_hand")
+    if p.shape[0] != q.shape[0]:
+        raise ValueError(f"obj_p_hand and obj_q_hand: need the same length, got {p.shape[0]} and {q.shape[0]}")
+    scene = load_scene(get_object(object_name).name)
+    return scene, mujoco.MjData(scene.model), p, q
+
+
 def _approach(
     scene: Scene, data: mujoco.MjData, p: np.ndarray, q: np.ndarray, protocol: GraspProtocol
 ) -> tuple[np.ndarray, float, float]:
@@ -599,12 +656,18 @@ def _approach(
     Returns (placed ``obj_p_hand``, back-off distance in m, remaining penetration in m: 0 when
     cleared within ``protocol.approach_max``).
     """
+    return _clear(scene, data, p, q, protocol.approach_step, protocol.approach_max)
+
+
+def _clear(
+    scene: Scene, data: mujoco.MjData, p: np.ndarray, q: np.ndarray, step: float, max_offset: float
+) -> tuple[np.ndarray, float, float]:
     hand_z = _qrot(q, np.array([0.0, 0.0, 1.0]))
-    n_steps = int(math.floor(protocol.approach_max / protocol.approach_step + 1e-9))
+    n_steps = int(math.floor(max_offset / step + 1e-9))
     depth = float("inf")
     offset = 0.0
     for k in range(1, n_steps + 1):
-        offset = k * protocol.approach_step
+        offset = k * step
         depth = _placement_report(scene, data, p - offset * hand_z, q)[0]
         if depth == 0.0:
             break

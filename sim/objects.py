@@ -73,9 +73,12 @@ HAMMER = ObjectSpec(
             "handle_mass": 0.15,
             "head_mass": 0.45,
             # Bands along the handle (z) where each grasp type is demonstrated: a fingertip
-            # pinch holds the hammer's weight only near its centre of mass (z ~ 0.27).
-            "precision_band_min": 0.225,
-            "precision_band_max": 0.265,
+            # pinch holds the hammer's weight only near its centre of mass (z ~ 0.27), and not
+            # where its fingertips, spread 2 cm along the handle, reach the head (z > 0.288):
+            # under the grasp test of issue 9 pinches at z < 0.235 turn > 15 deg, at z > 0.255
+            # they roll out on a push (docs/teacher.md).
+            "precision_band_min": 0.235,
+            "precision_band_max": 0.255,
             "power_band_min": 0.05,
             "power_band_max": 0.24,
         }

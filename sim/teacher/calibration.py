@@ -2,7 +2,8 @@
 
 :func:`physics_calibration` closes teacher postures of every type with the type's own synergy
 in the grasp test (``sim.evaluate_postures``) and reports the success rate with its Wilson
-interval per type; :func:`tune_family` searches a type's posture corrections that make it hold.
+interval per type; :func:`settle_family` moves a type's nominal pose to where its own grasp
+holds the object, and :func:`tune_family` searches posture corrections that make it hold.
 (The fixed-offset baseline's calibration session is :mod:`sim.teacher.fixed_offset`.)
 """
 
@@ -13,13 +14,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from sim.objects import get_object
-from sim.teacher.grasps import GraspFamily
+from sim.teacher.grasps import GraspFamily, rest_on_object
 from sim.teacher.variability import Variability, sample_sweep
 
 if TYPE_CHECKING:  # the grasp test imports MuJoCo; the teacher does not need it to load
     from sim.grasp_test import GraspProtocol
 
-__all__ = ["physics_calibration", "tune_family"]
+__all__ = ["heldout_rate", "physics_calibration", "retune_family", "settle_family", "tune_family"]
 
 
 def physics_calibration(
@@ -109,11 +110,13 @@ def tune_family(
     variability: Variability = Variability(),
     n_threads: int | None = None,
     protocol: GraspProtocol | None = None,
+    type_true: bool = True,
 ) -> dict:
     """Search a correction of a family's nominal pose that holds under the teacher's variability.
 
     ``protocol``: the grasp test's ``sim.GraspProtocol`` the candidates are judged by (default
-    ``sim.DEFAULT_PROTOCOL``).
+    ``sim.DEFAULT_PROTOCOL``). ``type_true``: a candidate's posture counts only when it holds
+    with the type's contact class (``"pinch"`` for the precision synergy, ``"wrap"`` for power).
 
     The procedure that produced the corrections written in :mod:`sim.teacher.grasps`: every
     round perturbs the current best nominal pose (``n`` candidates: a hand-side rotation with
@@ -134,6 +137,7 @@ def tune_family(
 
     from sim.grasp_test import evaluate_postures
 
+    expected = "pinch" if family.synergy == "precision" else "wrap"
     rng = np.random.default_rng(seed)
     sweep = sample_sweep(2000, girdle=family.girdle, band=family.band, variability=variability, rng=rng)
 
@@ -144,7 +148,10 @@ def tune_family(
     def score(cands: list, k: int, draw_seed: int) -> tuple[np.ndarray, np.ndarray]:
         pick = np.random.default_rng(draw_seed).choice(len(sweep), k, replace=False)
         poses = [
-            make(*c).poses(sweep.theta[pick], sweep.u[pick], sweep.roll[pick], sweep.tilt[pick], sweep.aperture[pick])
+            rest_on_object(
+                family.object_name,
+                make(*c).poses(sweep.theta[pick], sweep.u[pick], sweep.roll[pick], sweep.tilt[pick], sweep.aperture[pick]),
+            )
             for c in cands
         ]
         res = evaluate_postures(
@@ -155,8 +162,9 @@ def tune_family(
             n_threads=n_threads,
             **({} if protocol is None else {"protocol": protocol}),
         )
-        ok = res.success.reshape(len(cands), k)
-        disp = np.where(res.success, res.displacement, 0.02).reshape(len(cands), k)
+        held = res.type_true(expected) if type_true else res.success
+        ok = held.reshape(len(cands), k)
+        disp = np.where(held, res.displacement, 0.02).reshape(len(cands), k)
         return ok, disp
 
     best = (np.zeros(3), np.zeros(3))
@@ -181,3 +189,171 @@ def tune_family(
         "start_rate": start_rate,
         "hand_s0": (family.hand_s0 + best[1]).tolist(),
     }
+
+
+def settle_family(
+    family: GraspFamily,
+    *,
+    iterations: int = 3,
+    n_theta: int = 6,
+    clearance: float = 0.001,
+    backoff_step: float = 0.0005,
+    n_threads: int | None = None,
+    protocol: GraspProtocol | None = None,
+) -> tuple[GraspFamily, list[dict]]:
+    """Move a family's nominal pose to the pose its own grasp holds the object in.
+
+    A tracker records a hand on an object it holds: the pose after the fingers closed and the
+    object settled in the hand, not a construction of landmarks on features. A family whose
+    nominal pose is not that equilibrium is placed off it, and the object jumps when the hold
+    is released (issue 9). Fixed-point iteration: the nominal postures (``n_theta`` approach
+    angles of a girdle family, the mode of a Watson one; the band's middle) are closed in the
+    grasp test (``protocol``, default ``sim.DEFAULT_PROTOCOL``); the object's pose in the hand at
+    the end of the settle, rotated back to ``theta = 0`` and averaged over the angles, becomes the
+    new nominal; the hand is then backed off along its −z in ``backoff_step`` steps until the
+    open hand clears the object at every nominal posture, plus ``clearance`` (the squeeze
+    presses the object into the soft contacts: the settled pose itself penetrates). Postures
+    that fail ``unstable`` or ``no_contact`` are left out of the mean; when all fail the
+    iteration stops.
+
+    Returns
+    -------
+    (GraspFamily, list of dict)
+        The settled family and one entry per iteration: ``reasons`` of the nominal postures,
+        ``shift_mm`` (change of ``hand_s0``), ``turn_deg`` (change of ``obj_R_hand0``) and
+        ``backoff_mm``.
+    """
+    import dataclasses
+
+    from scipy.spatial.transform import Rotation
+
+    from sim.grasp_test import evaluate_postures, placement_penetration
+
+    kw = {} if protocol is None else {"protocol": protocol}
+    theta = np.linspace(0.0, 2.0 * np.pi, n_theta, endpoint=False) if family.girdle else np.zeros(1)
+    m = theta.size
+    u = np.full(m, 0.5 * (family.band[0] + family.band[1]))
+    hand_z = np.array([0.0, 0.0, 1.0])
+    history = []
+    for _ in range(int(iterations)):
+        nominal = family.poses(theta, u, np.zeros(m), np.zeros(m), np.zeros((m, 3)))
+        res = evaluate_postures(
+            family.object_name, nominal.obj_p_hand, nominal.obj_q_hand, synergy=family.synergy,
+            n_threads=n_threads, record=True, **kw,
+        )
+        rotations, offsets = [], []
+        for k, rec in enumerate(res.records):
+            if res.reason[k] in ("unstable", "no_contact", "penetration"):
+                continue
+            last = np.flatnonzero(rec.phase == "settle")[-1]
+            obj_R_hand = Rotation.from_quat(rec.hand_q_obj[last], scalar_first=True).inv()
+            obj_p_hand = -obj_R_hand.apply(rec.hand_p_obj[last])
+            rotations.append(Rotation.from_rotvec(-theta[k] * family.axis) * obj_R_hand)
+            offsets.append(obj_R_hand.inv().apply(nominal.obj_ref_points[k] - obj_p_hand))
+        entry = {"reasons": [str(r) for r in res.reason]}
+        if not rotations:
+            history.append(entry)
+            break
+        R0 = Rotation.concatenate(rotations).mean()
+        s0 = np.mean(offsets, axis=0)
+        backoff = 0.0
+        while True:
+            trial = dataclasses.replace(family, obj_R_hand0=R0.as_matrix(), hand_s0=s0 + (backoff + clearance) * hand_z)
+            placed = trial.poses(theta, u, np.zeros(m), np.zeros(m), np.zeros((m, 3)))
+            if placement_penetration(family.object_name, placed.obj_p_hand, placed.obj_q_hand).max() == 0.0:
+                break
+            backoff += backoff_step
+        entry.update(
+            shift_mm=float(1e3 * np.linalg.norm(trial.hand_s0 - family.hand_s0)),
+            turn_deg=float(np.degrees((Rotation.from_matrix(family.obj_R_hand0).inv() * R0).magnitude())),
+            backoff_mm=1e3 * backoff,
+        )
+        history.append(entry)
+        family = trial
+    return family, history
+
+
+#: The rounds of :func:`retune_family`'s two passes of :func:`tune_family` (n, deg, m).
+RETUNE_PASSES = (
+    ((48, 12.0, 0.010), (40, 6.0, 0.005), (32, 3.0, 0.0025)),
+    ((40, 5.0, 0.004), (32, 2.5, 0.002)),
+)
+
+
+def heldout_rate(
+    family: GraspFamily,
+    *,
+    n: int = 48,
+    seed: int = 99,
+    n_threads: int | None = None,
+    protocol: GraspProtocol | None = None,
+) -> dict:
+    """Type-true success of ``n`` postures drawn with the teacher's variability from draws
+    that :func:`tune_family` does not score on (sweep seed ``seed``), resting on the object.
+
+    Returns ``{"ok", "true", "reasons", "classes", "grip_median"}``: the success fraction, the
+    type-true fraction, failure counts, contact classes of the successes and their median grip
+    force (N).
+    """
+    from collections import Counter
+
+    from sim.grasp_test import evaluate_postures
+
+    sweep = sample_sweep(2000, girdle=family.girdle, band=family.band, variability=Variability(), rng=np.random.default_rng(seed))
+    pick = np.random.default_rng(seed + 1).choice(len(sweep), n, replace=False)
+    poses = rest_on_object(
+        family.object_name,
+        family.poses(sweep.theta[pick], sweep.u[pick], sweep.roll[pick], sweep.tilt[pick], sweep.aperture[pick]),
+    )
+    res = evaluate_postures(
+        family.object_name, poses.obj_p_hand, poses.obj_q_hand, synergy=family.synergy, n_threads=n_threads,
+        **({} if protocol is None else {"protocol": protocol}),
+    )
+    held = res.type_true("pinch" if family.synergy == "precision" else "wrap")
+    return {
+        "ok": float(res.success.mean()),
+        "true": float(held.mean()),
+        "reasons": dict(Counter(res.reason.tolist())),
+        "classes": dict(Counter(res.contact_class[res.success].tolist())),
+        "grip_median": float(np.median(res.grip_force[res.success])) if res.success.any() else float("nan"),
+    }
+
+
+def retune_family(
+    family: GraspFamily,
+    *,
+    settle: bool = True,
+    target: float = 0.95,
+    n_threads: int | None = None,
+    protocol: GraspProtocol | None = None,
+) -> tuple[GraspFamily, list[dict]]:
+    """The procedure that produced the families of :mod:`sim.teacher.grasps`: :func:`settle_family`
+    (2 iterations, when ``settle``), then up to two passes of :func:`tune_family`
+    (:data:`RETUNE_PASSES`, seeds 10 and 11), keeping whichever stage has the best
+    :func:`heldout_rate` and stopping once it reaches ``target``.
+
+    Returns the best family and one log entry per stage (``stage`` and its held-out rate).
+    """
+    import dataclasses
+
+    from scipy.spatial.transform import Rotation
+
+    kw = {"n_threads": n_threads, "protocol": protocol}
+    log = [{"stage": "start", **heldout_rate(family, **kw)}]
+    best = (log[0]["true"], family)
+    if settle:
+        settled, _ = settle_family(family, iterations=2, **kw)
+        log.append({"stage": "settled", **heldout_rate(settled, **kw)})
+        if log[-1]["true"] >= best[0]:
+            best = (log[-1]["true"], settled)
+    for k, rounds in enumerate(RETUNE_PASSES):
+        if best[0] >= target:
+            break
+        start = best[1]
+        res = tune_family(start, rounds=rounds, screen_draws=8, check_draws=32, keep=6, seed=10 + k, **kw)
+        R = start.obj_R_hand0 @ Rotation.from_rotvec(np.radians(res["rotvec_deg"])).as_matrix()
+        tuned = dataclasses.replace(start, obj_R_hand0=R, hand_s0=np.array(res["hand_s0"]))
+        log.append({"stage": f"tune{k}", **heldout_rate(tuned, **kw)})
+        if log[-1]["true"] > best[0]:
+            best = (log[-1]["true"], tuned)
+    return best[1], log

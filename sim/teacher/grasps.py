@@ -10,16 +10,19 @@ teacher's variability (:mod:`sim.teacher.variability`):
   ``axis_point``): all the way round for girdle families, a few degrees for Watson ones;
 * ``u``: position of the reference point along the grasped part, ``ref0 + u * ref_dir``,
   with ``u`` in the family's ``band``;
-* ``roll`` / ``tilt``: wrist rotations about the hand's x / y axes, about the reference
-  point (the hand pivots on the object);
-* ``aperture``: a hand-frame shift of the hand relative to the reference point.
+* ``roll`` / ``tilt``: wrist rotations about the hand's x / y axes (per family), pivoting
+  about the wrist (the hand frame's origin, ``docs/mjcf_conventions.md``), as a person's
+  hand turns on the forearm: the fingers swing over the object by ``|hand_s0| * angle``
+  (3-6 mm at 3 deg), so the true offset varies from frame to frame;
+* ``aperture``: a hand-frame shift of the hand relative to the reference point (how far the
+  palm sits from the object, where the fingers land).
 
-So, per frame::
+So, per frame, with ``W = R(roll_axis, roll) R(tilt_axis, tilt)``::
 
     obj_ref    = axis_point + R_axis(theta) (ref0 + u ref_dir - axis_point)
-    obj_R_hand = R_axis(theta) obj_R_hand0 R_x(roll) R_y(tilt)
-    hand_s     = hand_s0 + aperture
-    obj_p_hand = obj_ref - obj_R_hand hand_s
+    obj_R_hand = R_axis(theta) obj_R_hand0 W
+    hand_s     = W^T hand_s0 + aperture
+    obj_p_hand = obj_ref - obj_R_hand hand_s      (the wrist stays where W = I puts it)
 
 and ``obj_ref = obj_p_hand + obj_R_hand hand_s`` holds exactly (SPEC §3's ``y = R s + x``).
 
@@ -51,8 +54,10 @@ __all__ = [
     "FamilyPoses",
     "PALM_WRAP_X",
     "PINCH_POINT",
+    "THIN_PINCH_POINT",
     "grasp_families",
     "grasp_family",
+    "rest_on_object",
 ]
 
 #: Hand-frame x of the line across the palm on which a power wrap lays a cylinder
@@ -62,6 +67,11 @@ PALM_WRAP_X = 0.06
 #: (sim.hand: "about (0.10, -0.019, 0.055)"): fingertips close on it along the hand's x axis,
 #: thumb from -x, fingers from +x.
 PINCH_POINT = (0.10, -0.019, 0.055)
+#: Hand-frame point where the precision synergy's thumb tip crosses the middle fingertip's path
+#: when the hand closes on nothing (measured: the thumb tip passes the index tip 10 mm away at
+#: best, and overlaps the middle tip by 5 mm about here, 0.3-0.4 s into the close): the pinch
+#: point of a part only millimetres thick (the spoon's handle, the plate's rim).
+THIN_PINCH_POINT = (0.063, -0.010, 0.049)
 
 
 def _unit(v) -> np.ndarray:
@@ -147,7 +157,7 @@ class GraspFamily:
             tilt[:, None] * self.tilt_axis
         )
         R = R_ax * Rotation.from_matrix(self.obj_R_hand0) * wrist
-        hand_s = self.hand_s0 + aperture
+        hand_s = wrist.inv().apply(np.array(self.hand_s0)) + aperture
         obj_p_hand = obj_ref - R.apply(hand_s)
         return FamilyPoses(
             obj_p_hand=obj_p_hand,
@@ -157,8 +167,9 @@ class GraspFamily:
         )
 
     def sweep_poses(self, sweep: Sweep) -> FamilyPoses:
-        """:meth:`poses` of every frame of a :class:`~sim.teacher.variability.Sweep`."""
-        return self.poses(sweep.theta, sweep.u, sweep.roll, sweep.tilt, sweep.aperture)
+        """The teacher's frames of a :class:`~sim.teacher.variability.Sweep`: :meth:`poses`
+        resting on the object (:func:`rest_on_object`)."""
+        return rest_on_object(self.object_name, self.poses(sweep.theta, sweep.u, sweep.roll, sweep.tilt, sweep.aperture))
 
     def nominal(self, n_theta: int = 1, u: float | None = None) -> FamilyPoses:
         """The variability-free poses at ``n_theta`` evenly spaced approach angles (girdle) or
@@ -242,51 +253,60 @@ class GraspFamily:
         }
 
 
-def _place(obj_R_hand: np.ndarray, hand_point, obj_point, obj_ref) -> np.ndarray:
-    """hand_s0 such that the hand-frame landmark ``hand_point`` lands on ``obj_point``."""
-    obj_p_hand = np.asarray(obj_point, float) - obj_R_hand @ np.asarray(hand_point, float)
-    return obj_R_hand.T @ (np.asarray(obj_ref, float) - obj_p_hand)
+def rest_on_object(object_name: str, poses: FamilyPoses) -> FamilyPoses:
+    """The poses with every hand that would start inside the object moved back along its palm
+    normal (−z) until the open hand clears it (``sim.grasp_test.back_off``, 1 mm steps).
+
+    The wobbles are kinematic and would put some frames' palms or fingertips into the object
+    (a wrist tilt of 3 deg swings a palm resting on a handle 3 mm into it); a person's hand rests
+    on the object instead, and a tracker never records it inside. The reference point stays
+    where it is, so the true offset grows by the back-off: ``hand_s += d e_z``.
+    """
+    from sim.grasp_test import back_off
+
+    placed, offsets = back_off(object_name, poses.obj_p_hand, poses.obj_q_hand)
+    if not offsets.any():
+        return poses
+    return FamilyPoses(
+        obj_p_hand=placed,
+        obj_q_hand=poses.obj_q_hand,
+        obj_ref_points=poses.obj_ref_points,
+        hand_s=poses.hand_s + offsets[:, None] * np.array([0.0, 0.0, 1.0]),
+    )
 
 
 _X, _Y, _Z = np.eye(3)
 
 
-def _tuned(obj_R_hand: np.ndarray, rotvec_deg) -> np.ndarray:
-    """A geometric orientation followed by a hand-side correction found against physics."""
-    return obj_R_hand @ Rotation.from_rotvec(np.radians(rotvec_deg)).as_matrix()
-
-
-# Each entry: the geometric construction (hand landmark on an object feature), then the
-# correction (rotation about the hand's own axes in degrees, shift of hand_s0 in metres) that
-# sim.teacher.calibration.tune_family found to keep the posture holding under the teacher's
-# variability (the corrections stay within ~30 deg and ~3 cm of the construction), or the
-# known-good posture of tests/sim/fixtures/known_good/ where a family built on it held as well.
+# Each entry: the family's nominal pose as numbers (hand x and z axes in the object frame,
+# hand_s0), the outcome of sim.teacher.calibration.retune_family; the comment names its start
+# (a hand landmark on an object feature, or a known-good posture) and the held-out type-true
+# success of each stage (docs/teacher.md, "Grasp families").
 
 
 def _hammer() -> list[dict]:
     d = OBJECTS["hammer"].dims
-    r = d["handle_radius"]
-    # Palm facing the handle axis from +x at theta = 0, handle across the palm (hand y),
-    # thumb toward the head (hand -y = object +z).
-    R = _frame(x_axis=_Y, z_axis=-_X)
     axis = dict(axis=_Z, axis_point=np.zeros(3), ref0=np.zeros(3), ref_dir=_Z)
     return [
         dict(
             name="precision",
             synergy="precision",
-            # The handle through the pinch point, fingertips closing across it.
-            obj_R_hand0=_tuned(R, (-9.64, 9.98, -20.59)),
-            hand_s0=np.array(PINCH_POINT) + (-0.0112, 0.001, -0.0129),
+            # Fingertip pinch across the handle just below the centre of mass, thumb toward
+            # the butt. Start: the known-good pinch fixture (handle axis near PINCH_POINT);
+            # tuned three times, the last on the band 0.235-0.255 (68.8 -> 89.6 % held out).
+            obj_R_hand0=_frame(x_axis=(-0.92598, -0.36259, -0.10532), z_axis=(-0.34965, 0.92874, -0.12326)),
+            hand_s0=np.array([0.11493, -0.00355, 0.04215]),
             band=(d["precision_band_min"], d["precision_band_max"]),
             **axis,
         ),
         dict(
             name="power",
             synergy="power",
-            # The handle lies on the palm (axis r + 1 mm above the skin) across the wrap line;
-            # the correction turns it diagonally across the palm, as people hold a hammer.
-            obj_R_hand0=_tuned(R, (-14.62, 27.48, -13.26)),
-            hand_s0=np.array([PALM_WRAP_X, 0.0, r + 0.001]) + (0.0063, -0.0042, 0.0078),
+            # The handle across the palm, diagonally as people hold a hammer, thumb toward the
+            # head. Start: the handle on the palm at PALM_WRAP_X (axis r + 1 mm above the skin)
+            # with the former correction; settled (41.7 % held out) and tuned (95.8 %).
+            obj_R_hand0=_frame(x_axis=(0.35273, 0.70826, 0.61152), z_axis=(-0.86991, 0.48897, -0.06456)),
+            hand_s0=np.array([0.05370, 0.00433, 0.00853]),
             band=(d["power_band_min"], d["power_band_max"]),
             **axis,
         ),
@@ -300,7 +320,6 @@ def _spray_bottle() -> list[dict]:
     neck_c = np.array([0.0, 0.0, neck_lo + 0.5 * d["neck_height"]])
     head_c = np.array([0.5 * d["head_length"] - d["head_back"], 0.0, head_lo + 0.5 * d["head_height"]])
     base_c = np.array([0.0, 0.0, 0.3 * d["body_height"]])
-    rb, hw = d["body_radius"], 0.5 * d["head_width"]
     axis = dict(axis=_Z, axis_point=np.zeros(3), ref_dir=_Z)
     # Flat-faced contact (the head's side on the palm): the wrist wobbles about the approach
     # axis and the head's long axis, not into the face.
@@ -311,19 +330,22 @@ def _spray_bottle() -> list[dict]:
             synergy="power",
             # Palm beside the neck on the bottle's right facing +y, thumb up on the head's back,
             # fingers forward round the front: the index hooks over the trigger's front face,
-            # ring and little round the neck below it (the known-good posture).
-            obj_R_hand0=_frame(x_axis=(0.96853, -0.24724, -0.02866), z_axis=(0.24286, 0.96396, -0.10865)),
+            # ring and little round the neck below it. Start: the known-good posture (35.4 %
+            # held out); tuned twice (95.8 %).
+            obj_R_hand0=_frame(x_axis=(0.93795, 0.00802, 0.34668), z_axis=(0.03687, 0.99176, -0.12272)),
             ref0=neck_c,
-            hand_s0=np.array([0.06278, -0.00385, 0.02688]),
+            hand_s0=np.array([0.05690, -0.00276, 0.02154]),
             band=(-0.004, 0.004),
             **axis,
         ),
         dict(
             name="neck_precision",
             synergy="precision",
-            # Fingertips round the neck from behind, palm facing +x: the known-good posture
-            # with the palm 1 mm further off the neck (as for the spoon's tip grasp). The tips
-            # pinch the neck's lower part, 2.25 cm above the shoulder, below the trigger.
+            # Fingertips round the neck from behind, palm facing +x: the known-good posture of
+            # the former test with the palm 1 mm further off the neck. The tips pinch the
+            # neck's lower part, 2.25 cm above the shoulder, below the trigger. Not retuned:
+            # 6.3 % held out; settling it, and a start from the hammer's pinch, gave 0 %
+            # (issue 9: a pinch 11 cm above the centre of mass of a 0.5 kg bottle).
             obj_R_hand0=_frame(x_axis=(-0.08096, -0.99338, 0.08145), z_axis=(0.96515, -0.09854, -0.24245)),
             ref0=np.array([0.0, 0.0, neck_lo + 0.0225]),
             hand_s0=np.array([0.08429, -0.02602, 0.03786]),
@@ -333,11 +355,12 @@ def _spray_bottle() -> list[dict]:
         dict(
             name="top_left",
             synergy="power",
-            # Palm on the head's left face (hand on +y, facing -y), fingers up over the top
-            # and down its right face; thumb toward the nozzle.
-            obj_R_hand0=_tuned(_frame(x_axis=_Z, z_axis=-_Y), (10.03, -7.78, 21.81)),
+            # Palm on the head's left face (hand on +y, facing -y), fingers up over the top.
+            # Start: the tuned top_right grasp turned 180 deg about the head's vertical axis
+            # (77.1 % held out; the former family: 0 %); tuned twice (83.3 %).
+            obj_R_hand0=_frame(x_axis=(-0.36265, -0.21127, 0.90766), z_axis=(0.45500, -0.89013, -0.02539)),
             ref0=head_c,
-            hand_s0=np.array([PALM_WRAP_X, 0.0, hw + 0.002]) + (-0.0003, -0.009, 0.0123),
+            hand_s0=np.array([0.06189, -0.01496, 0.00794]),
             band=(-0.003, 0.003),
             **flat,
             **axis,
@@ -345,10 +368,12 @@ def _spray_bottle() -> list[dict]:
         dict(
             name="top_right",
             synergy="power",
-            # The mirror image: palm on the head's right face (hand on -y, facing +y).
-            obj_R_hand0=_tuned(_frame(x_axis=_Z, z_axis=_Y), (6.57, -8.67, 22.66)),
+            # Palm on the head's right face (hand on -y, facing +y), fingers up over the top.
+            # Start: the former family (0 % held out); settled (2.1 %) and tuned twice
+            # (72.9 %); a third pass found nothing better (issue 9: below the 80 % criterion).
+            obj_R_hand0=_frame(x_axis=(0.36845, 0.18786, 0.91047), z_axis=(-0.40964, 0.91197, -0.02239)),
             ref0=head_c,
-            hand_s0=np.array([PALM_WRAP_X, 0.0, hw + 0.002]) + (0.0026, -0.0129, 0.0138),
+            hand_s0=np.array([0.06199, -0.01622, 0.00946]),
             band=(-0.003, 0.003),
             **flat,
             **axis,
@@ -357,20 +382,22 @@ def _spray_bottle() -> list[dict]:
             name="base_front",
             synergy="power",
             # Palm on the body near the base from the front, body axis across the palm,
-            # turned up the body: the known-good posture.
-            obj_R_hand0=_frame(x_axis=(-0.10384, 0.89933, 0.42476), z_axis=(-0.95664, 0.02654, -0.29005)),
+            # turned up the body. Start: the known-good posture (81.3 % held out); tuned
+            # (93.8 %).
+            obj_R_hand0=_frame(x_axis=(-0.14707, 0.76644, 0.62525), z_axis=(-0.94941, 0.06793, -0.30659)),
             ref0=base_c,
-            hand_s0=np.array([0.04812, -0.00134, rb + 0.0189]),
+            hand_s0=np.array([0.04254, -0.01286, 0.04771]),
             band=(-0.01, 0.01),
             **axis,
         ),
         dict(
             name="base_back",
             synergy="power",
-            # The same from behind: the known-good posture.
-            obj_R_hand0=_frame(x_axis=(0.07125, -0.94883, 0.30764), z_axis=(0.98349, 0.01539, -0.18031)),
+            # The same from behind. Start: the known-good posture (58.3 % held out); tuned
+            # (93.8 %).
+            obj_R_hand0=_frame(x_axis=(0.17156, -0.83976, 0.51515), z_axis=(0.97238, 0.06035, -0.22545)),
             ref0=base_c,
-            hand_s0=np.array([0.06225, 0.00441, rb + 0.01324]),
+            hand_s0=np.array([0.04975, -0.00704, 0.04790]),
             band=(-0.01, 0.01),
             **axis,
         ),
@@ -380,18 +407,17 @@ def _spray_bottle() -> list[dict]:
 def _plate() -> list[dict]:
     d = OBJECTS["plate"].dims
     centre = np.array([0.0, 0.0, 0.5 * d["height"]])
-    rim_mid = d["radius"] - 0.5 * d["rim_width"]
-    rim_z = d["height"] - 0.5 * d["thickness"]
     axis = dict(axis=_Z, axis_point=np.zeros(3), ref0=centre, ref_dir=_X)
-    # Rim pinch at theta = 0 on the +x edge: palm facing the centre, fingers pointing down so
-    # that the pinch closes vertically (thumb above the rim, fingertips below).
-    R_rim = _frame(x_axis=-_Z, z_axis=-_X)
     return [
         dict(
             name="rim",
             synergy="precision",
-            obj_R_hand0=_tuned(R_rim, (-0.03, -4.71, -17.88)),
-            hand_s0=_place(R_rim, PINCH_POINT, [rim_mid, 0.0, rim_z], centre) + (-0.0284, 0.0045, -0.0074),
+            # Rim pinch at theta = 0 on the +x edge: palm facing the centre, fingers pointing
+            # down so that the pinch closes vertically (thumb above the rim, fingertips below).
+            # Start: THIN_PINCH_POINT on the middle of the rim (0 % held out); settled (37.5 %)
+            # and tuned twice (81.3 %).
+            obj_R_hand0=_frame(x_axis=(-0.15027, -0.02998, -0.98819), z_axis=(-0.98864, 0.00806, 0.15010)),
+            hand_s0=np.array([0.09129, -0.00087, 0.15241]),
             band=(0.0, 0.0),
             **axis,
         ),
@@ -399,11 +425,11 @@ def _plate() -> list[dict]:
             name="palm",
             synergy="power",
             # Resting on the palm: palm up under the plate, fingers pointing out past the edge
-            # and curling up round the rim (the plate lies on the palm, held by the fingers);
-            # the known-good posture: wrist end 5 cm from the axis, fingers ~52 deg from the
-            # radial direction, tilted ~10 deg
-            obj_R_hand0=_frame(x_axis=(-0.61521, -0.77334, 0.15317), z_axis=(0.03209, 0.16956, 0.985)),
-            hand_s0=np.array([-0.026, -0.03663, 0.03325]),
+            # and curling up round the rim (the plate lies on the palm, held by the fingers).
+            # Start: the known-good posture of the former test (0 % held out); settled (0 %)
+            # and tuned (100 %).
+            obj_R_hand0=_frame(x_axis=(-0.59545, -0.63540, 0.49163), z_axis=(0.11209, 0.54025, 0.83401)),
+            hand_s0=np.array([-0.02081, -0.04070, 0.03975]),
             band=(0.0, 0.0),
             roll_axis=_Z,
             **axis,
@@ -412,17 +438,16 @@ def _plate() -> list[dict]:
 
 
 def _spoon() -> list[dict]:
-    d = OBJECTS["spoon"].dims
     axis = dict(axis=_Z, axis_point=np.zeros(3), ref0=np.zeros(3), ref_dir=_Z)
-    t = d["handle_thickness"]
     return [
         dict(
             name="side",
             synergy="precision",
             # Pencil-like pinch across the handle's thickness, the hand beside the handle
-            # (on its -y side, palm facing +y), fingers along -x.
-            obj_R_hand0=_tuned(_frame(x_axis=-_X, z_axis=_Y), (-9.97, -17.81, -12.96)),
-            hand_s0=np.array(PINCH_POINT) + (-0.0063, -0.0229, -0.0069),
+            # (on its -y side, palm facing +y), fingers along -x. Start: THIN_PINCH_POINT on the
+            # handle's centre line (41.7 % held out); settled (83.3 %) and tuned (97.9 %).
+            obj_R_hand0=_frame(x_axis=(-0.96648, 0.17700, -0.18597), z_axis=(0.16016, 0.98180, 0.10206)),
+            hand_s0=np.array([0.05351, -0.01006, 0.05161]),
             band=(0.06, 0.08),
             **axis,
         ),
@@ -430,9 +455,11 @@ def _spoon() -> list[dict]:
             name="behind",
             synergy="precision",
             # Fingertips across the handle's width from behind (the bowl's convex, -x side,
-            # palm facing +x), thumb toward the bowl.
-            obj_R_hand0=_tuned(_frame(x_axis=-_Y, z_axis=_X), (11.17, -14.12, -21.87)),
-            hand_s0=np.array(PINCH_POINT) + (0.028, 0.014, -0.0312),
+            # palm facing +x). Start: the hand-frame point (0.060, -0.015, 0.050), between the
+            # thumb-index and thumb-middle crossings, on the centre line (45.8 % held out);
+            # settled (37.5 %) and tuned (100 %).
+            obj_R_hand0=_frame(x_axis=(0.12963, -0.98213, 0.13645), z_axis=(0.93647, 0.07603, -0.34240)),
+            hand_s0=np.array([0.04634, -0.03129, 0.04291]),
             band=(0.06, 0.08),
             **axis,
         ),
@@ -440,10 +467,11 @@ def _spoon() -> list[dict]:
             name="tip",
             synergy="power",
             # Fist round the handle's end, the handle across the palm, bowl up past the thumb
-            # (stirring): the known-good posture with the palm 1 mm further off the handle
-            # (fewer starts deeper than the 2 mm penetration limit under the aperture wobble).
-            obj_R_hand0=_frame(x_axis=(-0.00076, 0.9948, -0.10187), z_axis=(0.99873, 0.00588, 0.04997)),
-            hand_s0=np.array([0.06625, 0.00628, 0.5 * t + 0.005]),
+            # (stirring). Start: the known-good posture with the palm 1 mm further off the
+            # handle, held by palm and thumb metacarpal alone (0 % type-true held out); settled
+            # (0 %) and tuned twice (83.3 %, closing as a wrap).
+            obj_R_hand0=_frame(x_axis=(-0.36981, 0.84303, -0.39055), z_axis=(0.92739, 0.36048, -0.10003)),
+            hand_s0=np.array([0.06437, -0.00179, 0.01410]),
             band=(0.035, 0.05),
             **axis,
         ),

@@ -52,10 +52,13 @@ class Variability:
         Watson-family types: standard deviation of the approach angle about the type's axis.
     roll_sd_deg, tilt_sd_deg
         Wrist roll (about the hand's x axis, the forearm direction) and tilt (about the hand's
-        y axis), both about the grasp reference point.
+        y axis), both pivoting about the wrist (``sim.teacher.grasps``).
     aperture_sd_m
         Hand-frame (x, y, z) standard deviation of the hand's shift relative to the reference
-        point caused by aperture differences (how far the palm sits from the object).
+        point: where along the object the fingers land (x, y: 1.5 mm) and how far the palm
+        sits from it (z: 1 mm; the palm rests on the object). With the wrist's 2 deg the
+        fingertips land within a few millimetres (s.d. ~4 mm at 11 cm from the wrist), as a
+        person's do on a familiar tool.
     band_speed
         Standard deviation of the speed along the grasped part, in band widths per second.
     correlation_time_s
@@ -68,9 +71,9 @@ class Variability:
     revolution_period_s: float = 6.0
     speed_variation: float = 0.3
     approach_sd_deg: float = 4.0
-    roll_sd_deg: float = 3.0
-    tilt_sd_deg: float = 3.0
-    aperture_sd_m: tuple[float, float, float] = (0.0015, 0.001, 0.001)
+    roll_sd_deg: float = 2.0
+    tilt_sd_deg: float = 2.0
+    aperture_sd_m: tuple[float, float, float] = (0.0015, 0.0015, 0.001)
     band_speed: float = 0.3
     correlation_time_s: float = 0.8
 

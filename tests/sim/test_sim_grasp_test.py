@@ -183,7 +183,7 @@ def test_spoon_snapping_round_its_handle_is_graded_not_unstable():
     q = np.array([SPOON_SIDE_SNAP[1]])
     data = [grasp_test.mujoco.MjData(scene.model)]
     init = grasp_test._initial_states(scene, p, q, data[0])
-    protocol = grasp_test.DEFAULT_PROTOCOL
+    protocol = grasp_test.FORMER_PROTOCOL
     steps = grasp_test._Steps.of(protocol, scene.model.opt.timestep)
     runner = grasp_test.rollout.Rollout(nthread=0)
     try:

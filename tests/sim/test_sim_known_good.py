@@ -3,8 +3,9 @@ they fail for the right reason (issue 3, "Known-good, known-bad").
 
 Fixtures: ``tests/sim/fixtures/known_good/<object>.json`` (format in
 ``docs/mjcf_conventions.md``), at least one hand-placed posture per grasp type of
-``sim/objects.py`` known good under the default protocol; each posture lists the protocols it
-is known good under (``"default"``, ``"placement"``: ``sim.PLACEMENT_PROTOCOL``, issue 9).
+``sim/objects.py`` known good under the default protocol (``"reference"``, the corrected test of
+issue 9); each posture lists the protocols of ``sim.PROTOCOLS`` it is known good under
+(``"former"``: the test before issue 9).
 Each object's postures and their two shifted copies run in one batch per protocol.
 The spray bottle's trigger grasp must also put the index finger on the trigger.
 """
@@ -19,12 +20,13 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from sim.grasp_test import DEFAULT_PROTOCOL, PLACEMENT_PROTOCOL, close_hand, evaluate_postures
+from sim.grasp_test import PROTOCOLS, close_hand, evaluate_postures
 from sim.objects import OBJECTS
 
 FIXTURES = Path(__file__).resolve().parent / "fixtures" / "known_good"
 AWAY = 0.15  # along the hand's -z: the open hand is far from the object
-INTO = 0.03  # along the hand's +z: the hand starts inside the object
+INTO = 0.03  # along the hand's +z: the hand starts inside the object (a posture's "into_m" where
+#             its fingertips hold the object farther from the palm)
 
 
 def _load(name: str) -> list[dict]:
@@ -35,13 +37,10 @@ def _load(name: str) -> list[dict]:
     return data["postures"]
 
 
-PROTOCOLS = {"default": DEFAULT_PROTOCOL, "placement": PLACEMENT_PROTOCOL}
-
-
 @pytest.mark.parametrize("name", sorted(OBJECTS))
 def test_fixture_covers_every_grasp_type(name: str) -> None:
     postures = _load(name)
-    default = [p for p in postures if "default" in p["protocols"]]
+    default = [p for p in postures if "reference" in p["protocols"]]
     assert {p["grasp_type"] for p in default} == set(OBJECTS[name].grasp_names)
     for p in postures:
         assert p["synergy"] in ("auto", "precision", "power")
@@ -57,10 +56,11 @@ def test_known_good_pass_and_shifted_copies_fail(name: str, protocol: str) -> No
     q = np.array([x["obj_q_hand"] for x in postures], dtype=np.float64)
     synergy = [x["synergy"] for x in postures]
     hand_z = Rotation.from_quat(q, scalar_first=True).as_matrix()[:, :, 2]
+    into = np.array([x.get("into_m", INTO) for x in postures])[:, None]
     n = len(postures)
     results = evaluate_postures(
         name,
-        np.concatenate([p, p - AWAY * hand_z, p + INTO * hand_z]),
+        np.concatenate([p, p - AWAY * hand_z, p + into * hand_z]),
         np.concatenate([q, q, q]),
         synergy=synergy * 3,
         protocol=PROTOCOLS[protocol],

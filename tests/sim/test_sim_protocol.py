@@ -20,10 +20,10 @@ from scipy.spatial.transform import Rotation
 import sim.grasp_test as gt
 from sim.grasp_test import (
     DEFAULT_PROTOCOL,
+    FORMER_PROTOCOL,
     MAX_DISPLACEMENT,
     MAX_ROTATION,
     PENETRATION_LIMIT,
-    PLACEMENT_PROTOCOL,
     PUSH_DIRECTIONS,
     GraspProtocol,
     contact_class,
@@ -50,11 +50,14 @@ def test_thresholds_are_the_spec_values():
     assert (PENETRATION_LIMIT, MAX_DISPLACEMENT) == (0.002, 0.02)
     assert MAX_ROTATION == pytest.approx(np.deg2rad(15.0), abs=1e-15)
     assert gt.PUSH_LOAD == 1.0 and gt.MIN_CONTACT_BODIES == 2
-    for proto in (DEFAULT_PROTOCOL, PLACEMENT_PROTOCOL):
+    for proto in (FORMER_PROTOCOL, DEFAULT_PROTOCOL):
         assert proto.max_displacement == MAX_DISPLACEMENT and proto.max_rotation == MAX_ROTATION
         assert proto.penetration_limit == PENETRATION_LIMIT and proto.push_load == gt.PUSH_LOAD
         assert proto.push_time == 1.0
-    assert PLACEMENT_PROTOCOL.reference == "placement" and PLACEMENT_PROTOCOL.release == "ramp"
+    assert DEFAULT_PROTOCOL.reference == "placement" and DEFAULT_PROTOCOL.release == "ramp"
+    assert gt.PROTOCOLS["reference"] is DEFAULT_PROTOCOL and gt.get_protocol("former") is FORMER_PROTOCOL
+    with pytest.raises(ValueError, match="protocol must be a sim.GraspProtocol or one of"):
+        gt.get_protocol("fast")
 
 
 @pytest.mark.parametrize(
@@ -83,7 +86,7 @@ def test_bad_protocol_synergy_and_record_arguments(hammer):
 def test_grading_at_the_edges_of_every_limit():
     """Inclusive limits: just under (or at) passes, just over fails, for each measure."""
     still = np.zeros((6, 2))
-    for proto in (DEFAULT_PROTOCOL, PLACEMENT_PROTOCOL):
+    for proto in (FORMER_PROTOCOL, DEFAULT_PROTOCOL):
         assert grade((0.0, 0.0), still, [2] * 6, proto) == "ok"
         for col, limit in ((0, MAX_DISPLACEMENT), (1, MAX_ROTATION)):
             for d in range(6):  # every push counts
@@ -95,10 +98,10 @@ def test_grading_at_the_edges_of_every_limit():
         assert grade((0.0, 0.0), still, [2, 2, 2, 1, 2, 2], proto) == "lost_contact"
     # the release/settle counts only when judged from placement
     settle = (MAX_DISPLACEMENT * 1.001, 0.0)
-    assert grade(settle, still, [2] * 6, PLACEMENT_PROTOCOL) == "slip"
-    assert grade(settle, still, [2] * 6, DEFAULT_PROTOCOL) == "ok"
+    assert grade(settle, still, [2] * 6, DEFAULT_PROTOCOL) == "slip"
+    assert grade(settle, still, [2] * 6, FORMER_PROTOCOL) == "ok"
     settle = (0.0, MAX_ROTATION * 1.001)
-    assert grade(settle, still, [2] * 6, PLACEMENT_PROTOCOL) == "slip"
+    assert grade(settle, still, [2] * 6, DEFAULT_PROTOCOL) == "slip"
 
 
 def test_motion_measures_the_centre_of_mass_and_the_angle_from_w():
@@ -149,7 +152,7 @@ def test_push_is_the_weight_at_the_com_along_six_directions_for_the_push_time():
     assert sorted(map(tuple, PUSH_DIRECTIONS)) == sorted(
         [(s * (i == 0), s * (i == 1), s * (i == 2)) for i in range(3) for s in (1.0, -1.0)]
     )
-    steps = gt._Steps.of(DEFAULT_PROTOCOL, load_scene("hammer").model.opt.timestep)
+    steps = gt._Steps.of(FORMER_PROTOCOL, load_scene("hammer").model.opt.timestep)
     assert steps.push * 0.002 == pytest.approx(1.0)
 
 
@@ -210,11 +213,11 @@ def test_contact_sets_and_classes_of_the_hammer_fixtures(hammer):
     """The power fixture wraps (palm, fingers, thumb); the pinch fixture stays a pinch under
     the placement protocol, at under a third of the full squeeze's force."""
     p, q, syn = hammer
-    res = evaluate_postures("hammer", p, q, synergy=syn, n_threads=2)
+    res = evaluate_postures("hammer", p, q, synergy=syn, n_threads=2, protocol=FORMER_PROTOCOL)
     assert res.contact_class[1] == "wrap"
     assert {"palm", "thumb_proximal"} <= set(res.contact_set[1])
     assert len(res.contact_set[1]) == res.n_contact_bodies[1]
-    placed = evaluate_postures("hammer", p[:1], q[:1], synergy=syn[:1], protocol=PLACEMENT_PROTOCOL)
+    placed = evaluate_postures("hammer", p[:1], q[:1], synergy=syn[:1], protocol=DEFAULT_PROTOCOL)
     assert placed.contact_class[0] == "pinch"
     assert "palm" not in placed.contact_set[0]
     assert placed.grip_force[0] < res.grip_force[0] / 3
@@ -223,7 +226,7 @@ def test_contact_sets_and_classes_of_the_hammer_fixtures(hammer):
 def test_record_starts_at_placement_and_follows_every_phase(hammer):
     p, q, syn = hammer
     scene = load_scene("hammer")
-    for proto in (DEFAULT_PROTOCOL, PLACEMENT_PROTOCOL):
+    for proto in (FORMER_PROTOCOL, DEFAULT_PROTOCOL):
         res = evaluate_postures("hammer", p, q, synergy=syn, n_threads=2, protocol=proto, record=True)
         steps = gt._Steps.of(proto, 0.002)
         for i, rec in enumerate(res.records):
@@ -259,7 +262,7 @@ def test_default_records_nothing_and_results_keep_the_protocol(hammer):
     res = evaluate_postures("hammer", p[1:], q[1:], synergy=syn[1:], n_threads=1)
     assert res.records is None
     assert res.meta["protocol"] == dataclasses.asdict(DEFAULT_PROTOCOL)
-    assert np.isnan(res.grip_force_target).all()  # the full squeeze: no target
+    assert np.isfinite(res.grip_force_target).all()  # a human-range grip, set per trial
 
 
 def test_grip_target_is_the_push_through_friction_and_its_lever_with_a_margin():
@@ -277,17 +280,19 @@ def test_fixtures_slip_under_loads_their_grip_was_not_set_for(hammer):
     wrap under 20 m g with the full squeeze; both fixtures under 2 m g with a human-range grip
     set for m g (a person gripping for the weight they expect)."""
     p, q, syn = hammer
-    full = evaluate_postures("hammer", p[1:], q[1:], synergy=syn[1:], protocol=GraspProtocol(push_load=20.0))
+    full = evaluate_postures(
+        "hammer", p[1:], q[1:], synergy=syn[1:], protocol=dataclasses.replace(FORMER_PROTOCOL, push_load=20.0)
+    )
     assert full.reason[0] == "slip" and full.push_displacement[0].max() > MAX_DISPLACEMENT
     assert full.settle_displacement[0] < MAX_DISPLACEMENT
     human = evaluate_postures(
-        "hammer", p, q, synergy=syn, n_threads=2, protocol=dataclasses.replace(PLACEMENT_PROTOCOL, push_load=2.0)
+        "hammer", p, q, synergy=syn, n_threads=2, protocol=dataclasses.replace(DEFAULT_PROTOCOL, push_load=2.0)
     )
     assert list(human.reason) == ["slip", "slip"]
     assert (human.push_displacement.max(axis=1) > MAX_DISPLACEMENT).all()
     assert (human.settle_displacement < MAX_DISPLACEMENT).all() and (human.settle_rotation < MAX_ROTATION).all()
     np.testing.assert_allclose(human.grip_force_target, evaluate_postures(
-        "hammer", p, q, synergy=syn, n_threads=2, protocol=PLACEMENT_PROTOCOL).grip_force_target)  # fmt: skip
+        "hammer", p, q, synergy=syn, n_threads=2, protocol=DEFAULT_PROTOCOL).grip_force_target)  # fmt: skip
 
 
 def test_a_human_range_pinch_slips_at_low_friction(hammer):
@@ -296,7 +301,7 @@ def test_a_human_range_pinch_slips_at_low_friction(hammer):
     while the wrap still holds."""
     p, q, syn = hammer
     res = evaluate_postures(
-        "hammer", p, q, synergy=syn, n_threads=2, protocol=dataclasses.replace(PLACEMENT_PROTOCOL, friction_scale=0.3)
+        "hammer", p, q, synergy=syn, n_threads=2, protocol=dataclasses.replace(DEFAULT_PROTOCOL, friction_scale=0.3)
     )
     assert list(res.reason) == ["slip", "ok"]
 
@@ -309,9 +314,9 @@ def test_placement_protocol_results_do_not_depend_on_threads_chunking_or_order(h
     pp, qq, ss = np.concatenate([p, far, p[1:]]), np.concatenate([q, q[:1], q[1:]]), syn + ["power", "auto"]
     scene = load_scene("hammer")
     runs = [
-        gt.run_trials(scene, pp, qq, np.array(ss), n_threads=1, protocol=PLACEMENT_PROTOCOL),
-        gt.run_trials(scene, pp, qq, np.array(ss), n_threads=2, chunk_postures=1, protocol=PLACEMENT_PROTOCOL),
-        gt.run_trials(scene, pp, qq, np.array(ss), n_threads=2, seed=5, protocol=PLACEMENT_PROTOCOL),
+        gt.run_trials(scene, pp, qq, np.array(ss), n_threads=1, protocol=DEFAULT_PROTOCOL),
+        gt.run_trials(scene, pp, qq, np.array(ss), n_threads=2, chunk_postures=1, protocol=DEFAULT_PROTOCOL),
+        gt.run_trials(scene, pp, qq, np.array(ss), n_threads=2, seed=5, protocol=DEFAULT_PROTOCOL),
     ]
     for other in runs[1:]:
         for field in ("reason", "displacement", "rotation", "settle_displacement", "push_rotation",
@@ -325,15 +330,15 @@ def test_placement_protocol_results_do_not_depend_on_threads_chunking_or_order(h
 
 def test_auto_does_not_pull_a_placed_pinch_into_the_palm_with_a_human_grip():
     """Teacher precision postures of the hammer closed with "auto": the full squeeze of the
-    default protocol ends every one on the palm (a wrap); the human-range grip keeps them off
+    former protocol ends every one on the palm (a wrap); the human-range grip keeps them off
     it (issue 9; measured 12 of 12 either way, see docs/sim.md)."""
     from sim.teacher import demonstrate
 
     d = demonstrate("hammer", n_per_type=200, noise=False, seed=3)
     pick = np.random.default_rng(2).choice(np.flatnonzero(d.labels == d.grasp_names.index("precision")), 4, replace=False)
     p, q = d.obj_p_hand[pick], d.obj_q_hand[pick]
-    full = evaluate_postures("hammer", p, q, synergy="auto", n_threads=2)
-    human = evaluate_postures("hammer", p, q, synergy="auto", n_threads=2, protocol=PLACEMENT_PROTOCOL)
+    full = evaluate_postures("hammer", p, q, synergy="auto", n_threads=2, protocol=FORMER_PROTOCOL)
+    human = evaluate_postures("hammer", p, q, synergy="auto", n_threads=2)
     assert all("palm" in s for s in full.contact_set) and set(full.contact_class) == {"wrap"}
     assert not any("palm" in s for s in human.contact_set)
     assert (human.contact_class == "pinch").sum() >= 3
@@ -342,9 +347,9 @@ def test_auto_does_not_pull_a_placed_pinch_into_the_palm_with_a_human_grip():
 def test_concatenated_results_equal_one_call(hammer):
     """``GraspResults.concatenate`` (chunked evaluation in the experiments) keeps every field."""
     p, q, syn = hammer
-    whole = evaluate_postures("hammer", p, q, synergy=syn, n_threads=2, protocol=PLACEMENT_PROTOCOL, record=True)
+    whole = evaluate_postures("hammer", p, q, synergy=syn, n_threads=2, protocol=DEFAULT_PROTOCOL, record=True)
     parts = [
-        evaluate_postures("hammer", p[i : i + 1], q[i : i + 1], synergy=syn[i : i + 1], protocol=PLACEMENT_PROTOCOL,
+        evaluate_postures("hammer", p[i : i + 1], q[i : i + 1], synergy=syn[i : i + 1], protocol=DEFAULT_PROTOCOL,
                           record=True)
         for i in range(2)
     ]  # fmt: skip

@@ -46,10 +46,11 @@ def test_ground_truth_is_consistent(demos, name):
     d = demos[name]
     R = Rotation.from_quat(d.obj_q_hand_true, scalar_first=True)
     np.testing.assert_allclose(d.obj_p_hand_true + R.apply(d.hand_s_true), d.obj_ref_points, atol=1e-12)
-    # each sample's offset is its family's nominal offset moved by millimetres of aperture
+    # each sample's offset is its family's nominal offset moved by millimetres: the aperture,
+    # the wrist turning about the wrist, and the hand resting on the object
     for k, fam in enumerate(grasp_families(name).values()):
         dev = np.abs(d.hand_s_true[d.labels == k] - fam.hand_s0)
-        assert dev.max() < 0.01
+        assert dev.max() < 0.025
         assert dev.std() > 1e-4
 
 
@@ -150,9 +151,10 @@ def test_fixed_offset_averages_the_calibration_session(demos):
         cal = d.params["fixed_offset_calibration"]
         assert cal["n_grasps"] == 5 * len(d.grasp_names)
         np.testing.assert_allclose(cal["offset"], d.fixed_offset)
-        # the average of the types' offsets, to the measurement error of 10-30 grasps
+        # the average of the types' offsets, to the measurement error and the wobble of 10-30
+        # grasps
         type_mean = np.mean([f.hand_s0 for f in grasp_families(name).values()], axis=0)
-        assert np.linalg.norm(d.fixed_offset - type_mean) < 0.004
+        assert np.linalg.norm(d.fixed_offset - type_mean) < 0.006
         assert np.linalg.norm(d.fixed_offset - type_mean) > 0.0
 
 

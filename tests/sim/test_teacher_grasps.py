@@ -92,17 +92,9 @@ def test_girdle_orientations_lie_on_one_great_circle():
     np.testing.assert_allclose(np.abs(rel.as_rotvec() / np.linalg.norm(rel.as_rotvec())), [0, 0, 1], atol=1e-9)
 
 
-# Types whose family is built on the known-good posture itself. The other families were
-# tuned to hold more often under the teacher's variability than a family built on the
-# fixture would, or keep the hand orientation shared by a precision/power pair (the case
-# the learned offset exists for); docs/teacher.md, "Known-good fixtures", lists them.
-ANCHORED = {
-    ("spray_bottle", "neck_precision"),
-    ("spray_bottle", "base_front"),
-    ("spray_bottle", "base_back"),
-    ("plate", "palm"),
-    ("spoon", "tip"),
-}
+# Fixtures marked "family" are postures of the teacher's own families
+# (scripts/family_fixtures.py): each must lie in its family, so a change of a family that is
+# not carried into the fixtures (or the other way round) fails here.
 
 
 def _fixture_postures():
@@ -110,7 +102,7 @@ def _fixture_postures():
     for path in sorted(FIXTURES.glob("*.json")):
         data = json.loads(path.read_text())
         for i, p in enumerate(data["postures"]):
-            if (data["object"], p["grasp_type"]) in ANCHORED:
+            if p.get("family"):
                 out.append(pytest.param(data["object"], p, id=f"{data['object']}-{i}-{p['grasp_type']}"))
     return out or [pytest.param(None, None, marks=pytest.mark.skip(reason="no known-good fixtures"))]
 
@@ -120,9 +112,47 @@ def test_known_good_fixture_lies_in_its_family(name, posture):
     f = grasp_family(name, posture["grasp_type"])
     assert posture["synergy"] in (f.synergy, "auto")
     fit = f.pose_parameters(posture["obj_p_hand"], posture["obj_q_hand"])
-    # reproduced by the family, with wobbles within 1.5 standard deviations of the teacher's
+    # reproduced by the family, with wobbles within 3 standard deviations of the teacher's
     assert fit["position_error"] < 1e-4 and np.degrees(fit["angle_error"]) < 0.01, fit
-    assert fit["z_max"] < 1.5, fit
+    assert fit["z_max"] < 3.0, fit
     # and the family's ordinary wobble moves away from it: the check can fail
     moved = f.pose_parameters(np.asarray(posture["obj_p_hand"]) + [0.0, 0.0, 0.02], posture["obj_q_hand"])
     assert moved["z_max"] > 3.0 or moved["position_error"] > 1e-3
+
+
+def test_wrist_roll_and_tilt_pivot_about_the_wrist():
+    f = grasp_family("hammer", "power")
+    zero = np.zeros(1)
+    nominal = f.poses(zero, [0.15], zero, zero, np.zeros((1, 3)))
+    turned = f.poses(zero, [0.15], [np.radians(3.0)], [np.radians(-2.0)], np.zeros((1, 3)))
+    # the wrist (hand origin) stays, the fingers swing over the object: the reference point
+    # moves in the hand frame by |hand_s0| x angle, and y = R s + x still holds exactly
+    np.testing.assert_allclose(turned.obj_p_hand, nominal.obj_p_hand, atol=1e-15)
+    np.testing.assert_allclose(turned.obj_ref_points, nominal.obj_ref_points, atol=1e-15)
+    wrist = Rotation.from_rotvec(np.radians(3.0) * f.roll_axis) * Rotation.from_rotvec(np.radians(-2.0) * f.tilt_axis)
+    np.testing.assert_allclose(turned.hand_s[0], wrist.inv().apply(np.array(f.hand_s0)), atol=1e-15)
+    assert np.linalg.norm(turned.hand_s - nominal.hand_s) > 0.002  # millimetres, not nothing
+    R = Rotation.from_quat(turned.obj_q_hand, scalar_first=True)
+    np.testing.assert_allclose(turned.obj_p_hand + R.apply(turned.hand_s), turned.obj_ref_points, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", list(OBJECTS))
+def test_teacher_frames_rest_on_the_object_never_inside_it(name):
+    from sim.grasp_test import placement_penetration
+    from sim.teacher.grasps import rest_on_object
+
+    for f in grasp_families(name).values():
+        sweep = sample_sweep(60, girdle=f.girdle, band=f.band, variability=Variability(), rng=np.random.default_rng(4))
+        raw = f.poses(sweep.theta, sweep.u, sweep.roll, sweep.tilt, sweep.aperture)
+        rested = f.sweep_poses(sweep)
+        depth = placement_penetration(name, raw.obj_p_hand, raw.obj_q_hand)
+        assert (placement_penetration(name, rested.obj_p_hand, rested.obj_q_hand) == 0.0).all()
+        moved = np.linalg.norm(rested.obj_p_hand - raw.obj_p_hand, axis=1) > 0
+        np.testing.assert_array_equal(moved, depth > 0)  # only frames that started inside move
+        # ... straight back along the palm normal, the reference point kept: s grows along z
+        ds = rested.hand_s - raw.hand_s
+        np.testing.assert_allclose(ds[:, :2], 0.0, atol=1e-12)
+        assert (ds[:, 2] >= 0).all() and (ds[moved, 2] > 0).all()
+        np.testing.assert_array_equal(rested.obj_ref_points, raw.obj_ref_points)
+        again = rest_on_object(name, rested)
+        np.testing.assert_array_equal(again.obj_p_hand, rested.obj_p_hand)

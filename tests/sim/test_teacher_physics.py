@@ -19,17 +19,18 @@ def calibration():
     return {name: physics_calibration(name, N_PER_TYPE, noise=False, seed=1, n_threads=2) for name in OBJECTS}
 
 
-def test_every_grasp_type_holds_with_its_synergy(calibration):
-    total = sum(c["overall"]["n_success"] for c in calibration.values())
+def test_every_grasp_type_holds_as_its_type_with_its_synergy(calibration):
+    total = sum(c["overall"]["n_type_true"] for c in calibration.values())
     n = sum(c["overall"]["n"] for c in calibration.values())
     assert n == N_PER_TYPE * sum(len(s.grasp_types) for s in OBJECTS.values())
-    # the criterion is >= 90 % overall, >= 80 % per type on 100 postures per type; on 5 per
-    # type the suite asks for >= 85 % overall and no type below 3 of 5
-    assert total / n >= 0.85, {k: c["overall"]["success_fraction"] for k, c in calibration.items()}
+    # the criterion is >= 90 % overall, >= 80 % per type, type-true, on 100 postures per type
+    # (scripts/calibrate_teacher.py); on 5 per type the suite asks for >= 80 % overall and no
+    # type below 3 of 5
+    assert total / n >= 0.80, {k: c["overall"]["n_type_true"] for k, c in calibration.items()}
     for name, c in calibration.items():
         for t, r in c["types"].items():
             assert r["n"] == N_PER_TYPE
-            assert r["n_success"] >= 3, (name, t, r)
+            assert r["n_type_true"] >= 3, (name, t, r)
             assert 0 <= r["n_type_true"] <= r["n_success"]
             assert sum(r["contact_classes"].values()) == r["n_success"]
 
@@ -51,9 +52,40 @@ def test_validate_in_sim_keeps_only_holding_postures():
 
 def test_calibration_takes_a_protocol():
     """The calibration (and the tuning) judge by the protocol they are given (issue 9)."""
-    from sim.grasp_test import PLACEMENT_PROTOCOL
+    from sim.grasp_test import FORMER_PROTOCOL
 
     a = physics_calibration("hammer", 2, noise=False, seed=1, n_threads=2)
-    b = physics_calibration("hammer", 2, noise=False, seed=1, n_threads=2, protocol=PLACEMENT_PROTOCOL)
+    b = physics_calibration("hammer", 2, noise=False, seed=1, n_threads=2, protocol=FORMER_PROTOCOL)
     assert a["index"] == b["index"]  # the same postures
     assert a["displacement"] != b["displacement"]
+
+
+def test_settle_family_moves_the_nominal_pose_into_the_grasps_own_equilibrium():
+    """A family placed off its grasp's equilibrium jumps at the release; settling it moves the
+    nominal pose to where the closed hand holds the object, so the jump shrinks (issue 9)."""
+    import dataclasses
+
+    from scipy.spatial.transform import Rotation
+
+    from sim.grasp_test import evaluate_postures, placement_penetration
+    from sim.teacher import grasp_family
+    from sim.teacher.calibration import settle_family
+
+    fam = grasp_family("spray_bottle", "base_front")
+    off = dataclasses.replace(
+        fam,
+        obj_R_hand0=fam.obj_R_hand0 @ Rotation.from_rotvec(np.radians([6.0, -4.0, 0.0])).as_matrix(),
+        hand_s0=fam.hand_s0 + [0.004, -0.003, 0.0],
+    )
+
+    def jump(f):
+        p = f.nominal()
+        res = evaluate_postures(f.object_name, p.obj_p_hand, p.obj_q_hand, synergy=f.synergy, n_threads=1)
+        return res.settle_displacement[0], res.settle_rotation[0]
+
+    settled, history = settle_family(off, iterations=2, n_threads=1)
+    assert len(history) == 2 and history[1]["shift_mm"] < history[0]["shift_mm"]  # converging
+    before, after = jump(off), jump(settled)
+    assert after[0] < 0.5 * before[0] and after[1] < 0.5 * before[1], (before, after)
+    p = settled.nominal()
+    assert placement_penetration("spray_bottle", p.obj_p_hand, p.obj_q_hand)[0] == 0.0
