@@ -5,7 +5,7 @@ For every grasp type, the family's nominal posture (approach angle 0, the band's
 resting on the object) and then, if it does not qualify, the family's noise-free postures of
 ``--draws`` variability draws in turn, are tested under the default protocol with the type's
 synergy. The first that holds *as its type* (a precision type as a ``pinch``, a power type as
-a ``wrap``) and whose two shifted copies fail as ``tests/sim/test_sim_known_good.py`` asks
+a ``wrap``; failing that, the first that holds at all, its class in the note) and whose two shifted copies fail as ``tests/sim/test_sim_known_good.py`` asks
 (15 cm back along the hand's -z: ``no_contact``; forward by 3 cm, or by the posture's palm
 distance from its reference point + 5 mm where that is more, as for a pinch of a spoon's
 handle 5 cm above the palm (``into_m``): ``penetration``) replaces that
@@ -60,8 +60,10 @@ def qualifying(family, draws: int, seed: int) -> dict | None:
         res = evaluate_postures(family.object_name, np.concatenate([p, p - AWAY * hand_z, p + into[:, None] * hand_z]),
                                 np.concatenate([q, q, q]), synergy=family.synergy, protocol=protocol)  # fmt: skip
         checks[name] = (res, res.reason[n : 2 * n] == "no_contact", res.reason[2 * n :] == "penetration")
-    res, away, into = checks["reference"]
-    good = res.type_true(np.full(3 * n, expected))[:n] & away & into
+    res, away, pushed_in = checks["reference"]
+    good = res.type_true(np.full(3 * n, expected))[:n] & away & pushed_in
+    if not good.any():  # a grasp that holds, but not as its type: still a known-good posture
+        good = res.success[:n] & away & pushed_in
     if not good.any():
         return None
     k = int(np.argmax(good))

@@ -330,11 +330,13 @@ def _spray_bottle() -> list[dict]:
             synergy="power",
             # Palm beside the neck on the bottle's right facing +y, thumb up on the head's back,
             # fingers forward round the front: the index hooks over the trigger's front face,
-            # ring and little round the neck below it. Start: the known-good posture (35.4 %
-            # held out); tuned twice (95.8 %).
-            obj_R_hand0=_frame(x_axis=(0.93795, 0.00802, 0.34668), z_axis=(0.03687, 0.99176, -0.12272)),
+            # ring and little round the neck below it (the known-good posture). Not retuned:
+            # 35.4 % held out; the tuned family (95.8 %) closed with the middle finger on the
+            # trigger and the index on the head, which is not this grasp, and shifting it down
+            # a finger's width did not hold (issue 9: the tuner needs that contact as a rule).
+            obj_R_hand0=_frame(x_axis=(0.96853, -0.24724, -0.02866), z_axis=(0.24286, 0.96396, -0.10865)),
             ref0=neck_c,
-            hand_s0=np.array([0.05690, -0.00276, 0.02154]),
+            hand_s0=np.array([0.06278, -0.00385, 0.02688]),
             band=(-0.004, 0.004),
             **axis,
         ),

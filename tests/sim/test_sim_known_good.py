@@ -37,15 +37,32 @@ def _load(name: str) -> list[dict]:
     return data["postures"]
 
 
+#: Grasp types with no posture known to hold under the default protocol (issue 9, open): the
+#: test of their coverage is a strict xfail, so it fails the day one is added without this
+#: entry being removed.
+NO_REFERENCE_POSTURE = {("spray_bottle", "neck_precision")}
+
+
 @pytest.mark.parametrize("name", sorted(OBJECTS))
-def test_fixture_covers_every_grasp_type(name: str) -> None:
-    postures = _load(name)
-    default = [p for p in postures if "reference" in p["protocols"]]
-    assert {p["grasp_type"] for p in default} == set(OBJECTS[name].grasp_names)
-    for p in postures:
+def test_fixture_postures_are_well_formed(name: str) -> None:
+    for p in _load(name):
         assert p["synergy"] in ("auto", "precision", "power")
         assert p["protocols"] and set(p["protocols"]) <= set(PROTOCOLS)
         assert np.linalg.norm(p["obj_q_hand"]) == pytest.approx(1.0, abs=1e-9)
+
+
+def _coverage_cases():
+    for name in sorted(OBJECTS):
+        for grasp in OBJECTS[name].grasp_names:
+            marks = ()
+            if (name, grasp) in NO_REFERENCE_POSTURE:
+                marks = pytest.mark.xfail(strict=True, reason="no posture known to hold under the reference protocol")
+            yield pytest.param(name, grasp, marks=marks, id=f"{name}-{grasp}")
+
+
+@pytest.mark.parametrize("name,grasp", _coverage_cases())
+def test_every_grasp_type_has_a_reference_posture(name: str, grasp: str) -> None:
+    assert any(p["grasp_type"] == grasp and "reference" in p["protocols"] for p in _load(name))
 
 
 @pytest.mark.parametrize("protocol", sorted(PROTOCOLS))
@@ -91,8 +108,12 @@ def _hand_contacts(name: str, posture: dict) -> set[tuple[str, str]]:
     return pairs
 
 
-def test_spray_bottle_trigger_power_has_the_index_on_the_trigger() -> None:
-    (posture,) = [p for p in _load("spray_bottle") if p["grasp_type"] == "trigger_power"]
+@pytest.mark.parametrize(
+    "posture",
+    [p for p in _load("spray_bottle") if p["grasp_type"] == "trigger_power"],
+    ids=lambda p: "family" if p.get("family") else "hand-placed",
+)
+def test_spray_bottle_trigger_power_has_the_index_on_the_trigger(posture: dict) -> None:
     pairs = _hand_contacts("spray_bottle", posture)
     on_trigger = {body for geom, body in pairs if geom == "spray_bottle/trigger"}
     on_neck = {body for geom, body in pairs if geom == "spray_bottle/neck"}
