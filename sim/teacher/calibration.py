@@ -207,7 +207,8 @@ def settle_family(
     object settled in the hand, not a construction of landmarks on features. A family whose
     nominal pose is not that equilibrium is placed off it, and the object jumps when the hold
     is released (issue 9). Fixed-point iteration: the nominal postures (``n_theta`` approach
-    angles of a girdle family, the mode of a Watson one; the band's middle) are closed in the
+    angles of a girdle family, the mode of a Watson one; the band's middle), resting on the
+    object as the teacher's frames do (:func:`~sim.teacher.grasps.rest_on_object`), are closed in the
     grasp test (``protocol``, default ``sim.DEFAULT_PROTOCOL``); the object's pose in the hand at
     the end of the settle, rotated back to ``theta = 0`` and averaged over the angles, becomes the
     new nominal; the hand is then backed off along its −z in ``backoff_step`` steps until the
@@ -236,7 +237,7 @@ def settle_family(
     hand_z = np.array([0.0, 0.0, 1.0])
     history = []
     for _ in range(int(iterations)):
-        nominal = family.poses(theta, u, np.zeros(m), np.zeros(m), np.zeros((m, 3)))
+        nominal = rest_on_object(family.object_name, family.poses(theta, u, np.zeros(m), np.zeros(m), np.zeros((m, 3))))
         res = evaluate_postures(
             family.object_name, nominal.obj_p_hand, nominal.obj_q_hand, synergy=family.synergy,
             n_threads=n_threads, record=True, **kw,

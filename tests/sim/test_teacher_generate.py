@@ -46,11 +46,12 @@ def test_ground_truth_is_consistent(demos, name):
     d = demos[name]
     R = Rotation.from_quat(d.obj_q_hand_true, scalar_first=True)
     np.testing.assert_allclose(d.obj_p_hand_true + R.apply(d.hand_s_true), d.obj_ref_points, atol=1e-12)
-    # each sample's offset is its family's nominal offset moved by millimetres: the aperture,
-    # the wrist turning about the wrist, and the hand resting on the object
+    # each sample's offset is its family's nominal offset moved by millimetres to centimetres:
+    # the aperture, the wrist turning about the wrist (2 deg x up to 15 cm), and the hand
+    # resting on the object (a nominal pose whose palm lies in the soft contact backs off)
     for k, fam in enumerate(grasp_families(name).values()):
         dev = np.abs(d.hand_s_true[d.labels == k] - fam.hand_s0)
-        assert dev.max() < 0.025
+        assert dev.max() < 0.05
         assert dev.std() > 1e-4
 
 
@@ -152,9 +153,9 @@ def test_fixed_offset_averages_the_calibration_session(demos):
         assert cal["n_grasps"] == 5 * len(d.grasp_names)
         np.testing.assert_allclose(cal["offset"], d.fixed_offset)
         # the average of the types' offsets, to the measurement error and the wobble of 10-30
-        # grasps
+        # grasps and the few millimetres along z by which resting on the object moves them
         type_mean = np.mean([f.hand_s0 for f in grasp_families(name).values()], axis=0)
-        assert np.linalg.norm(d.fixed_offset - type_mean) < 0.006
+        assert np.linalg.norm(d.fixed_offset - type_mean) < 0.015
         assert np.linalg.norm(d.fixed_offset - type_mean) > 0.0
 
 

@@ -62,7 +62,7 @@ def test_fit_recovers_known_parameters(name, grasp):
     f = grasp_family(name, grasp)
     rng = np.random.default_rng(0)
     sweep = sample_sweep(50, girdle=f.girdle, band=f.band, variability=Variability(), rng=rng)
-    poses = f.sweep_poses(sweep)
+    poses = f.poses(sweep.theta, sweep.u, sweep.roll, sweep.tilt, sweep.aperture)  # not rested
     for i in (3, 31):
         fit = f.pose_parameters(poses.obj_p_hand[i], poses.obj_q_hand[i])
         assert fit["position_error"] < 1e-4 and fit["angle_error"] < 1e-4
@@ -109,8 +109,15 @@ def _fixture_postures():
 
 @pytest.mark.parametrize("name,posture", _fixture_postures())
 def test_known_good_fixture_lies_in_its_family(name, posture):
+    from sim.teacher.grasps import rest_on_object
+
     f = grasp_family(name, posture["grasp_type"])
     assert posture["synergy"] in (f.synergy, "auto")
+    if posture["note"].startswith("family posture (nominal)"):
+        nominal = rest_on_object(name, f.nominal())
+        np.testing.assert_allclose(posture["obj_p_hand"], nominal.obj_p_hand[0], atol=1e-12)
+        np.testing.assert_allclose(posture["obj_q_hand"], nominal.obj_q_hand[0], atol=1e-12)
+        return
     fit = f.pose_parameters(posture["obj_p_hand"], posture["obj_q_hand"])
     # reproduced by the family, with wobbles within 3 standard deviations of the teacher's
     assert fit["position_error"] < 1e-4 and np.degrees(fit["angle_error"]) < 0.01, fit
