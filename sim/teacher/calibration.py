@@ -118,7 +118,7 @@ def tune_family(
     ``sim.DEFAULT_PROTOCOL``). ``type_true``: a candidate's posture counts only when it holds
     with the type's contact class (``"pinch"`` for the precision synergy, ``"wrap"`` for power).
 
-    The procedure that produced the corrections written in :mod:`sim.teacher.grasps`: every
+    The search step of :func:`retune_family`: every
     round perturbs the current best nominal pose (``n`` candidates: a hand-side rotation with
     N(0, ``ang_deg``^2) rotation-vector components and a shift of ``hand_s0`` with N(0,
     ``shift_m``^2) components), scores each on ``screen_draws`` postures drawn with the
@@ -328,7 +328,9 @@ def retune_family(
     n_threads: int | None = None,
     protocol: GraspProtocol | None = None,
 ) -> tuple[GraspFamily, list[dict]]:
-    """The procedure that produced the families of :mod:`sim.teacher.grasps`: :func:`settle_family`
+    """The procedure that produced the families of :mod:`sim.teacher.grasps`, each from the start
+    its comment names (run by ``scripts/calibrate_teacher.py --tune``; a start other than the
+    family in ``grasps.py`` is set with ``dataclasses.replace``): :func:`settle_family`
     (2 iterations, when ``settle``), then up to two passes of :func:`tune_family`
     (:data:`RETUNE_PASSES`, seeds 10 and 11), keeping whichever stage has the best
     :func:`heldout_rate` and stopping once it reaches ``target``.

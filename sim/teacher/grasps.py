@@ -12,8 +12,8 @@ teacher's variability (:mod:`sim.teacher.variability`):
   with ``u`` in the family's ``band``;
 * ``roll`` / ``tilt``: wrist rotations about the hand's x / y axes (per family), pivoting
   about the wrist (the hand frame's origin, ``docs/mjcf_conventions.md``), as a person's
-  hand turns on the forearm: the fingers swing over the object by ``|hand_s0| * angle``
-  (3-6 mm at 3 deg), so the true offset varies from frame to frame;
+  hand turns on the forearm: the fingers swing over the object by about ``|hand_s0| * angle``
+  (2-4 mm at 2 deg), so the true offset varies from frame to frame;
 * ``aperture``: a hand-frame shift of the hand relative to the reference point (how far the
   palm sits from the object, where the fingers land).
 
@@ -30,8 +30,9 @@ Geometry: the hand frame (``docs/mjcf_conventions.md``) has its origin at the wr
 of the palm on the palmar skin, +z out of the palm, +x toward the middle knuckle, +y toward
 the little finger (thumb on -y).  The numbers below are placements of hand-frame landmarks
 (the palm's power-wrap line, the precision pinch point of ``sim.hand``) on object features
-whose dimensions come from ``sim.objects``; they were tuned against the physical grasp test
-(``sim.teacher.calibration.tune_family``; table in ``docs/teacher.md``).
+whose dimensions come from ``sim.objects``, or known-good postures, settled into their own
+grasp and tuned against the physical grasp test (``sim.teacher.calibration.retune_family``;
+procedure and table in ``docs/teacher.md``).
 """
 
 from __future__ import annotations
@@ -258,7 +259,7 @@ def rest_on_object(object_name: str, poses: FamilyPoses) -> FamilyPoses:
     normal (−z) until the open hand clears it (``sim.grasp_test.back_off``, 1 mm steps).
 
     The wobbles are kinematic and would put some frames' palms or fingertips into the object
-    (a wrist tilt of 3 deg swings a palm resting on a handle 3 mm into it); a person's hand rests
+    (a wrist tilt of 2 deg swings a palm resting on a handle 2 mm into it); a person's hand rests
     on the object instead, and a tracker never records it inside. The reference point stays
     where it is, so the true offset grows by the back-off: ``hand_s += d e_z``.
     """

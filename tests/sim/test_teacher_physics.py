@@ -90,3 +90,15 @@ def test_settle_family_converges_to_a_clear_nominal_pose():
     assert history[0]["shift_mm"] > 3.0  # it moved the perturbed pose back by millimetres
     p = settled.nominal()
     assert placement_penetration("spray_bottle", p.obj_p_hand, p.obj_q_hand)[0] == 0.0
+
+
+def test_heldout_rate_counts_type_true_successes_on_its_own_draws():
+    from sim.teacher import grasp_family
+    from sim.teacher.calibration import heldout_rate
+
+    fam = grasp_family("spoon", "behind")
+    a = heldout_rate(fam, n=6, n_threads=2)
+    assert a == heldout_rate(fam, n=6, n_threads=2)  # its draws are fixed by its seed
+    assert 0.0 <= a["true"] <= a["ok"] <= 1.0 and sum(a["reasons"].values()) == 6
+    assert sum(a["classes"].values()) == round(6 * a["ok"]) and a["true"] >= 4 / 6
+    assert 0.0 < a["grip_median"] < 10 * 0.045 * 9.81 + 10  # a human-range grip on a 45 g spoon
