@@ -37,6 +37,19 @@ PER_TYPE_MIN = 0.80
 GRIP_LIMIT_WEIGHTS, GRIP_LIMIT_FLOOR = 10.0, 10.0  # issue 9: median grip <= 10 m g + 10 N per object
 
 
+def judge(calibration: dict, weight: float) -> tuple[bool, bool, float]:
+    """(holding passes, grip passes, grip limit in N) of one object's noise-off
+    ``physics_calibration``: type-true >= :data:`OVERALL_MIN` of all its postures and >=
+    :data:`PER_TYPE_MIN` of every type's, and the median grip over the successes <= 10 m g + 10 N
+    (``weight`` = m g, N; no successes fail it)."""
+    overall = calibration["overall"]
+    holding = overall["n_type_true"] >= OVERALL_MIN * overall["n"] and all(
+        t["n_type_true"] >= PER_TYPE_MIN * t["n"] for t in calibration["types"].values()
+    )
+    limit = GRIP_LIMIT_WEIGHTS * weight + GRIP_LIMIT_FLOOR
+    return bool(holding), bool(overall["median_grip_force"] <= limit), float(limit)
+
+
 def _cell(s: dict) -> str:
     return f"{100 * s['success_fraction']:.0f}% [{100 * s['wilson_low']:.0f}, {100 * s['wilson_high']:.0f}]"
 
@@ -81,6 +94,8 @@ def markdown(results: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from sim.grasp_test import GRAVITY, PROTOCOLS
+
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--objects", nargs="+", default=list(OBJECTS), choices=list(OBJECTS))
     ap.add_argument("--n", type=int, default=100, help="postures per grasp type (default 100)")
@@ -88,12 +103,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--threads", type=int, default=None)
     ap.add_argument("--out", type=Path, default=Path("runs/teacher_calibration"))
     ap.add_argument("--tune", metavar="OBJECT:TYPE", default=None, help="tune one family instead")
-    ap.add_argument("--protocol", choices=("reference", "former"), default="reference",
+    ap.add_argument("--protocol", choices=list(PROTOCOLS), default="reference",
                     help="grasp-test protocol by name (sim.PROTOCOLS; default the corrected test of issue 9)")
     args = ap.parse_args(argv)
-    from sim.grasp_test import GRAVITY, PROTOCOLS
-
-    protocol = PROTOCOLS[args.protocol]
+    protocol = args.protocol
     if args.tune:
         obj, _, grasp = args.tune.partition(":")
         family, log = retune_family(grasp_family(obj, grasp), n_threads=args.threads, protocol=protocol)
@@ -115,12 +128,8 @@ def main(argv: list[str] | None = None) -> int:
             for key, noise in (("noise_off", False), ("noise_on", True))
         }
         off = runs["noise_off"]
-        ok = off["overall"]["n_type_true"] >= OVERALL_MIN * off["overall"]["n"] and all(
-            t["n_type_true"] >= PER_TYPE_MIN * t["n"] for t in off["types"].values()
-        )
-        limit = GRIP_LIMIT_WEIGHTS * get_object(name).mass * GRAVITY + GRIP_LIMIT_FLOOR
-        grip_ok = off["overall"]["median_grip_force"] <= limit
-        results["objects"][name] = {**runs, "pass": bool(ok), "grip_limit": limit, "grip_pass": bool(grip_ok),
+        ok, grip_ok, limit = judge(off, get_object(name).mass * GRAVITY)
+        results["objects"][name] = {**runs, "pass": ok, "grip_limit": limit, "grip_pass": grip_ok,
                                     "seconds": time.time() - t0}
         atomic_write_json(args.out / "calibration.json", results)
         atomic_write_text(args.out / "calibration.md", markdown(results))

@@ -29,6 +29,7 @@ from scipy.spatial.transform import Rotation
 from graspaff.results import atomic_write_text
 from sim.grasp_test import PROTOCOLS, evaluate_postures
 from sim.objects import OBJECTS
+from sim.results import TYPE_CLASS
 from sim.teacher.grasps import grasp_families, rest_on_object
 from sim.teacher.variability import Variability, sample_sweep
 
@@ -51,7 +52,7 @@ def _candidates(family, draws: int, seed: int):
 def qualifying(family, draws: int, seed: int) -> dict | None:
     """The first candidate posture of ``family`` that is known good, or None."""
     p, q, s, labels = _candidates(family, draws, seed)
-    expected = "pinch" if family.synergy == "precision" else "wrap"
+    expected = TYPE_CLASS[family.synergy]
     hand_z = Rotation.from_quat(q, scalar_first=True).as_matrix()[:, :, 2]
     into = np.maximum(INTO, s[:, 2] + 0.005)
     n = len(labels)

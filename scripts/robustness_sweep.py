@@ -35,6 +35,7 @@ def sweep_object(name: str, n: int, seed: int, protocol_name: str, n_threads: in
     """Per grasp type: successes (type-true) at each load and friction scale, and the median
     grip force of the successes at load 1, friction 1."""
     from sim.grasp_test import PROTOCOLS, evaluate_postures
+    from sim.results import TYPE_CLASS
     from sim.teacher.generate import demonstrate
 
     base = PROTOCOLS[protocol_name]
@@ -43,7 +44,7 @@ def sweep_object(name: str, n: int, seed: int, protocol_name: str, n_threads: in
     picks = [rng.choice(np.flatnonzero(demo.labels == k), n, replace=False) for k in range(len(demo.grasp_names))]
     pick = np.concatenate(picks)
     synergy = [demo.synergies[k] for k in demo.labels[pick]]
-    expected = np.where(np.asarray(synergy) == "precision", "pinch", "wrap")
+    expected = [TYPE_CLASS[s] for s in synergy]
     conditions = {f"load {load:g}": dataclasses.replace(base, push_load=load) for load in LOADS}
     conditions |= {f"friction x {s:g}": dataclasses.replace(base, friction_scale=s) for s in FRICTION_SCALES}
     results = {
@@ -52,10 +53,10 @@ def sweep_object(name: str, n: int, seed: int, protocol_name: str, n_threads: in
         for key, proto in conditions.items()
     }  # fmt: skip
     labels = demo.labels[pick]
+    nominal = results["load 1"]
     types = {}
     for k, grasp in enumerate(demo.grasp_names):
         mask = labels == k
-        nominal = results["load 1"]
         held = nominal.success[mask]
         types[grasp] = {
             "n": int(mask.sum()),

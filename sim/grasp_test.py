@@ -386,12 +386,7 @@ def evaluate_postures(
         happen before any simulation.
     """
     get_object(object_name)
-    p = as_positions(obj_p_hand, "obj_p_hand")
-    q = as_unit_quaternions(obj_q_hand, "obj_q_hand")
-    if p.shape[0] != q.shape[0]:
-        raise ValueError(
-            f"obj_p_hand and obj_q_hand must have the same length, got {p.shape[0]} and {q.shape[0]}"
-        )
+    p, q = _check_postures(obj_p_hand, obj_q_hand)
     names = _check_synergy(synergy, p.shape[0])
     threads = _check_n_threads(n_threads)
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
@@ -640,12 +635,18 @@ def back_off(
 
 
 def _placement_inputs(object_name: str, obj_p_hand: ArrayLike, obj_q_hand: ArrayLike):
+    scene = load_scene(get_object(object_name).name)
+    return (scene, mujoco.MjData(scene.model), *_check_postures(obj_p_hand, obj_q_hand))
+
+
+def _check_postures(obj_p_hand: ArrayLike, obj_q_hand: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     p = as_positions(obj_p_hand, "obj_p_hand")
     q = as_unit_quaternions(obj_q_hand, "obj_q_hand")
     if p.shape[0] != q.shape[0]:
-        raise ValueError(f"obj_p_hand and obj_q_hand: need the same length, got {p.shape[0]} and {q.shape[0]}")
-    scene = load_scene(get_object(object_name).name)
-    return scene, mujoco.MjData(scene.model), p, q
+        raise ValueError(
+            f"obj_p_hand and obj_q_hand must have the same length, got {p.shape[0]} and {q.shape[0]}"
+        )
+    return p, q
 
 
 def _approach(

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from collections import Counter
 from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import Any, Sequence
 
 import numpy as np
@@ -25,6 +26,10 @@ CONTACT_PARTS = (
 
 CONTACT_CLASSES = ("pinch", "wrap", "other")
 """Values of ``GraspResults.contact_class`` (``sim.grasp_test.contact_class``)."""
+
+TYPE_CLASS = MappingProxyType({"precision": "pinch", "power": "wrap"})
+"""The contact class a grasp type of each synergy must close as to succeed as its own type
+(issue 9): a precision type as a ``pinch``, a power type as a ``wrap``."""
 
 
 @dataclass(frozen=True)

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from sim.objects import get_object
+from sim.results import TYPE_CLASS
 from sim.teacher.grasps import GraspFamily, rest_on_object
 from sim.teacher.variability import Variability, sample_sweep
 
@@ -31,11 +32,12 @@ def physics_calibration(
     seed: int = 0,
     n_threads: int | None = None,
     variability: Variability | None = None,
-    protocol: GraspProtocol | None = None,
+    protocol: GraspProtocol | str = "reference",
 ) -> dict:
     """Success of the teacher's postures in the physical grasp test, per grasp type.
 
-    ``protocol`` is the grasp test's ``sim.GraspProtocol`` (default ``sim.DEFAULT_PROTOCOL``).
+    ``protocol`` is the grasp test's ``sim.GraspProtocol`` or its name (default the corrected
+    test, ``sim.DEFAULT_PROTOCOL``).
 
     A full-size data set is generated (``demonstrate`` with the SPEC counts, so the frames
     come from the same sweeps the experiments use) and ``n_per_type`` frames of each type are
@@ -71,11 +73,9 @@ def physics_calibration(
         synergy=synergy,
         seed=seed,
         n_threads=n_threads,
-        **({} if protocol is None else {"protocol": protocol}),
+        protocol=protocol,
     )
-
-    # a precision type succeeds as its own type only as a pinch, a power type only as a wrap
-    expected = np.where(np.asarray(synergy) == "precision", "pinch", "wrap")
+    expected = [TYPE_CLASS[s] for s in synergy]
 
     def summarise(mask: np.ndarray, syn: str) -> dict:
         return {"synergy": syn, **res.summary(mask=mask, expected_class=expected)}
@@ -109,14 +109,13 @@ def tune_family(
     seed: int = 0,
     variability: Variability = Variability(),
     n_threads: int | None = None,
-    protocol: GraspProtocol | None = None,
-    type_true: bool = True,
+    protocol: GraspProtocol | str = "reference",
 ) -> dict:
     """Search a correction of a family's nominal pose that holds under the teacher's variability.
 
-    ``protocol``: the grasp test's ``sim.GraspProtocol`` the candidates are judged by (default
-    ``sim.DEFAULT_PROTOCOL``). ``type_true``: a candidate's posture counts only when it holds
-    with the type's contact class (``"pinch"`` for the precision synergy, ``"wrap"`` for power).
+    ``protocol``: the grasp test's ``sim.GraspProtocol`` (or its name) the candidates are judged
+    by. A candidate's posture counts only when it holds with the type's contact class
+    (``sim.results.TYPE_CLASS``: ``"pinch"`` for the precision synergy, ``"wrap"`` for power).
 
     The search step of :func:`retune_family`: every
     round perturbs the current best nominal pose (``n`` candidates: a hand-side rotation with
@@ -137,7 +136,6 @@ def tune_family(
 
     from sim.grasp_test import evaluate_postures
 
-    expected = "pinch" if family.synergy == "precision" else "wrap"
     rng = np.random.default_rng(seed)
     sweep = sample_sweep(2000, girdle=family.girdle, band=family.band, variability=variability, rng=rng)
 
@@ -160,9 +158,9 @@ def tune_family(
             np.concatenate([p.obj_q_hand for p in poses]),
             synergy=family.synergy,
             n_threads=n_threads,
-            **({} if protocol is None else {"protocol": protocol}),
+            protocol=protocol,
         )
-        held = res.type_true(expected) if type_true else res.success
+        held = res.type_true(TYPE_CLASS[family.synergy])
         ok = held.reshape(len(cands), k)
         disp = np.where(held, res.displacement, 0.02).reshape(len(cands), k)
         return ok, disp
@@ -199,7 +197,7 @@ def settle_family(
     clearance: float = 0.001,
     backoff_step: float = 0.0005,
     n_threads: int | None = None,
-    protocol: GraspProtocol | None = None,
+    protocol: GraspProtocol | str = "reference",
 ) -> tuple[GraspFamily, list[dict]]:
     """Move a family's nominal pose to the pose its own grasp holds the object in.
 
@@ -209,7 +207,7 @@ def settle_family(
     is released (issue 9). Fixed-point iteration: the nominal postures (``n_theta`` approach
     angles of a girdle family, the mode of a Watson one; the band's middle), resting on the
     object as the teacher's frames do (:func:`~sim.teacher.grasps.rest_on_object`), are closed in the
-    grasp test (``protocol``, default ``sim.DEFAULT_PROTOCOL``); the object's pose in the hand at
+    grasp test (``protocol``, a ``sim.GraspProtocol`` or its name); the object's pose in the hand at
     the end of the settle, rotated back to ``theta = 0`` and averaged over the angles, becomes the
     new nominal; the hand is then backed off along its −z in ``backoff_step`` steps until the
     open hand clears the object at every nominal posture, plus ``clearance`` (the squeeze
@@ -230,7 +228,6 @@ def settle_family(
 
     from sim.grasp_test import evaluate_postures, placement_penetration
 
-    kw = {} if protocol is None else {"protocol": protocol}
     theta = np.linspace(0.0, 2.0 * np.pi, n_theta, endpoint=False) if family.girdle else np.zeros(1)
     m = theta.size
     u = np.full(m, 0.5 * (family.band[0] + family.band[1]))
@@ -240,7 +237,7 @@ def settle_family(
         nominal = rest_on_object(family.object_name, family.poses(theta, u, np.zeros(m), np.zeros(m), np.zeros((m, 3))))
         res = evaluate_postures(
             family.object_name, nominal.obj_p_hand, nominal.obj_q_hand, synergy=family.synergy,
-            n_threads=n_threads, record=True, **kw,
+            n_threads=n_threads, record=True, protocol=protocol,
         )
         rotations, offsets = [], []
         for k, rec in enumerate(res.records):
@@ -287,7 +284,7 @@ def heldout_rate(
     n: int = 48,
     seed: int = 99,
     n_threads: int | None = None,
-    protocol: GraspProtocol | None = None,
+    protocol: GraspProtocol | str = "reference",
 ) -> dict:
     """Type-true success of ``n`` postures drawn with the teacher's variability from draws
     that :func:`tune_family` does not score on (sweep seed ``seed``), resting on the object.
@@ -308,9 +305,9 @@ def heldout_rate(
     )
     res = evaluate_postures(
         family.object_name, poses.obj_p_hand, poses.obj_q_hand, synergy=family.synergy, n_threads=n_threads,
-        **({} if protocol is None else {"protocol": protocol}),
+        protocol=protocol,
     )
-    held = res.type_true("pinch" if family.synergy == "precision" else "wrap")
+    held = res.type_true(TYPE_CLASS[family.synergy])
     return {
         "ok": float(res.success.mean()),
         "true": float(held.mean()),
@@ -326,7 +323,7 @@ def retune_family(
     settle: bool = True,
     target: float = 0.95,
     n_threads: int | None = None,
-    protocol: GraspProtocol | None = None,
+    protocol: GraspProtocol | str = "reference",
 ) -> tuple[GraspFamily, list[dict]]:
     """The procedure that produced the families of :mod:`sim.teacher.grasps`, each from the start
     its comment names (run by ``scripts/calibrate_teacher.py --tune``; a start other than the

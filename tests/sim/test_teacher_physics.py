@@ -101,4 +101,5 @@ def test_heldout_rate_counts_type_true_successes_on_its_own_draws():
     assert a == heldout_rate(fam, n=6, n_threads=2)  # its draws are fixed by its seed
     assert 0.0 <= a["true"] <= a["ok"] <= 1.0 and sum(a["reasons"].values()) == 6
     assert sum(a["classes"].values()) == round(6 * a["ok"]) and a["true"] >= 4 / 6
-    assert 0.0 < a["grip_median"] < 10 * 0.045 * 9.81 + 10  # a human-range grip on a 45 g spoon
+    spoon = OBJECTS["spoon"].mass * 9.81
+    assert 0.0 < a["grip_median"] < 10 * spoon + 10  # issue 9's human range for the 45 g spoon
