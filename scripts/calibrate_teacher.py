@@ -54,6 +54,10 @@ def _cell(s: dict) -> str:
     return f"{100 * s['success_fraction']:.0f}% [{100 * s['wilson_low']:.0f}, {100 * s['wilson_high']:.0f}]"
 
 
+def _auto(s: dict) -> str:
+    return f"{s['auto']['n_own_synergy']} / {s['auto']['n_type_true']}"
+
+
 def _failures(s: dict) -> str:
     bad = {k: v for k, v in s["reasons"].items() if k != "ok" and v}
     return ", ".join(f"{k} {v}" for k, v in sorted(bad.items(), key=lambda kv: -kv[1])) or "-"
@@ -66,8 +70,8 @@ def markdown(results: dict) -> str:
         f"{results['seed']}, code {results['code_version']}; success with 95% Wilson interval.",
         "",
         "| object | grasp type | synergy | noise off | type-true (noise off) | noise on | type-true (noise on) "
-        "| grip N (noise off) | failures (noise off) | failures (noise on) |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| auto: own synergy / type-true (noise off) | grip N (noise off) | failures (noise off) | failures (noise on) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for name, r in results["objects"].items():
         off, on = r["noise_off"], r["noise_on"]
@@ -75,18 +79,21 @@ def markdown(results: dict) -> str:
             a, b = off["types"][t], on["types"][t]
             lines.append(
                 f"| {name} | {t} | {a['synergy']} | {_cell(a)} | {a['n_type_true']}/{a['n']} | {_cell(b)} "
-                f"| {b['n_type_true']}/{b['n']} | {a['median_grip_force']:.1f} | {_failures(a)} | {_failures(b)} |"
+                f"| {b['n_type_true']}/{b['n']} | {_auto(a)} | {a['median_grip_force']:.1f} | {_failures(a)} "
+                f"| {_failures(b)} |"
             )
         o, n = off["overall"], on["overall"]
         lines.append(
             f"| **{name}** | **all** | | **{_cell(o)}** | **{o['n_type_true']}/{o['n']}** | **{_cell(n)}** "
-            f"| **{n['n_type_true']}/{n['n']}** | **{o['median_grip_force']:.1f}** (limit {r['grip_limit']:.1f}) "
+            f"| **{n['n_type_true']}/{n['n']}** | **{_auto(o)}** | **{o['median_grip_force']:.1f}** "
+            f"(limit {r['grip_limit']:.1f}) "
             f"| {_failures(o)} | {_failures(n)} |"
         )
     lines += [
         "",
         f"Criteria (noise off): type-true overall >= {OVERALL_MIN:.0%}, every type >= {PER_TYPE_MIN:.0%}; median grip "
-        "force over the successes <= 10 m g + 10 N.",
+        "force over the successes <= 10 m g + 10 N. The auto column: of the type's postures, how many the test's "
+        "type-blind \"auto\" closes with the type's synergy, and how many it holds as their type.",
     ]
     for name, r in results["objects"].items():
         lines.append(f"- {name}: holding {'PASS' if r['pass'] else 'FAIL'}, grip {'PASS' if r['grip_pass'] else 'FAIL'}")

@@ -11,6 +11,8 @@ evaluate_postures(object_name, obj_p_hand, obj_q_hand, *, synergy="auto", seed=0
 GraspProtocol, DEFAULT_PROTOCOL, FORMER_PROTOCOL, PROTOCOLS, contact_class
     Its durations, limits and loads as a value (the corrected test of issue 9, the former one,
     both by name); the grasp class of a contact set.
+palm_clearance(object_name, obj_p_hand, obj_q_hand), auto_synergy(palm_clearance)
+    How far each placed object lies over the palm, and the synergy ``"auto"`` closes with.
 GraspResults, TrialRecord
     Its per-posture results and summary, and the recorded motion (``sim.results``).
 KNOWN_OBJECTS
@@ -37,6 +39,8 @@ _LAZY = {
     "FORMER_PROTOCOL": "sim.grasp_test",
     "PROTOCOLS": "sim.grasp_test",
     "contact_class": "sim.grasp_test",
+    "palm_clearance": "sim.grasp_test",
+    "auto_synergy": "sim.hand",
     "GraspResults": "sim.results",
     "TrialRecord": "sim.results",
     "wilson_interval": "sim.results",

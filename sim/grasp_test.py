@@ -17,7 +17,8 @@ the actuators' full squeeze, motion judged from the post-settle pose.
    along the hand's −z in steps of ``approach_step`` until it penetrates no more (at most
    ``approach_max``), and that placement is tested (``GraspResults.approach_offset``).
 2. *Close* (:data:`CLOSE_TIME`): the finger servos get the closing strategy's targets
-   (``sim.hand``; ``"auto"`` changes them once, after its 0.15 s touch probe) while the hold
+   (``sim.hand``; ``"auto"`` picks the pinch or the wrap from the object's
+   :func:`palm_clearance` at placement) while the hold
    (``sim.scene``: the weld ``object_hold`` for ``release="drop"``, six spring-dampers for
    ``"ramp"``) keeps the object at its placed pose, as the other hand of a person would; force
    limits make the fingers stop on contact.
@@ -79,11 +80,8 @@ from numpy.typing import ArrayLike
 
 from graspaff.rotations import as_positions, as_unit_quaternions
 from sim.hand import (
-    AUTO_PROBE_TIME,
     CLOSING_STRATEGIES,
-    auto_probe_targets,
-    auto_second_stage,
-    closing_targets,
+    auto_synergy,
     synergy_vector,
 )
 from sim.objects import get_object
@@ -106,6 +104,11 @@ PUSH_TIME = 1.0
 RECORD_RATE = 50.0  # Hz of the recorded hand_p_obj / hand_q_obj
 APPROACH_STEP = 0.001
 APPROACH_MAX = 0.05
+PALM_RAYS = 5  # per side of the palm clearance's ray grid: 2 cm apart along the palm, 1.25 cm across
+# m from the palm's wrist and finger ends, and from its sides: a ray at a side edge meets what a
+# pinch passes beside (the hammer's head, 1-6 mm from the palm's corner in 8-15 % of the pinches
+# near it), while a wrapped handle or a plate lies across the middle of the palm
+PALM_RAY_INSET = (0.005, 0.015)
 MAX_SPEED = 50.0  # m/s of any material point: far beyond any grasping motion (a flung spoon: 3 m/s)
 GRAVITY = 9.81
 CHUNK_POSTURES = 32  # bounds rollout memory: 32 x 6 x 500 steps x 80 doubles ~ 61 MB
@@ -197,10 +200,6 @@ class GraspProtocol:
         for name in ("grip_time", "release_time", "penetration_limit", "push_load", "grip_margin", "grip_floor",
                      "grip_load", "approach_max"):  # fmt: skip
             _check_number(self, name, positive=False)
-        if self.close_time <= AUTO_PROBE_TIME:
-            raise ValueError(
-                f"close_time must be longer than the auto probe ({AUTO_PROBE_TIME} s), got {self.close_time}"
-            )
         n = self.min_contact_bodies
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
             raise ValueError(f"min_contact_bodies must be a positive integer, got {n!r}")
@@ -261,7 +260,6 @@ def get_protocol(protocol: GraspProtocol | str) -> GraspProtocol:
 class _Steps:
     """Whole time steps of each phase of a protocol on a scene."""
 
-    probe: int
     close: int
     grip: int
     release: int
@@ -275,7 +273,6 @@ class _Steps:
             return int(round(t / dt))
 
         return cls(
-            probe=n(AUTO_PROBE_TIME),
             close=n(protocol.close_time),
             grip=n(protocol.grip_time),
             release=n(protocol.release_time),
@@ -406,6 +403,7 @@ class _Outcome:
     reason: str = "ok"
     penetration: float = 0.0
     approach_offset: float = 0.0
+    palm_clearance: float = float("inf")
     n_contact: int = 0
     contact_set: tuple[str, ...] = ()
     grip_force: float = float("nan")
@@ -452,6 +450,10 @@ def run_trials(
                 out.reason = "penetration"
         elif out.penetration > protocol.penetration_limit:
             out.reason = "penetration"
+        out.palm_clearance = _palm_clearance(scene, datas[0])
+    closed_with = np.array(
+        [auto_synergy(o.palm_clearance) if s == "auto" else s for s, o in zip(synergy, outcomes)], dtype=object
+    )
 
     runner = rollout.Rollout(nthread=n_threads if n_threads > 1 else 0)
     try:
@@ -459,20 +461,22 @@ def run_trials(
         for start in range(0, live.size, chunk_postures):
             idx = live[start : start + chunk_postures]
             init = _initial_states(scene, p[idx], obj_q_hand[idx], datas[0])
-            for k, out in _run_chunk(scene, runner, datas, init, p[idx], obj_q_hand[idx], synergy[idx],
+            for k, out in _run_chunk(scene, runner, datas, init, p[idx], obj_q_hand[idx], closed_with[idx],
                                      protocol, steps, record).items():  # fmt: skip
                 out.penetration = outcomes[idx[k]].penetration
                 out.approach_offset = outcomes[idx[k]].approach_offset
+                out.palm_clearance = outcomes[idx[k]].palm_clearance
                 outcomes[idx[k]] = out
     finally:
         runner.close()
-    return _results(scene, outcomes, synergy, protocol, steps, seed, n_threads, record)
+    return _results(scene, outcomes, synergy, closed_with, protocol, steps, seed, n_threads, record)
 
 
 def _results(
     scene: Scene,
     outcomes: list[_Outcome],
     synergy: np.ndarray,
+    closed_with: np.ndarray,
     protocol: GraspProtocol,
     steps: _Steps,
     seed: int,
@@ -506,6 +510,8 @@ def _results(
         n_contact_bodies=np.array([o.n_contact for o in outcomes], dtype=np.int64),
         penetration=np.array([o.penetration for o in outcomes], dtype=np.float64),
         synergy=synergy.astype(str),
+        closed_with=closed_with.astype(str),
+        palm_clearance=np.array([o.palm_clearance for o in outcomes], dtype=np.float64),
         settle_displacement=settle[:, 0],
         settle_rotation=settle[:, 1],
         push_displacement=push[:, :, 0],
@@ -538,13 +544,9 @@ def _with_friction(scene: Scene, scale: float) -> Scene:
 
 
 def _closing_targets(scene: Scene, name: str) -> np.ndarray:
-    """Servo targets of closing strategy ``name`` in the scene's actuator order."""
-    return closing_targets(name, scene.hand_actuators, _upper_limits(scene))
-
-
-def _upper_limits(scene: Scene) -> np.ndarray:
-    model = scene.model
-    return model.jnt_range[model.actuator_trnid[scene.hand_act, 0], 1]
+    """Servo targets of synergy ``name`` (``"precision"`` or ``"power"``; ``"auto"`` resolved
+    by :func:`sim.hand.auto_synergy` first) in the scene's actuator order."""
+    return synergy_vector(name, scene.hand_actuators)
 
 
 def _initial_states(scene: Scene, p: np.ndarray, q: np.ndarray, data: mujoco.MjData) -> np.ndarray:
@@ -600,6 +602,45 @@ def _placement_report(scene: Scene, data: mujoco.MjData, p: np.ndarray, q: np.nd
         return 0.0, 0
     depth = float(max(0.0, -data.contact.dist[sel].min()))
     return depth, int(np.unique(scene.model.geom_bodyid[geoms]).size)
+
+
+def _palm_clearance(scene: Scene, data: mujoco.MjData) -> float:
+    """Shortest distance (m) from the palm's skin to the object along the palm normal, over a
+    grid of :data:`PALM_RAYS` x :data:`PALM_RAYS` points inset :data:`PALM_RAY_INSET` (along,
+    across) from the palm's edges, in ``data`` (after ``mj_forward``); ``inf`` when no ray
+    meets the object.
+
+    A ray that meets a hand segment first is blocked (the open hand holds nothing over the
+    palm, so that only happens in hand poses the test does not start from).
+    """
+    model = scene.model
+    g = scene.palm_geom
+    half = model.geom_size[g]
+    frame = data.geom_xmat[g].reshape(3, 3)
+    normal = frame[:, 2].copy()
+    body = int(model.geom_bodyid[g])
+    hit = np.zeros(1, dtype=np.int32)
+    best = np.inf
+    along, across = PALM_RAY_INSET
+    for x in np.linspace(-half[0] + along, half[0] - along, PALM_RAYS):
+        for y in np.linspace(-half[1] + across, half[1] - across, PALM_RAYS):
+            start = data.geom_xpos[g] + frame @ np.array([x, y, half[2]])
+            dist = mujoco.mj_ray(model, data, start, normal, None, 1, body, hit)
+            if dist >= 0.0 and scene.obj_geom_mask[hit[0]]:
+                best = min(best, dist)
+    return float(best)
+
+
+def palm_clearance(object_name: str, obj_p_hand: ArrayLike, obj_q_hand: ArrayLike) -> np.ndarray:
+    """Palm clearance (m, ``inf`` when nothing lies over the palm) of each posture at
+    placement, fingers open: what ``"auto"`` chooses its synergy from
+    (:func:`sim.hand.auto_synergy`)."""
+    scene, data, p, q = _placement_inputs(object_name, obj_p_hand, obj_q_hand)
+    clearance = np.empty(p.shape[0])
+    for k in range(p.shape[0]):
+        _placement_report(scene, data, p[k], q[k])
+        clearance[k] = _palm_clearance(scene, data)
+    return clearance
 
 
 def placement_penetration(object_name: str, obj_p_hand: ArrayLike, obj_q_hand: ArrayLike) -> np.ndarray:
@@ -873,52 +914,25 @@ def _close(
     protocol: GraspProtocol,
     through_settle: bool,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[list[tuple[int, np.ndarray]]]]:
-    """Close the fingers on the held object (postures with initial states ``init``).
+    """Close the fingers on the held object (postures with initial states ``init``), each with
+    its synergy's constant targets (``synergy``: ``"precision"`` or ``"power"``, ``"auto"``
+    already resolved).
 
-    Returns (servo targets at the end of the close (n, n_servos), last states, unstable
-    flags, per trial the rollouts' (last step before them, states)). Named synergies run one
-    rollout with constant targets. ``"auto"`` runs its probe stage
-    (:data:`sim.hand.AUTO_PROBE_TIME`), reads which hand bodies touch the object, lets
-    :func:`sim.hand.auto_second_stage` choose the targets for the rest, and continues from
-    the probe's end state. With ``through_settle`` the last rollout goes on, with the same
-    targets, through the grip, release and settle (the grip is then not reset, so the
-    trajectory is not cut), and the last states are the post-settle ones.
+    Returns (servo targets (n, n_servos), last states, unstable flags, per trial the
+    rollouts' (last step before them, states)). With ``through_settle`` the rollout goes on,
+    with the same targets, through the grip, release and settle (the grip is then not reset,
+    so the trajectory is not cut), and the last states are the post-settle ones.
     """
-    n = len(synergy)
     final = np.stack([_closing_targets(scene, s) for s in synergy])
-    end = init.copy()
-    bad = np.zeros(n, dtype=bool)
-    parts: list[list[tuple[int, np.ndarray]]] = [[] for _ in range(n)]
-    auto = synergy == "auto"
-    start = init.copy()
-    if auto.any():
-        k = np.flatnonzero(auto)
-        probe_targets = auto_probe_targets(scene.hand_actuators, _upper_limits(scene))
-        ctrl = np.stack([_hold_control(scene, probe_targets, 1.0, p[j], q[j], protocol.release) for j in k])
-        states = _rollout(scene, runner, datas, init[k], ctrl[:, None], steps.probe)
-        bad[k] = _unstable(scene, states, init[k, 0], protocol.max_speed)
-        for j, state, traj, row in zip(k, states[:, -1], states, ctrl):
-            parts[j].append((0, traj))
-            if bad[j]:
-                continue
-            start[j] = state
-            _set(scene, datas[0], state, row)
-            final[j] = _closing_targets(scene, auto_second_stage(_touching_parts(scene, datas[0])))
-    stages = ((np.flatnonzero(~auto), 0), (np.flatnonzero(auto & ~bad), steps.probe))
-    for group, first in stages:
-        if group.size == 0:
-            continue
-        ctrl = np.stack([_hold_control(scene, final[j], 1.0, p[j], q[j], protocol.release) for j in group])
-        ctrl = np.repeat(ctrl[:, None], steps.close - first, axis=1)
-        if through_settle:
-            tail = np.stack([_release_control(scene, final[j], p[j], q[j], steps, protocol.release) for j in group])
-            ctrl = np.concatenate([ctrl, tail], axis=1)
-        states = _rollout(scene, runner, datas, start[group], ctrl, ctrl.shape[1])
-        bad[group] |= _unstable(scene, states, start[group, 0], protocol.max_speed)
-        end[group] = states[:, -1]
-        for j, traj in zip(group, states):
-            parts[j].append((first, traj))
-    return final, end, bad, parts
+    ctrl = np.stack([_hold_control(scene, final[j], 1.0, p[j], q[j], protocol.release) for j in range(len(synergy))])
+    ctrl = np.repeat(ctrl[:, None], steps.close, axis=1)
+    if through_settle:
+        tail = np.stack([_release_control(scene, final[j], p[j], q[j], steps, protocol.release) for j in range(len(synergy))])
+        ctrl = np.concatenate([ctrl, tail], axis=1)
+    states = _rollout(scene, runner, datas, init, ctrl, ctrl.shape[1])
+    bad = _unstable(scene, states, init[:, 0], protocol.max_speed)
+    parts = [[(0, traj)] for traj in states]
+    return final, states[:, -1], bad, parts
 
 
 def _hold_schedule(steps: _Steps, release: str) -> np.ndarray:
@@ -1207,10 +1221,14 @@ def close_hand(
     scene = _with_friction(load_scene(object_name), protocol.friction_scale)
     steps = _Steps.of(protocol, scene.model.opt.timestep)
     data = mujoco.MjData(scene.model)
+    (name,) = _check_synergy(synergy, 1)
+    if name == "auto":
+        _placement_report(scene, data, p[0], q[0])
+        name = auto_synergy(_palm_clearance(scene, data))
     init = _initial_states(scene, p, q, data)
     runner = rollout.Rollout(nthread=0)
     try:
-        targets, last, _, _ = _close(scene, runner, [data], init, p, q, _check_synergy(synergy, 1), steps,
+        targets, last, _, _ = _close(scene, runner, [data], init, p, q, np.array([name]), steps,
                                      protocol, through_settle=not protocol.human_grip)  # fmt: skip
         if protocol.human_grip:
             (grip_model,), states, _, _ = _grip_and_release(scene, runner, [data], last, targets, p, q, steps, protocol)

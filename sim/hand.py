@@ -24,32 +24,26 @@ Synergies (joint targets in radians; joints not listed are 0):
     wrap: the four fingers flexed (MCP 1.5, PIP 1.7, DIP 1.2) and the thumb brought over the
     back of the fingers (CMC abduction 0.9, CMC flexion 0.9, MCP 0.6, IP 0.8).
 
-``auto`` — the grasp test's default — is ONE strategy for every object and grasp type, in two
-stages decided by touch alone (it is not told the grasp type or the object):
+``auto`` — the grasp test's default — is ONE strategy for every object and grasp type, told
+neither: it chooses between the two synergies from where the object lies in the open hand at
+placement, as a person chooses a pinch or a wrap from what they see before the fingers move.
+The grasp test measures the object's *palm clearance* (``sim.grasp_test.palm_clearance``: the
+shortest ray from a grid over the palm's skin, along the palm normal, to the object; infinite
+when nothing lies over the palm) and :func:`auto_synergy` picks ``"precision"`` when it exceeds
+:data:`AUTO_PINCH_CLEARANCE` (the object lies out between the fingertips and the thumb, where
+a pinch holds it) and ``"power"`` otherwise (the object lies on or just above the palm, where a
+wrap closes round it). The whole close then runs with that synergy's targets.
 
-1. *Probe* (the first :data:`AUTO_PROBE_TIME` = 0.15 s of the close):
-   :func:`auto_probe_targets` — the wrap targets (every finger MCP and PIP to its upper joint
-   limit, abductions 0, the thumb at the power synergy's opposition targets) except that the
-   fingertip (DIP) joints only go to :data:`AUTO_PROBE_DIP` (0.47 rad, the precision
-   synergy's index DIP), so that the fingertips are not yet curled in when they meet an
-   object far from the palm. Measured per object and grasp type in ``docs/sim.md``.
-2. *Decide and finish*: at the end of the probe, the set of hand bodies touching the object is
-   read (what touch sensors on each segment would report). :func:`auto_second_stage` picks
-   ``"precision"`` — switch the servos to the precision synergy's targets for the rest of
-   the grasp — when the object is touched only by pads and the thumb's tip: (a) neither the
-   palm nor a proximal or middle finger segment touches, and (b) the thumb's distal (tip)
-   segment touches. The object then lies between the thumb tip and the fingertips, away
-   from the palm. Otherwise the wrap continues: palm or inner finger segments touching (a
-   wrap), the thumb not touching yet, or the thumb pressing with its metacarpal/proximal
-   segment but not its tip (the thumb lying along the object, as in a wrap of a handle or a
-   bottle's head); in this case the servos get the *wrap* targets
-   (:func:`closing_targets` ``"auto"``: all finger flexion joints, DIP included, to their
-   upper limits) for the rest of the grasp.
+The touch-probe ``auto`` this replaced (issue 9) closed with the wrap for 0.15 s and switched to
+the pinch only if, by then, the thumb's tip and finger pads alone touched: on the retuned
+teacher the thumb had not arrived yet on the hammer pinch (0/16 held, own synergy 12/16), and
+the wrap's curl carried the fingertips past a plate's rim (1/16, own 13/16). Measured per
+family in ``docs/sim.md``.
 """
 
 from __future__ import annotations
 
-from collections.abc import Collection, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from types import MappingProxyType
 
 import numpy as np
@@ -123,93 +117,32 @@ def synergy_vector(name: str, joints: Sequence[str] = JOINTS) -> np.ndarray:
     return np.array([targets[j] for j in joints], dtype=np.float64)
 
 
-def closing_targets(name: str, joints: Sequence[str], upper_limits: Sequence[float]) -> np.ndarray:
-    """Servo targets of closing strategy ``name`` (``"auto"``, ``"precision"``, ``"power"``).
+AUTO_PINCH_CLEARANCE = 0.02
+"""Palm clearance (m) above which ``auto`` closes as a pinch (``"precision"``).
+
+Measured on 400 noise-free postures of every teacher family (``docs/sim.md``): the power
+families' objects lie within 14 mm of the palm (the spoon's handle end and the plate's hollow
+underside are the farthest; 25 of the 400 hammer wraps, frames that the teacher's rest on the
+object backed off 2–3 cm from the head, lie farther), the precision families' at least 39 mm
+above it or beyond the palm's end, except the spray bottle's neck pinch (0–25 mm: the palm
+behind the neck)."""
+
+
+def auto_synergy(palm_clearance: float) -> str:
+    """The synergy ``auto`` closes with, from the object's palm clearance at placement.
 
     Parameters
     ----------
-    name : str
-        One of :data:`CLOSING_STRATEGIES`.
-    joints : sequence of str
-        Joint/servo names giving the order.
-    upper_limits : sequence of float
-        Upper joint limit of each of ``joints`` (rad), from the compiled model; ``"auto"``
-        sends every finger flexion joint to it.
-
-    Returns
-    -------
-    numpy.ndarray
-        Shape ``(len(joints),)``.
-    """
-    if name not in CLOSING_STRATEGIES:
-        raise ValueError(
-            f"synergy: unknown closing strategy {name!r}; choose from {list(CLOSING_STRATEGIES)}"
-        )
-    if name != "auto":
-        return synergy_vector(name, joints)
-    upper = np.asarray(upper_limits, dtype=np.float64)
-    if upper.shape != (len(joints),):
-        raise ValueError(
-            f"upper_limits must have one value per joint ({len(joints)}), got shape {upper.shape}"
-        )
-    targets = synergy_vector("power", joints)
-    flex = np.isin(np.asarray(joints), FLEXION_JOINTS)
-    targets[flex] = upper[flex]
-    return targets
-
-
-AUTO_PROBE_TIME = 0.15
-"""Duration (s) of the first ("probe") stage of ``auto``, after which the touch decision is made."""
-
-PAD_BODIES: frozenset[str] = frozenset(f"{f}_distal" for f in FINGERS) | {
-    "thumb_metacarpal", "thumb_proximal", "thumb_distal"
-}  # fmt: skip
-"""Hand bodies whose contacts alone may make ``auto`` switch to the pinch (precision) targets."""
-
-AUTO_PROBE_DIP = 0.47
-"""Finger DIP target (rad) during the probe stage of ``auto``."""
-
-_INNER_BODIES = frozenset({"palm"} | {f"{f}_{s}" for f in FINGERS for s in ("proximal", "middle")})
-
-
-def auto_second_stage(touching: Collection[str]) -> str:
-    """The closing strategy ``auto`` continues with after its probe stage.
-
-    Parameters
-    ----------
-    touching : collection of str
-        Names of the hand bodies (without the attachment prefix, e.g. ``"index_distal"``,
-        ``"palm"``) in contact with the object at the end of the probe stage.
+    palm_clearance : float
+        Shortest distance (m) along the palm normal from the palm's skin to the object, ``inf``
+        when nothing lies over the palm (``sim.grasp_test.palm_clearance``).
 
     Returns
     -------
     str
-        ``"precision"`` when all touching bodies are in :data:`PAD_BODIES` and one of them is
-        ``thumb_distal`` (a pinch between the thumb tip and the finger pads, away from the
-        palm); ``"auto"`` (the wrap targets) otherwise.
+        ``"precision"`` when ``palm_clearance > AUTO_PINCH_CLEARANCE``, ``"power"`` otherwise.
     """
-    bodies = set(touching)
-    unknown = bodies - PAD_BODIES - _INNER_BODIES
-    if unknown:
-        raise ValueError(f"touching: not hand bodies: {sorted(unknown)}")
-    return "precision" if "thumb_distal" in bodies and bodies <= PAD_BODIES else "auto"
-
-
-def auto_probe_targets(joints: Sequence[str], upper_limits: Sequence[float]) -> np.ndarray:
-    """Servo targets of the probe stage of ``auto``: the wrap, DIP joints at :data:`AUTO_PROBE_DIP`.
-
-    Parameters
-    ----------
-    joints : sequence of str
-        Joint/servo names giving the order.
-    upper_limits : sequence of float
-        Upper joint limit of each of ``joints`` (rad), from the compiled model.
-
-    Returns
-    -------
-    numpy.ndarray
-        Shape ``(len(joints),)``.
-    """
-    targets = closing_targets("auto", joints, upper_limits)
-    targets[np.char.endswith(np.asarray(joints, dtype=str), "_dip")] = AUTO_PROBE_DIP
-    return targets
+    clearance = float(palm_clearance)
+    if np.isnan(clearance) or clearance < 0.0:
+        raise ValueError(f"palm_clearance: must be a distance >= 0 (m), got {palm_clearance!r}")
+    return "precision" if clearance > AUTO_PINCH_CLEARANCE else "power"

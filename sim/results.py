@@ -92,7 +92,13 @@ class GraspResults:
     penetration : numpy.ndarray of float
         Initial hand–object penetration depth, metres (0 when not touching).
     synergy : numpy.ndarray of str
-        The closing strategy used for each posture (``"auto"``, ``"precision"``, ``"power"``).
+        The closing strategy asked for each posture (``"auto"``, ``"precision"``, ``"power"``).
+    closed_with : numpy.ndarray of str
+        The synergy the fingers closed with: ``synergy``, or for ``"auto"`` the one chosen from
+        ``palm_clearance`` (``sim.hand.auto_synergy``).
+    palm_clearance : numpy.ndarray of float
+        The object's clearance over the palm at placement, m (``inf`` when nothing lies over
+        the palm; ``null`` in JSON).
     settle_displacement, settle_rotation : numpy.ndarray of float
         The same measures over the release and settle only (NaN when they did not run).
     push_displacement, push_rotation : numpy.ndarray of float, shape (N, 6)
@@ -121,6 +127,8 @@ class GraspResults:
     n_contact_bodies: np.ndarray
     penetration: np.ndarray
     synergy: np.ndarray
+    closed_with: np.ndarray
+    palm_clearance: np.ndarray
     settle_displacement: np.ndarray
     settle_rotation: np.ndarray
     push_displacement: np.ndarray
@@ -201,6 +209,7 @@ class GraspResults:
         arrays = {
             f: np.concatenate([getattr(r, f) for r in parts])
             for f in ("success", "reason", "displacement", "rotation", "n_contact_bodies", "penetration", "synergy",
+                      "closed_with", "palm_clearance",
                       "settle_displacement", "settle_rotation", "push_displacement", "push_rotation", "grip_force",
                       "grip_force_target", "contact_class", "approach_offset")  # fmt: skip
         }
@@ -226,6 +235,8 @@ class GraspResults:
             "n_contact_bodies": self.n_contact_bodies.tolist(),
             "penetration": self.penetration.tolist(),
             "synergy": [str(s) for s in self.synergy],
+            "closed_with": [str(s) for s in self.closed_with],
+            "palm_clearance": self.palm_clearance.tolist(),
             "settle_displacement": self.settle_displacement.tolist(),
             "settle_rotation": self.settle_rotation.tolist(),
             "push_displacement": self.push_displacement.tolist(),
@@ -262,6 +273,8 @@ class GraspResults:
             n_contact_bodies=np.asarray(d["n_contact_bodies"], dtype=np.int64),
             penetration=np.asarray(d["penetration"], dtype=np.float64),
             synergy=np.asarray(d["synergy"], dtype=str),
+            closed_with=np.asarray(d["closed_with"], dtype=str),
+            palm_clearance=np.array([np.inf if c is None else c for c in d["palm_clearance"]], dtype=np.float64),
             settle_displacement=np.asarray(d["settle_displacement"], dtype=np.float64),
             settle_rotation=np.asarray(d["settle_rotation"], dtype=np.float64),
             push_displacement=np.asarray(d["push_displacement"], dtype=np.float64).reshape(-1, 6),

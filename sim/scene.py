@@ -100,6 +100,9 @@ class Scene:
         Body id of the object's attachment frame (carries its free joint).
     obj_geom_mask : numpy.ndarray
         Boolean mask over geoms: True for the object's collision geoms.
+    palm_geom : int
+        Id of the palm's collision box (its +z face is the palm's skin, the hand frame's
+        xy-plane).
     hand_geom_mask : numpy.ndarray
         Boolean mask over geoms: True for the hand's collision geoms.
     obj_mass : float
@@ -128,6 +131,7 @@ class Scene:
     obj_body_id: int
     obj_geom_mask: np.ndarray
     hand_geom_mask: np.ndarray
+    palm_geom: int
     obj_mass: float
     obj_com: np.ndarray
     obj_friction: float
@@ -273,6 +277,7 @@ def load_scene(object_name: str) -> Scene:
         obj_body_id=int(obj_root),
         obj_geom_mask=obj_geoms,
         hand_geom_mask=hand_geoms,
+        palm_geom=int(model.geom(f"{prefix}palm").id),
         obj_mass=float(model.body_subtreemass[obj_root]),
         obj_com=obj_com,
         obj_friction=float(obj_spec.friction),

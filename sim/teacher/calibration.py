@@ -51,8 +51,14 @@ def physics_calibration(
         ``success_fraction``, ``wilson_low``, ``wilson_high``, ``reasons``, ...), among them
         ``n_type_true``: the successes whose contact class is the type's (``"pinch"`` for
         the precision synergy, ``"wrap"`` for power); plus ``overall`` in the same form.
+        Each also has ``auto``: ``n_own_synergy``, how many of its postures the grasp test's
+        ``"auto"`` closes with the type's synergy (chosen from the palm clearance, before any
+        physics), and ``n_type_true``, its type-true successes when closed with ``"auto"``. The
+        ``"auto"`` trials that close with the own synergy are the own-synergy trials bitwise,
+        so only the others are simulated again.
     """
-    from sim.grasp_test import evaluate_postures
+    from sim.grasp_test import evaluate_postures, palm_clearance
+    from sim.hand import auto_synergy
     from sim.teacher.generate import demonstrate
 
     spec = get_object(object_name)
@@ -76,9 +82,24 @@ def physics_calibration(
         protocol=protocol,
     )
     expected = [TYPE_CLASS[s] for s in synergy]
+    clearance = palm_clearance(spec.name, demo.obj_p_hand[pick], demo.obj_q_hand[pick])
+    own = np.array([auto_synergy(c) for c in clearance]) == np.array(synergy)
+    auto_true = res.type_true(np.array(expected))
+    if not own.all():
+        other = evaluate_postures(
+            spec.name,
+            demo.obj_p_hand[pick][~own],
+            demo.obj_q_hand[pick][~own],
+            synergy="auto",
+            seed=seed,
+            n_threads=n_threads,
+            protocol=protocol,
+        )
+        auto_true[~own] = other.type_true(np.array(expected)[~own])
 
     def summarise(mask: np.ndarray, syn: str) -> dict:
-        return {"synergy": syn, **res.summary(mask=mask, expected_class=expected)}
+        auto = {"n_own_synergy": int(own[mask].sum()), "n_type_true": int(auto_true[mask].sum())}
+        return {"synergy": syn, **res.summary(mask=mask, expected_class=expected), "auto": auto}
 
     labels = demo.labels[pick]
     types = {

@@ -331,13 +331,14 @@ def _spray_bottle() -> list[dict]:
             synergy="power",
             # Palm beside the neck on the bottle's right facing +y, thumb up on the head's back,
             # fingers forward round the front: the index hooks over the trigger's front face,
-            # ring and little round the neck below it (the known-good posture). Not retuned:
-            # 35.4 % held out; the tuned family (95.8 %) closed with the middle finger on the
-            # trigger and the index on the head, which is not this grasp, and shifting it down
-            # a finger's width did not hold (issue 9: the tuner needs that contact as a rule).
-            obj_R_hand0=_frame(x_axis=(0.96853, -0.24724, -0.02866), z_axis=(0.24286, 0.96396, -0.10865)),
+            # ring and little round the neck below it. Start: the known-good posture (35.4 %
+            # held out). Tuned in small steps (candidates 5 degrees / 3 mm SD, then 2.5 / 1.5,
+            # 3 / 2 and 1.5 / 1; the wide search, 95.8 %, moved the middle finger onto the
+            # trigger): 16 degrees and 8 mm from the start in all, 85.4 % held out, and the index
+            # tip on the trigger in every trial (test_teacher_physics).
+            obj_R_hand0=_frame(x_axis=(0.99312, -0.02071, 0.11528), z_axis=(0.04026, 0.98464, -0.16990)),
             ref0=neck_c,
-            hand_s0=np.array([0.06278, -0.00385, 0.02688]),
+            hand_s0=np.array([0.06252, -0.01098, 0.02206]),
             band=(-0.004, 0.004),
             **axis,
         ),

@@ -23,6 +23,7 @@ import functools
 import sim
 import sim.grasp_test as grasp_test
 from sim.grasp_test import MAX_SPEED, dof_lever_arms, run_trials
+from sim.hand import auto_synergy
 from sim.objects import SPOON, get_object
 from sim.results import REASONS, GraspResults, wilson_interval
 from sim.scene import load_scene
@@ -253,6 +254,8 @@ def test_results_summary_and_json_round_trip():
         n_contact_bodies=np.array([5, 3, 2]),
         penetration=np.array([0.0, 0.0, 0.01]),
         synergy=np.array(["auto"] * 3),
+        closed_with=np.array(["precision", "power", "power"]),
+        palm_clearance=np.array([0.04, 0.001, np.inf]),
         settle_displacement=np.array([0.001, 0.01, np.nan]),
         settle_rotation=np.array([0.01, 0.1, np.nan]),
         push_displacement=np.array([[0.001] * 6, [0.05] * 6, [np.nan] * 6]),
@@ -281,38 +284,40 @@ def test_results_summary_and_json_round_trip():
     with pytest.raises(ValueError, match="expected_class.*'grip'"):
         res.summary(expected_class="grip")
     back = GraspResults.from_dict(json.loads(res.to_json()))
-    for field in ("success", "reason", "n_contact_bodies", "penetration", "synergy", "contact_class",
-                  "grip_force", "push_displacement", "settle_rotation"):  # fmt: skip
+    for field in ("success", "reason", "n_contact_bodies", "penetration", "synergy", "closed_with", "palm_clearance",
+                  "contact_class", "grip_force", "push_displacement", "settle_rotation"):  # fmt: skip
         np.testing.assert_array_equal(getattr(back, field), getattr(res, field))
     assert back.contact_set == res.contact_set
     np.testing.assert_array_equal(back.displacement, res.displacement)  # NaN -> null -> NaN
 
 
-@pytest.mark.xfail(strict=True, reason="issue 9, open: auto's probe does not close the retuned teacher's "
-                   "pinches as the precision synergy does (hammer: 1 of 12 vs 10 of 12)")
-def test_auto_comes_close_to_the_own_synergy_on_teacher_postures():
-    """Teacher postures closed with "auto" vs their type's own synergy (same postures).
+def test_auto_closes_teacher_postures_with_their_types_synergy():
+    """``auto`` is told neither object nor type, yet closes (nearly) every noise-free teacher
+    posture with its type's synergy, and those trials are the own-synergy trials bitwise.
 
-    Pinch types where the one-stage wrap ("every flexion joint to its limit") failed — plate
-    rim (0 of 40) and the bottle's neck (35 %) — next to power types that must keep wrapping.
+    The touch-probe ``auto`` it replaced held 0 of 16 hammer pinches (own synergy 12) and 1 of
+    16 plate-rim pinches (own 13): ``docs/sim.md``.
     """
     from sim.teacher import demonstrate
 
-    cases = {"plate": ("rim", "palm"), "spray_bottle": ("neck_precision", "trigger_power", "top_left")}
-    auto_ok, own_ok, pinch_auto_ok, n_pinch = 0, 0, 0, 0
-    for obj, types in cases.items():
-        d = demonstrate(obj, n_per_type=120, noise=False, seed=1)
-        sel = np.concatenate(
-            [np.flatnonzero(d.labels == d.grasp_names.index(t))[::40] for t in types]
-        )
-        own = [d.synergies[d.labels[i]] for i in sel]
-        a = sim.evaluate_postures(obj, d.obj_p_hand[sel], d.obj_q_hand[sel], synergy="auto", n_threads=2)
-        b = sim.evaluate_postures(obj, d.obj_p_hand[sel], d.obj_q_hand[sel], synergy=own, n_threads=2)
-        auto_ok += int(a.success.sum())
-        own_ok += int(b.success.sum())
-        pinch = np.array(own) == "precision"
-        pinch_auto_ok += int(a.success[pinch].sum())
-        n_pinch += int(pinch.sum())
-    assert own_ok >= 13  # of 15: the teacher is calibrated to >= 90 %
-    assert auto_ok >= own_ok - 2
-    assert pinch_auto_ok >= n_pinch - 2
+    chosen, n = 0, 0
+    for obj in ("hammer", "plate", "spoon", "spray_bottle"):
+        d = demonstrate(obj, n_per_type=200, noise=False, seed=1)
+        own = np.array(d.synergies)[d.labels]
+        clearance = sim.palm_clearance(obj, d.obj_p_hand, d.obj_q_hand)
+        auto = np.array([auto_synergy(c) for c in clearance])
+        neck = np.zeros(len(own), dtype=bool)
+        if obj == "spray_bottle":  # the palm 0-25 mm behind the neck: no type-blind rule tells it
+            neck = d.labels == d.grasp_names.index("neck_precision")
+        chosen += int((auto == own)[~neck].sum())
+        n += int((~neck).sum())
+    assert chosen >= 0.98 * n
+
+    d = demonstrate("hammer", n_per_type=60, noise=False, seed=2)
+    pick = np.concatenate([np.flatnonzero(d.labels == k)[:3] for k in range(len(d.grasp_names))])
+    own = [d.synergies[d.labels[i]] for i in pick]
+    a = sim.evaluate_postures("hammer", d.obj_p_hand[pick], d.obj_q_hand[pick], synergy="auto", n_threads=2)
+    b = sim.evaluate_postures("hammer", d.obj_p_hand[pick], d.obj_q_hand[pick], synergy=own, n_threads=2)
+    assert list(a.closed_with) == own and np.isfinite(a.palm_clearance[a.closed_with == "power"]).all()
+    for field in ("reason", "displacement", "rotation", "grip_force", "contact_class"):
+        np.testing.assert_array_equal(getattr(a, field), getattr(b, field))

@@ -6,14 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from sim.hand import (
-    CLOSING_STRATEGIES,
-    JOINTS,
-    SYNERGIES,
-    auto_second_stage,
-    closing_targets,
-    synergy_vector,
-)
+from sim.hand import AUTO_PINCH_CLEARANCE, JOINTS, SYNERGIES, auto_synergy, synergy_vector
 from sim.objects import HAMMER
 from sim.scene import MODELS_DIR, load_scene, model_path
 
@@ -65,12 +58,12 @@ def test_collision_and_visual_classes_are_separated(hand_model):
     assert collide.sum() == 16 and (~collide).sum() == 16
 
 
-@pytest.mark.parametrize("name", CLOSING_STRATEGIES + ("open",))
+@pytest.mark.parametrize("name", ["open", "precision", "power"])
 def test_synergies_reach_their_targets_in_free_space(hand_model, name):
     m = hand_model
     d = mujoco.MjData(m)
     upper = m.jnt_range[:, 1]
-    target = synergy_vector(name) if name == "open" else closing_targets(name, JOINTS, upper)
+    target = synergy_vector(name)
     assert np.all(target >= m.jnt_range[:, 0]) and np.all(target <= upper)
     d.ctrl[:] = target
     for _ in range(500):  # 1 s
@@ -84,10 +77,6 @@ def test_synergies_shape_the_hand():
     flex = [JOINTS.index(j) for j in JOINTS if j.endswith(("_mcp", "_pip", "_dip")) and "thumb" not in j]
     assert np.all(open_[flex] == 0)
     assert np.all(power[flex] > prec[flex] - 1e-12) and np.all(power[flex] >= 1.2)
-    auto = closing_targets("auto", JOINTS, np.full(len(JOINTS), 9.0))
-    assert np.all(auto[flex] == 9.0)
-    with pytest.raises(ValueError, match="synergy"):
-        closing_targets("fist", JOINTS, np.zeros(len(JOINTS)))
     with pytest.raises(ValueError, match="synergy"):
         synergy_vector("fist")
     assert set(SYNERGIES) == {"open", "precision", "power"}
@@ -174,24 +163,22 @@ def test_unknown_model_names_are_rejected():
 
 
 @pytest.mark.parametrize(
-    ("touching", "expected"),
+    ("clearance", "expected"),
     [
-        ({"index_distal", "middle_distal", "thumb_distal"}, "precision"),  # tip pinch
-        ({"thumb_distal"}, "precision"),
-        ({"index_distal"}, "auto"),  # thumb not there yet
-        ({"index_distal", "thumb_distal", "thumb_proximal"}, "precision"),  # thumb tip and pad
-        (set(), "auto"),  # nothing touched yet: keep wrapping
-        ({"index_distal", "palm"}, "auto"),
-        ({"index_distal", "middle_middle", "thumb_distal"}, "auto"),
-        ({"ring_proximal", "thumb_distal"}, "auto"),
-        ({"index_distal", "little_distal", "thumb_proximal"}, "auto"),  # thumb along the object
-        ({"index_distal", "thumb_metacarpal"}, "auto"),
+        (0.0, "power"),  # the object on the palm
+        (0.0127, "power"),  # the plate's hollow underside, the farthest of the wraps
+        (AUTO_PINCH_CLEARANCE - 1e-6, "power"),
+        (AUTO_PINCH_CLEARANCE, "power"),
+        (AUTO_PINCH_CLEARANCE + 1e-6, "precision"),
+        (0.036, "precision"),  # the spoon held from behind, the nearest of the pinches
+        (np.inf, "precision"),  # nothing over the palm: the object lies beyond the fingers' roots
     ],
 )
-def test_auto_second_stage_switches_to_the_pinch_only_on_pad_contacts(touching, expected):
-    assert auto_second_stage(touching) == expected
+def test_auto_pinches_only_what_lies_clear_of_the_palm(clearance, expected):
+    assert auto_synergy(clearance) == expected
 
 
-def test_auto_second_stage_rejects_unknown_bodies():
-    with pytest.raises(ValueError, match="touching"):
-        auto_second_stage({"index_distal", "wrist"})
+@pytest.mark.parametrize("bad", [np.nan, -0.001])
+def test_auto_synergy_rejects_a_clearance_that_is_not_a_distance(bad):
+    with pytest.raises(ValueError, match="palm_clearance"):
+        auto_synergy(bad)

@@ -62,7 +62,7 @@ def test_thresholds_are_the_spec_values():
 
 @pytest.mark.parametrize(
     "field, value",
-    [("close_time", 0.1), ("settle_time", 0.0), ("max_displacement", -0.01), ("push_load", float("nan")),
+    [("close_time", 0.0), ("settle_time", 0.0), ("max_displacement", -0.01), ("push_load", float("nan")),
      ("friction_scale", 0.0), ("min_contact_bodies", 0), ("release", "fade"), ("reference", "end"),
      ("approach", 1), ("grip_margin", "3"), ("record_rate", float("inf"))],
 )  # fmt: skip
@@ -328,8 +328,6 @@ def test_placement_protocol_results_do_not_depend_on_threads_chunking_or_order(h
     assert abs(runs[0].grip_force[0] - target) < 0.25 * target  # the pinch squeezes as set
 
 
-@pytest.mark.xfail(strict=True, reason="issue 9, open: with the retuned teacher, auto pulls 3 of 12 hammer "
-                   "pinches into the palm and holds 1 of 12 (own synergy: 10 of 12)")
 def test_auto_does_not_pull_a_placed_pinch_into_the_palm_with_a_human_grip():
     """Teacher precision postures of the hammer closed with "auto" under the human-range grip
     stay off the palm and close as pinches (issue 9; the former full squeeze pulled the former
@@ -340,6 +338,7 @@ def test_auto_does_not_pull_a_placed_pinch_into_the_palm_with_a_human_grip():
     pick = np.random.default_rng(2).choice(np.flatnonzero(d.labels == d.grasp_names.index("precision")), 4, replace=False)
     p, q = d.obj_p_hand[pick], d.obj_q_hand[pick]
     human = evaluate_postures("hammer", p, q, synergy="auto", n_threads=2)
+    assert list(human.closed_with) == ["precision"] * 4
     assert not any("palm" in s for s in human.contact_set)
     assert (human.contact_class == "pinch").sum() >= 3
 

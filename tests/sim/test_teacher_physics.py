@@ -39,6 +39,9 @@ def test_every_grasp_type_holds_as_its_type_with_its_synergy(calibration):
                 assert r["n_type_true"] >= 3, (name, t, r)
             assert 0 <= r["n_type_true"] <= r["n_success"]
             assert sum(r["contact_classes"].values()) == r["n_success"]
+            if (name, t) != ("spray_bottle", "neck_precision"):  # auto_synergy: the palm behind the neck
+                assert r["auto"]["n_own_synergy"] >= N_PER_TYPE - 1, (name, t, r["auto"])
+                assert r["auto"]["n_type_true"] >= r["n_type_true"] - (N_PER_TYPE - r["auto"]["n_own_synergy"])
 
 
 def test_validate_in_sim_keeps_only_holding_postures():
@@ -103,3 +106,20 @@ def test_heldout_rate_counts_type_true_successes_on_its_own_draws():
     assert sum(a["classes"].values()) == round(6 * a["ok"]) and a["true"] >= 4 / 6
     spoon = OBJECTS["spoon"].mass * 9.81
     assert 0.0 < a["grip_median"] < 10 * spoon + 10  # issue 9's human range for the 45 g spoon
+
+
+def test_the_trigger_grasp_puts_the_index_tip_on_the_trigger():
+    """``trigger_power`` is a wrap of the neck with the index finger on the trigger (SPEC §5):
+    the tuned family must close with the index finger (its tip or middle segment, as a person
+    pulls a trigger) touching the trigger; a wider search held more often with the middle
+    finger there and the index on the head."""
+    from sim.grasp_test import close_hand
+
+    d = demonstrate("spray_bottle", 400, noise=False, seed=4)
+    rows = np.flatnonzero(d.labels == d.grasp_names.index("trigger_power"))[::100]
+    for i in rows:
+        scene, data = close_hand("spray_bottle", d.obj_p_hand[i : i + 1], d.obj_q_hand[i : i + 1], "power")
+        names = [(scene.model.geom(g1).name, scene.model.geom(g2).name)
+                 for g1, g2 in zip(data.contact.geom1[: data.ncon], data.contact.geom2[: data.ncon])]  # fmt: skip
+        on_trigger = {a.rsplit("/", 1)[-1] for pair in names for a in pair if "trigger" in {n.rsplit("/", 1)[-1] for n in pair}}
+        assert on_trigger & {"index_distal", "index_middle"}, (i, sorted(on_trigger))
