@@ -30,6 +30,7 @@ from typing import Any, Callable, Iterable
 
 import numpy as np
 
+from graspaff.algorithms import ALGORITHMS
 from graspaff.exceptions import InputError
 
 #: A file whose hand positions, offsets or spreads exceed this (in metres) is refused: grasps
@@ -259,7 +260,7 @@ def _fraction_or_none(v: Any) -> bool:
 _FIELD_CHECKS: dict[str, tuple[Callable[[Any], bool], str]] = {
     "object": (lambda v: isinstance(v, str) and bool(v), "an object name"),
     "run": (lambda v: _is_int(v) and v >= 0, "an integer >= 0"),
-    "algorithm": (lambda v: v in ("learned", "fixed"), "'learned' or 'fixed'"),
+    "algorithm": (lambda v: v in ALGORITHMS, " or ".join(repr(a) for a in ALGORITHMS)),
     "tpr": (_fraction_or_none, "a fraction in [0, 1] or null"),
     "prc": (_fraction_or_none, "a fraction in [0, 1] or null"),
     "test_cll": (lambda v: v is None or _is_number(v), "a number or null"),

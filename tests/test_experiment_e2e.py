@@ -10,7 +10,10 @@ import time
 import numpy as np
 import pytest
 
+from graspaff.algorithms import ALGORITHMS
 from graspaff.pipeline.cli import main as cli
+from graspaff.pipeline.layout import demonstrations_path
+from graspaff.pipeline.registry import load_demonstrations
 from graspaff.results import read_jsonl
 
 #: Two objects, two runs, tiny sizes (hidden test flags --n-per-type / --draw).
@@ -39,7 +42,7 @@ def full_run(tmp_path_factory):
 def test_results_lines(full_run):
     records = read_jsonl(full_run / "results.jsonl")
     keys = {(r["object"], r["run"], r["algorithm"]) for r in records}
-    assert keys == {(o, r, a) for o in ("hammer", "spoon") for r in (0, 1) for a in ("learned", "fixed")}
+    assert keys == {(o, r, a) for o in ("hammer", "spoon") for r in (0, 1) for a in ALGORITHMS}
     for r in records:
         for field in ("tpr", "prc", "test_cll", "n_watson", "n_girdle", "sim_success", "sim_success_ci",
                       "model_path", "seed", "code_version", "params"):
@@ -52,6 +55,13 @@ def test_results_lines(full_run):
         assert len(r["selection_table"]) == 5  # (1,0) (0,1) (2,0) (1,1) (0,2)
         lo, hi = r["sim_success_ci"]
         assert lo <= r["sim_success"] <= hi
+        assert len(r["offset_error"]) == len(r["grasp_names"]) and len(r["offsets"]) == r["n_components"]
+        calibrated = load_demonstrations(demonstrations_path(full_run, r["object"])).fixed_offset
+        if r["algorithm"] == "fixed-best":  # its own offset, fitted on the run's training draw
+            assert not np.allclose(r["fixed_offset"], calibrated)
+            np.testing.assert_allclose(r["offsets"], np.tile(r["fixed_offset"], (r["n_components"], 1)))
+        else:
+            np.testing.assert_allclose(r["fixed_offset"], calibrated)
     for obj in ("hammer", "spoon"):
         b = json.loads((full_run / "baselines" / f"{obj}.json").read_text())
         assert b["ceiling_auto"]["n"] == b["ceiling_own"]["n"] == b["floor"]["n"] == 6
@@ -62,13 +72,13 @@ def test_report_holds_the_results(full_run, tmp_path):
     text = (tmp_path / "rep" / "report.md").read_text()
     assert (tmp_path / "rep" / "metrics.png").is_file() and (tmp_path / "rep" / "physics.png").is_file()
     for obj in ("hammer", "spoon"):
-        for alg in ("learned", "fixed"):
+        for alg in ALGORITHMS:
             assert (tmp_path / "rep" / f"model_{obj}_{alg}.png").stat().st_size > 5000
     records = read_jsonl(full_run / "results.jsonl")
     for obj in ("hammer", "spoon"):
         for field, spec in (("tpr", ".3f"), ("prc", ".3f"), ("test_cll", ".1f"), ("sim_success", ".3f")):
             cells = []
-            for alg in ("learned", "fixed"):
+            for alg in ALGORITHMS:
                 v = [r[field] for r in records if r["object"] == obj and r["algorithm"] == alg]
                 cells.append(f"{np.mean(v):{spec}} ± {np.std(v, ddof=1):{spec}}")
             assert any(ln.startswith(f"| {obj} |") and all(c in ln for c in cells) for ln in text.splitlines()), \
@@ -82,10 +92,10 @@ def test_resume_after_interruption_matches(full_run, tmp_path):
     # stop after the two demonstration sets and three more tasks, as if killed; serial executor
     assert cli(["experiment", *TINY, "--executor", "serial", "--stop-after", "5", "--out", str(out)]) == 0
     partial = read_jsonl(out / "results.jsonl")
-    assert 1 <= len(partial) < 8
+    assert 1 <= len(partial) < 12
     assert cli(["experiment", *TINY, "--executor", "serial", "--out", str(out)]) == 0
     resumed = read_jsonl(out / "results.jsonl")
-    assert len(resumed) == 8
+    assert len(resumed) == 12  # 2 objects x 2 runs x 3 algorithms
     # same numbers as the uninterrupted run with two local workers, and nothing recomputed
     assert comparable(resumed) == comparable(read_jsonl(full_run / "results.jsonl"))
     assert comparable(resumed[: len(partial)]) == comparable(partial)

@@ -86,5 +86,5 @@ def test_installed_cli_runs_the_pipeline_from_another_folder(installed):
             "--executor", "serial", "--quiet", "--out", "run"]
     _run([python, "-m", "graspaff", "experiment", *args], cwd=work)
     records = [json.loads(line) for line in (work / "run" / "results.jsonl").read_text().splitlines()]
-    assert sorted(r["algorithm"] for r in records) == ["fixed", "learned"]
+    assert sorted(r["algorithm"] for r in records) == ["fixed", "fixed-best", "learned"]
     assert all(np.isfinite(r["test_cll"]) for r in records)

@@ -10,13 +10,11 @@ import numpy as np
 
 from graspaff.exceptions import InputError
 from graspaff.metrics import MATCHING_RULES
-from graspaff.mixture import OFFSET_MODES
+from graspaff.algorithms import ALGORITHMS
 from graspaff.pipeline.defaults import estimator_default
 from graspaff.results import to_jsonable
 from sim.objects import OBJECTS, get_object
 
-#: The two algorithms of the comparison: the mixture's offset modes.
-ALGORITHMS = OFFSET_MODES
 DEFAULT_DRAW = (1000, 250, 250, 250)
 
 
@@ -28,6 +26,8 @@ class ExperimentConfig:
     ----------
     objects : tuple of str
         Objects to run (names from ``sim.objects.OBJECTS``; default: all of them).
+    algorithms : tuple of str
+        Offset algorithms to run (:data:`graspaff.algorithms.ALGORITHMS`; default: all three).
     runs : int
         Independent draws per object.
     attempts, steps : int
@@ -51,6 +51,7 @@ class ExperimentConfig:
     """
 
     objects: tuple[str, ...] = tuple(OBJECTS)
+    algorithms: tuple[str, ...] = ALGORITHMS
     runs: int = 30
     attempts: int = estimator_default("n_init")
     steps: int = estimator_default("max_iter")
@@ -70,6 +71,11 @@ class ExperimentConfig:
             raise InputError(f"objects: duplicate names in {list(self.objects)}")
         for name in self.objects:
             get_object(name)
+        if not self.algorithms or len(set(self.algorithms)) != len(self.algorithms):
+            raise InputError(f"algorithms: give each of {list(ALGORITHMS)} at most once, got {list(self.algorithms)}")
+        for name in self.algorithms:
+            if name not in ALGORITHMS:
+                raise InputError(f"algorithms: unknown {name!r}; choose from {list(ALGORITHMS)}")
         for field in ("runs", "attempts", "steps"):
             v = getattr(self, field)
             if not isinstance(v, (int, np.integer)) or v < 1:
@@ -111,7 +117,7 @@ class ExperimentConfig:
         return self.max_components if self.max_components is not None else get_object(object_name).max_components
 
     def fingerprint(self) -> dict[str, Any]:
-        """Everything that changes a task's numbers (objects and runs only add tasks)."""
+        """Everything that changes a task's numbers (objects, algorithms and runs only add tasks)."""
         d = to_jsonable(dataclasses.asdict(self))
-        del d["objects"], d["runs"]
+        del d["objects"], d["algorithms"], d["runs"]
         return d

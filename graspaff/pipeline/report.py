@@ -35,6 +35,7 @@ from typing import Any, Iterable
 
 import numpy as np
 
+from graspaff.algorithms import ALGORITHMS, BASELINES
 from graspaff.exceptions import InputError
 from graspaff.metrics import (
     CEILING_FRACTION,
@@ -46,7 +47,6 @@ from graspaff.metrics import (
     summarize,
     wilson_interval,
 )
-from graspaff.mixture import OFFSET_MODES
 from graspaff.results import (
     atomic_write_text,
     check_output_dir,
@@ -56,9 +56,6 @@ from graspaff.results import (
     read_jsonl,
 )
 from graspaff.rotations import quat_to_matrix
-
-#: The two algorithms of the comparison: the mixture's offset modes.
-ALGORITHMS = OFFSET_MODES
 
 #: (record field, label, format) of the learning measures.
 MEASURES = (
@@ -123,11 +120,24 @@ def ordered_objects(records: Iterable[dict]) -> list[str]:
     return list(seen)
 
 
-def aggregate(records: list[dict]) -> dict[str, dict[str, Any]]:
-    """Per object and measure: summary of both algorithms and their t-test.
+def algorithms_in(records: Iterable[dict]) -> list[str]:
+    """The algorithms of ``records``, in :data:`graspaff.algorithms.ALGORITHMS` order."""
+    present = {r["algorithm"] for r in records}
+    return [a for a in ALGORITHMS if a in present]
 
-    Returns ``{object: {field: {"learned": summary, "fixed": summary, "ttest": {...}}}}``.
+
+def baselines_of(measure: dict) -> list[str]:
+    """The baselines ``learned`` was t-tested against in one ``aggregate`` entry."""
+    return list(measure["ttest"])
+
+
+def aggregate(records: list[dict]) -> dict[str, dict[str, Any]]:
+    """Per object and measure: summary of every algorithm and the t-tests of ``learned``
+    against each baseline present.
+
+    Returns ``{object: {field: {algorithm: summary, ..., "ttest": {baseline: {...}}}}}``.
     """
+    algs = algorithms_in(records)
     by = defaultdict(lambda: defaultdict(list))
     for r in records:
         by[(r["object"], r["algorithm"])]["_"].append(r)
@@ -135,11 +145,9 @@ def aggregate(records: list[dict]) -> dict[str, dict[str, Any]]:
     for obj in ordered_objects(records):
         out[obj] = {}
         for field, _, _ in MEASURES:
-            vals = {a: [r.get(field) for r in by[(obj, a)]["_"]] for a in ALGORITHMS}
-            out[obj][field] = {
-                **{a: summarize(vals[a]) for a in ALGORITHMS},
-                "ttest": compare_algorithms(vals["learned"], vals["fixed"]),
-            }
+            vals = {a: [r.get(field) for r in by[(obj, a)]["_"]] for a in algs}
+            tests = {b: compare_algorithms(vals["learned"], vals[b]) for b in BASELINES if b in algs and "learned" in algs}
+            out[obj][field] = {**{a: summarize(vals[a]) for a in algs}, "ttest": tests}
     return out
 
 
@@ -200,16 +208,18 @@ def _canvas_figure(**kw):
 
 
 def plot_metrics(stats: dict, path: Path) -> Path:
-    """Bar charts of TPR, PRC, ARI and test CLL per object, both algorithms, std error bars."""
+    """Bar charts of TPR, PRC, ARI and test CLL per object, every algorithm, std error bars."""
     objs = list(stats)
-    fig = _canvas_figure(figsize=(5 + 2.1 * len(objs), 3.6), layout="constrained")
+    algs = [a for a in ALGORITHMS if a in stats[objs[0]][MEASURES[0][0]]]
+    width = 0.76 / len(algs)
+    fig = _canvas_figure(figsize=(5 + 0.8 * len(algs) * len(objs), 3.6), layout="constrained")
     axes = fig.subplots(1, 4)
     x = np.arange(len(objs))
     for ax, (field, label, _) in zip(axes, MEASURES[:4]):
-        for i, alg in enumerate(ALGORITHMS):
+        for i, alg in enumerate(algs):
             means = [stats[o][field][alg]["mean"] for o in objs]
             stds = [stats[o][field][alg]["std"] for o in objs]
-            ax.bar(x + (i - 0.5) * 0.38, means, 0.38, yerr=stds, capsize=3, label=f"{alg} offset",
+            ax.bar(x + (i - (len(algs) - 1) / 2) * width, means, width, yerr=stds, capsize=3, label=f"{alg} offset",
                    color=_COLOURS[i])
         ax.set_xticks(x, objs, rotation=20)
         ax.set_title(label)
@@ -226,12 +236,13 @@ def plot_physics(rows: dict[str, dict[str, dict]], path: Path) -> Path:
     ``rows[object][label] = {"success": float | None, "ci": (low, high)}``.
     """
     objs = list(rows)
-    labels = ("ceiling (auto)", "learned offset", "fixed offset", "floor (random)")
-    colours = ("tab:green", _COLOURS[0], _COLOURS[1], "tab:gray")
-    fig = _canvas_figure(figsize=(3 + 1.8 * len(objs), 3.4), layout="constrained")
+    models = [f"{a} offset" for a in ALGORITHMS if any(f"{a} offset" in r for r in rows.values())]
+    labels = ("ceiling (auto)", *models, "floor (random)")
+    colours = ("tab:olive", *_COLOURS[: len(models)], "tab:gray")
+    fig = _canvas_figure(figsize=(3 + 0.45 * len(labels) * len(objs), 3.4), layout="constrained")
     ax = fig.add_subplot()
     x = np.arange(len(objs))
-    width = 0.2
+    width = 0.8 / len(labels)
     for i, (label, colour) in enumerate(zip(labels, colours)):
         vals, err = [], [[], []]
         for o in objs:
@@ -242,7 +253,7 @@ def plot_physics(rows: dict[str, dict[str, dict]], path: Path) -> Path:
             vals.append(v if v is not None else 0.0)
             err[0].append(v - ci[0] if ok else 0.0)
             err[1].append(ci[1] - v if ok else 0.0)
-        ax.bar(x + (i - 1.5) * width, vals, width, yerr=err, capsize=2, label=label, color=colour)
+        ax.bar(x + (i - (len(labels) - 1) / 2) * width, vals, width, yerr=err, capsize=2, label=label, color=colour)
     ax.set_xticks(x, objs)
     ax.set_ylim(0, 1.05)
     ax.set_ylabel("grasp success")
@@ -416,6 +427,31 @@ def recorded_versions(results_dir: str | os.PathLike) -> list[str]:
                          read_jsonl(src / "results.jsonl", check=check_record))
 
 
+def _offset_section(records: list[dict], objs: list[str], algs: list[str]) -> list[str]:
+    """Markdown: per object and grasp type, each algorithm's offset error (mm) over runs."""
+    rows = []
+    for o in objs:
+        rs = [r for r in records if r["object"] == o and r.get("offset_error") is not None]
+        names = next((r.get("grasp_names") for r in rs), None) or []
+        for k, name in enumerate(names):
+            cells = []
+            for a in algs:
+                errs = [r["offset_error"][k] for r in rs if r["algorithm"] == a and r["offset_error"][k] is not None]
+                runs = sum(r["algorithm"] == a for r in rs)
+                cells.append(f"{1000 * np.mean(errs):.1f} ± {1000 * np.std(errs):.1f} ({len(errs)}/{runs})"
+                             if errs else "—")
+            rows.append([o, name, *cells])
+    if not rows:
+        return []
+    return ["### Offsets", "",
+            "Distance (mm) of each grasp type's offset from its true offset (the mean of `hand_s_true` over "
+            "the training draw): for `learned` the offset of the type's true-positive component (runs with one "
+            "/ runs), for the fixed algorithms their one offset. Mean ± std over runs. Along a girdle's axis "
+            "(in the hand frame) the likelihood does not see the offset and every algorithm keeps its start, "
+            "so that part of the distance is common to all.", "",
+            _md_table(["object", "grasp type", *(f"{a} offset" for a in algs)], rows), ""]
+
+
 def _reasons(counts: dict) -> str:
     return ", ".join(f"{k} {v}" for k, v in sorted(counts.items(), key=lambda kv: -kv[1])) or "none"
 
@@ -443,9 +479,10 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
     baselines = _baselines(src)
     records = [judge_record(r, baselines.get(r["object"])) for r in records]
     stats = aggregate(records)
+    algs = algorithms_in(records)
     invocations = read_invocations(src)
     # every file the figures need is read (and validated) before anything is written
-    reps = {(o, a): representative(records, o, a) for o in objs for a in ALGORITHMS}
+    reps = {(o, a): representative(records, o, a) for o in objs for a in algs}
     figures = {key: _figure_inputs(src, rec) for key, rec in reps.items() if rec is not None}
     config = read_json(src / "config.json") if (src / "config.json").exists() else {}
     if not isinstance(config, dict) or not isinstance(config.get("fingerprint", {}), dict):
@@ -483,26 +520,32 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
     md += [
         "",
         "ARI: adjusted Rand index of the test draw's hard assignment against the grasp types (no rule "
-        "involved). Mean ± standard deviation over runs; p: two-sample t-test (scipy.stats.ttest_ind) "
-        "between the algorithms.",
+        "involved). Mean ± standard deviation over runs; t and p: two-sample t-test (scipy.stats.ttest_ind) "
+        "of the learned offset against each fixed one: `fixed`, the calibrated offset as the original study "
+        "measured it, and `fixed-best`, the one offset that minimises the within-type spread of reference "
+        "points on the training draw (it uses the labels: the best any fixed offset can do).",
         "",
     ]
     rows = []
     for o in objs:
         for field, label, spec in MEASURES:
             s = stats[o][field]
-            if s["learned"]["n"] == 0 and s["fixed"]["n"] == 0:
+            if all(s[a]["n"] == 0 for a in algs):
                 continue
-            rows.append([o, label] + [f"{fmt(s[a]['mean'], spec)} ± {fmt(s[a]['std'], spec)}" for a in ALGORITHMS]
-                        + [fmt(s["ttest"]["statistic"], ".2f"), fmt_p(s["ttest"]["pvalue"])])
-    md += [_md_table(["object", "measure", "learned offset", "fixed offset", "t", "p"], rows), ""]
+            rows.append([o, label] + [f"{fmt(s[a]['mean'], spec)} ± {fmt(s[a]['std'], spec)}" for a in algs]
+                        + [x for b in baselines_of(s) for x in (fmt(s["ttest"][b]["statistic"], ".2f"),
+                                                                fmt_p(s["ttest"][b]["pvalue"]))])
+    tested = baselines_of(stats[objs[0]][MEASURES[0][0]])
+    md += [_md_table(["object", "measure", *(f"{a} offset" for a in algs),
+                      *(x for b in tested for x in (f"t (learned − {b})", f"p (learned vs {b})"))], rows), ""]
     plot_metrics(stats, dst / "metrics.png")
+    md += _offset_section(records, objs, algs)
     md += ["![TPR, PRC, ARI and test CLL per object](metrics.png)", ""]
 
     md += ["### Chosen combinations", "", "How often each (n_watson, n_girdle) was selected.", ""]
     rows = []
     for o in objs:
-        for a in ALGORITHMS:
+        for a in algs:
             c = Counter((r["n_watson"], r["n_girdle"]) for r in records if r["object"] == o and r["algorithm"] == a)
             rows.append([o, a, ", ".join(f"({w}, {g}) ×{n}" for (w, g), n in sorted(c.items()))])
     md += [_md_table(["object", "algorithm", "(n_watson, n_girdle) × runs"], rows), ""]
@@ -515,7 +558,7 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
     rows = []
     for o in objs:
         b = baselines.get(o)
-        for a in ALGORITHMS:
+        for a in algs:
             rs = [r for r in records if r["object"] == o and r["algorithm"] == a]
             s = summarize([r.get("sim_success") for r in rs])
             pooled = pooled_success(rs)
@@ -533,7 +576,7 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
     for o in objs:
         b = baselines.get(o)
         bars[o] = {f"{a} offset": pooled_success([r for r in records if r["object"] == o and r["algorithm"] == a])
-                   for a in ALGORITHMS}
+                   for a in algs}
         if b:
             bars[o]["ceiling (auto)"] = b["ceiling_auto"]
             bars[o]["floor (random)"] = b["floor"]
@@ -556,7 +599,7 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
     md += ["### Failure reasons", "", "Counts of failed postures, summed over runs.", ""]
     rows = []
     for o in objs:
-        for a in ALGORITHMS:
+        for a in algs:
             total: Counter = Counter()
             for r in records:
                 if r["object"] == o and r["algorithm"] == a:
@@ -574,7 +617,7 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
            "empty: not judged); type ceiling: the ceiling (auto) of the grasp type it is the true "
            "positive for.", ""]
     for o in objs:
-        for a in ALGORITHMS:
+        for a in algs:
             rec = reps[(o, a)]
             if rec is None:
                 continue

@@ -1,7 +1,7 @@
 """The runner of the paper's protocol end to end (SPEC §4), plus sampled-back grasp success in physics.
 
 Per object and run: a draw without replacement of train / validation A / validation B / test
-(1000/250/250/250), model selection for both algorithms ("learned" and "fixed" offset) on that
+(1000/250/250/250), model selection for each offset algorithm (``graspaff.algorithms``) on that
 same draw, the chosen model saved as JSON, TPR / PRC / test CLL by the matching rule of
 :mod:`graspaff.metrics`, then postures sampled from the model and run through the physical grasp
 test with the generic "auto" closing strategy. Per object, once: the teacher's own success
@@ -23,7 +23,7 @@ from pathlib import Path
 
 from graspaff.exceptions import InputError
 from graspaff.pipeline import cache
-from graspaff.pipeline.config import ALGORITHMS, ExperimentConfig
+from graspaff.pipeline.config import ExperimentConfig
 from graspaff.pipeline.executors import check_executor_spec, check_workers, make_executor
 from graspaff.pipeline.layout import (
     baseline_path,
@@ -263,7 +263,7 @@ def run_experiment(
          "out_dir": str(out), "code_version": version}
         for r in range(config.runs)
         for o in config.objects
-        for a in ALGORITHMS
+        for a in config.algorithms
         if (o, r, a) not in finished
     ]
     t_start = time.time()
@@ -296,7 +296,7 @@ def run_experiment(
                         break
     finally:
         log_invocation(out, t_start, n_done, executor, workers, version)
-    keys = {(o, r, a) for o in config.objects for r in range(config.runs) for a in ALGORITHMS}
+    keys = {(o, r, a) for o in config.objects for r in range(config.runs) for a in config.algorithms}
     return [rec for rec in ResultsStore(out / "results.jsonl").records()
             if (rec["object"], rec["run"], rec["algorithm"]) in keys]
 

@@ -27,6 +27,9 @@ _STAGES = {
     "sim_fixed": 7,
     "ceiling": 8,
     "floor": 9,
+    "select_fixed-best": 10,
+    "sample_fixed-best": 11,
+    "sim_fixed-best": 12,
 }
 
 

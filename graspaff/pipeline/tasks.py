@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from graspaff.algorithms import algorithm_offset, offset_errors, offset_mode, type_offsets
 from graspaff.exceptions import InputError
 from graspaff.metrics import match_components, physical_judgement
 from graspaff.pipeline.layout import model_relpath
@@ -143,9 +144,11 @@ def run_task(task: dict) -> dict:
     demos = load_demonstrations(task["demos"])
     idx = draw_indices(demos.labels.shape[0], cfg["draw"], stage_seed(seed, name, "draw", run))
     sets = {k: (demos.obj_p_hand[v], demos.obj_q_hand[v]) for k, v in idx.items()}
-    # The hand-measured offset is the fixed variant's offset and the learned variant's start.
+    train_labels = demos.labels[idx["train"]]
+    # The calibrated offset is the fixed variant's offset and the learned variant's start.
+    offset = algorithm_offset(alg, demos.fixed_offset, *sets["train"], train_labels)
     params: dict[str, Any] = {"n_init": cfg["attempts"], "max_iter": cfg["steps"], "zeta": cfg["zeta"],
-                              "offset": alg, "fixed_offset": np.asarray(demos.fixed_offset, dtype=float)}
+                              "offset": offset_mode(alg), "fixed_offset": offset}
     select_seed = stage_seed(seed, name, f"select_{alg}", run)
     model, table = select_model(
         sets["train"], sets["val_a"], sets["val_b"], task["max_components"],
@@ -188,6 +191,10 @@ def run_task(task: dict) -> dict:
         "test_cll_per_sample": test_cll / len(y_test),
         "test_icl": float(model.icl(p_test, q_test)),
         "selection_table": [row.to_dict() for row in table],
+        "fixed_offset": offset,
+        "offsets": np.asarray(model.offsets_, dtype=float),
+        "offset_error": offset_errors(alg, model.offsets_, match.type_to_component,
+                                      type_offsets(demos.hand_s_true[idx["train"]], train_labels, len(demos.grasp_names))),
     }
     t1 = time.perf_counter()
     if cfg["samples_back"] > 0:

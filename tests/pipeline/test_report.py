@@ -8,6 +8,7 @@ import pytest
 from scipy import stats
 
 from graspaff.metrics import match_components, physical_judgement, wilson_interval
+from graspaff.algorithms import ALGORITHMS, offset_errors, offset_mode
 from graspaff.metrics import MatchResult
 from graspaff.mixture import AffordanceMixture
 from graspaff.pipeline.report import aggregate, judge_record, plot_model, representative, write_report
@@ -15,8 +16,11 @@ from graspaff.results import ResultsStore, atomic_write_json
 from graspaff.synthetic import two_rings
 
 
+TRUE_OFFSETS = np.array([[0.0, 0.0, 0.03], [0.0, 0.0, 0.06]])
+
+
 def _record(obj, run, alg, rng, data):
-    model = AffordanceMixture(0, 2 if alg == "learned" else 3, offset=alg, n_init=2, max_iter=5,
+    model = AffordanceMixture(0, 2 if alg == "learned" else 3, offset=offset_mode(alg), n_init=2, max_iter=5,
                               random_state=run).fit(data.obj_p_hand, data.obj_q_hand)
     match = match_components(data.labels, model.predict(data.obj_p_hand, data.obj_q_hand),
                              model.kinds_, ["girdle", "girdle"])
@@ -41,6 +45,7 @@ def _record(obj, run, alg, rng, data):
                                                    "wrap": int(ok[slab == j].sum()) * (j != 0), "other": 0}}
                               for j in range(model.n_components)],
         "match": match.to_dict(),
+        "offset_error": offset_errors(alg, model.offsets_, match.type_to_component, TRUE_OFFSETS),
         "timing": {"select_s": 1.0, "score_s": 0.1, "sim_s": 2.0, "total_s": 3.1},
     }
 
@@ -53,7 +58,7 @@ def results_dir(tmp_path_factory):
     store = ResultsStore(out / "results.jsonl")
     for obj in ("hammer", "plate"):
         for run in range(3):
-            for alg in ("learned", "fixed"):
+            for alg in ALGORITHMS:
                 store.append(_record(obj, run, alg, rng, data))
     atomic_write_json(out / "baselines" / "hammer.json", {
         "object": "hammer", "samples": 40,
@@ -79,16 +84,21 @@ def test_report_tables_hold_the_numbers(results_dir, tmp_path):
     records = ResultsStore(results_dir / "results.jsonl").records()
     for obj in ("hammer", "plate"):
         for field in ("tpr", "prc", "ari", "test_cll", "sim_success"):
-            a = [r[field] for r in records if r["object"] == obj and r["algorithm"] == "learned"]
-            b = [r[field] for r in records if r["object"] == obj and r["algorithm"] == "fixed"]
+            vals = {alg: [r[field] for r in records if r["object"] == obj and r["algorithm"] == alg] for alg in ALGORITHMS}
             spec = ".1f" if field == "test_cll" else ".3f"
-            cell_a = f"{np.mean(a):{spec}} ± {np.std(a, ddof=1):{spec}}"
-            cell_b = f"{np.mean(b):{spec}} ± {np.std(b, ddof=1):{spec}}"
-            row = [ln for ln in text.splitlines() if ln.startswith(f"| {obj} |") and cell_a in ln and cell_b in ln]
-            assert row, f"no row with {cell_a} / {cell_b} for {obj} {field}"
-            if np.ptp(a) > 0 or np.ptp(b) > 0:
-                p = stats.ttest_ind(a, b).pvalue
-                assert (f"{p:.4f}" if p >= 1e-4 else f"{p:.1e}") in row[0]
+            cells = [f"{np.mean(v):{spec}} ± {np.std(v, ddof=1):{spec}}" for v in vals.values()]
+            row = [ln for ln in text.splitlines() if ln.startswith(f"| {obj} |") and " | ".join(cells) in ln]
+            assert row, f"no row with {cells} for {obj} {field}"
+            for b in ("fixed", "fixed-best"):  # learned against each fixed baseline, in that order
+                a, v = vals["learned"], vals[b]
+                if np.ptp(a) > 0 or np.ptp(v) > 0:
+                    p = stats.ttest_ind(a, v).pvalue
+                    assert (f"{p:.4f}" if p >= 1e-4 else f"{p:.1e}") in row[0]
+    assert "| object | measure | learned offset | fixed offset | fixed-best offset | t (learned − fixed) |" in text
+    # offsets: the fixed algorithms' one offset against each type's truth, every run
+    fixed = [r for r in records if r["object"] == "hammer" and r["algorithm"] == "fixed"]
+    err = [1000 * r["offset_error"][1] for r in fixed]
+    assert re.search(rf"\| hammer \| precision \| [^|]+ \| {np.mean(err):.1f} ± {np.std(err):.1f} \(3/3\) \|", text)
     # physics table: ceiling, own synergy and floor of the hammer
     assert re.search(r"\| hammer \| learned \| 0\.875 \[0\.700, 0\.950\] \| 0\.925 \|.*\| 0\.025 ", text)
     assert "no_contact 39" in text and "12.5 s" in text

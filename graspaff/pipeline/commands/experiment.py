@@ -18,12 +18,16 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
     default = ExperimentConfig()
     p = add_command(subparsers, NAME, HELP, run, description="Per object and run: draw train/val A/val B/test "
-                    "without replacement, select a model for the learned and the fixed offset, score it on "
+                    "without replacement, select a model for each offset algorithm, score it on "
                     "the test draw (TPR, PRC, CLL), sample postures from it into the physical grasp test. "
                     "Results go to OUT/results.jsonl, one line per (object, run, algorithm); rerunning the "
                     "same command resumes.")
     p.add_argument("--objects", type=csv_list, default=",".join(default.objects), metavar="A,B,...",
                    help="objects, comma separated")
+    p.add_argument("--algorithms", type=csv_list, default=",".join(default.algorithms), metavar="A,B,...",
+                   help="offset algorithms, comma separated: learned (per-component offsets), fixed (the "
+                   "calibrated offset of the original study), fixed-best (the best single offset, from "
+                   "the labels: an upper bound)")
     p.add_argument("--runs", type=int, default=default.runs, help="independent draws per object")
     p.add_argument("--attempts", type=int, default=default.attempts, help="EM attempts per combination")
     p.add_argument("--steps", type=int, default=default.steps, help="EM steps per attempt")
@@ -64,7 +68,7 @@ def config_from_args(args: argparse.Namespace):
     from graspaff.pipeline.config import ExperimentConfig
 
     return ExperimentConfig(
-        objects=tuple(args.objects), runs=args.runs, attempts=args.attempts, steps=args.steps,
+        objects=tuple(args.objects), algorithms=tuple(args.algorithms), runs=args.runs, attempts=args.attempts, steps=args.steps,
         samples_back=args.samples_back, max_components=args.max_components, seed=args.seed,
         zeta=args.zeta, draw=tuple(args.draw), n_per_type=args.n_per_type, matching=args.matching,
     )
