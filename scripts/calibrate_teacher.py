@@ -29,7 +29,7 @@ from pathlib import Path
 
 from graspaff.results import atomic_write_json, atomic_write_text, code_version
 from sim.objects import OBJECTS, get_object
-from sim.teacher.calibration import physics_calibration, retune_family
+from sim.teacher.calibration import LOCAL_PASSES, RETUNE_PASSES, physics_calibration, retune_family
 from sim.teacher.grasps import grasp_family
 
 OVERALL_MIN = 0.90
@@ -110,13 +110,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--threads", type=int, default=None)
     ap.add_argument("--out", type=Path, default=Path("runs/teacher_calibration"))
     ap.add_argument("--tune", metavar="OBJECT:TYPE", default=None, help="tune one family instead")
+    ap.add_argument("--local", action="store_true",
+                    help="with --tune: small steps only (LOCAL_PASSES), for a family whose contacts must stay put")
+    ap.add_argument("--no-settle", action="store_true", help="with --tune: skip the settle step")
     ap.add_argument("--protocol", choices=list(PROTOCOLS), default="reference",
                     help="grasp-test protocol by name (sim.PROTOCOLS; default the corrected test of issue 9)")
     args = ap.parse_args(argv)
     protocol = args.protocol
     if args.tune:
         obj, _, grasp = args.tune.partition(":")
-        family, log = retune_family(grasp_family(obj, grasp), n_threads=args.threads, protocol=protocol)
+        family, log = retune_family(grasp_family(obj, grasp), settle=not args.no_settle,
+                                    passes=LOCAL_PASSES if args.local else RETUNE_PASSES,
+                                    n_threads=args.threads, protocol=protocol)
         print(json.dumps({
             "log": log,
             "obj_R_hand0": {"x_axis": family.obj_R_hand0[:, 0].round(5).tolist(),

@@ -94,7 +94,7 @@ def main(argv: list[str] | None = None) -> int:
     missing = []
     for name in args.objects:
         path = FIXTURES / f"{name}.json"
-        data = json.loads(path.read_text())
+        data = json.loads(path.read_text()) if path.exists() else {"object": name, "postures": []}
         for family in grasp_families(name).values():
             found = qualifying(family, args.draws, args.seed)
             if found is None:

@@ -1,11 +1,12 @@
-"""The four test objects: one source of truth for names, frames, dimensions and grasp types.
+"""The five test objects: one source of truth for names, frames, dimensions and grasp types.
 
 The MJCF models in ``models/mjcf/<name>/``, the mesh generator ``scripts/make_meshes.py`` and
 the synthetic teacher all read their numbers from here, so a dimension is changed in one place.
 A test checks that every compiled model agrees with these numbers.
 
 Units are SI (metres, kilograms). Each object's frame is stated in ``frame``; wherever an
-object has a main axis (hammer handle, spoon handle, bottle and plate symmetry axis) it is +z.
+object has a main axis (hammer handle, the bare handle, spoon handle, bottle and plate symmetry
+axis) it is +z.
 """
 
 from __future__ import annotations
@@ -86,6 +87,34 @@ HAMMER = ObjectSpec(
     grasp_types=(
         GraspType("precision", "girdle", 1000, "fingertip pinch around the handle near the head"),
         GraspType("power", "girdle", 1000, "palm and fingers wrapped around the handle"),
+    ),
+    max_components=5,
+)
+
+HAMMER_HANDLE = ObjectSpec(
+    name="hammer_handle",
+    frame=(
+        "origin on the handle axis at its butt end; +z along the handle toward the end where a "
+        "head would sit; x, y across it (the handle is round)"
+    ),
+    # The hammer's handle alone (SPEC §5, the original study's case): a 30 cm turned hickory
+    # handle of 30 mm round section, 0.15 kg (models/mjcf/hammer_handle/README.md: sources)
+    mass=HAMMER.dims["handle_mass"],
+    dims=_frozen(
+        {
+            "handle_radius": HAMMER.dims["handle_radius"],
+            "handle_length": HAMMER.dims["handle_length"],  # spans z in [0, handle_length], caps included
+            # One shared region for both types, as the original study demonstrated them: the
+            # bands overlap over the whole precision band (its 14 cm of the power band's 18)
+            "precision_band_min": 0.08,
+            "precision_band_max": 0.22,
+            "power_band_min": 0.06,
+            "power_band_max": 0.24,
+        }
+    ),
+    grasp_types=(
+        GraspType("precision", "girdle", 1000, "fingertip pinch around the handle (larger radius)"),
+        GraspType("power", "girdle", 1000, "palm and fingers wrapped around the handle (smaller radius)"),
     ),
     max_components=5,
 )
@@ -182,7 +211,7 @@ SPOON = ObjectSpec(
 )
 
 OBJECTS: Mapping[str, ObjectSpec] = MappingProxyType(
-    {spec.name: spec for spec in (HAMMER, SPRAY_BOTTLE, PLATE, SPOON)}
+    {spec.name: spec for spec in (HAMMER, SPRAY_BOTTLE, PLATE, SPOON, HAMMER_HANDLE)}
 )
 
 

@@ -155,6 +155,10 @@ cli_case("experiment-executor", "`experiment --executor dask`", r"executor: unkn
          lambda c: ["experiment", *TINY_EXPERIMENT, "--executor", "dask", "--out", c.case / "exp"])
 
 
+cli_case("experiment-algorithm", "`experiment --algorithms learned,best`",
+         r"algorithms: unknown 'best'; choose from \['learned', 'fixed', 'fixed-best'\]",
+         lambda c: ["experiment", *TINY_EXPERIMENT, "--algorithms", "learned,best", "--out", c.case / "exp"])
+
 cli_case("experiment-zeta-nan", "`experiment --zeta nan`", r"zeta: must be finite",
          lambda c: ["experiment", *TINY_EXPERIMENT, "--zeta", "nan", "--out", c.case / "exp"])
 

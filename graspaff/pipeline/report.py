@@ -271,41 +271,90 @@ def _ellipsoid(mean: np.ndarray, cov: np.ndarray, scale: float = 2.0, n: int = 1
     return pts[..., 0], pts[..., 1], pts[..., 2]
 
 
+def girdle_ring(mean: np.ndarray, axis: np.ndarray, hand_positions: np.ndarray, n: int = 64) -> np.ndarray:
+    """Points ``(n, 3)`` of a girdle component's ring of hand positions: the circle about the
+    component's axis through its centroid ``mean`` whose radius is the hand positions' mean
+    distance from that axis (the ring the original study drew)."""
+    a = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    d = np.asarray(hand_positions, dtype=float) - mean
+    radial = d - np.outer(d @ a, a)
+    radius = float(np.linalg.norm(radial, axis=1).mean()) if len(d) else 0.0
+    height = float((d @ a).mean()) if len(d) else 0.0
+    u = np.cross(a, [1.0, 0.0, 0.0] if abs(a[0]) < 0.9 else [0.0, 1.0, 0.0])
+    u /= np.linalg.norm(u)
+    v = np.cross(a, u)
+    t = np.linspace(0.0, 2.0 * np.pi, n)
+    return mean + height * a + radius * (np.outer(np.cos(t), u) + np.outer(np.sin(t), v))
+
+
+def _ellipse(mean: np.ndarray, cov: np.ndarray, scale: float = 2.0, n: int = 48) -> np.ndarray:
+    vals, vecs = np.linalg.eigh(cov)
+    t = np.linspace(0.0, 2.0 * np.pi, n)
+    circle = np.stack([np.cos(t), np.sin(t)], axis=1) * scale * np.sqrt(np.clip(vals, 0.0, None))
+    return mean + circle @ vecs.T
+
+
+#: The 2-D views of :func:`plot_model`: (title, object-frame axes shown horizontally, vertically).
+VIEWS = (("top view (down the object's z)", 0, 1), ("side view (along the object's y)", 0, 2))
+
+
 def plot_model(model, obj_p_hand: np.ndarray, obj_q_hand: np.ndarray, path: Path, title: str) -> Path:
-    """Hand clouds, centroid ellipsoids, offsets and girdle axes of one model (object frame)."""
+    """Hand positions, their offsets to the centroid Gaussians and the girdle rings of one model
+    (object frame): a 3-D view, and the top and side views of the original study's figures."""
     labels = np.asarray(model.predict(obj_p_hand, obj_q_hand))
-    fig = _canvas_figure(figsize=(6.4, 5.6), layout="constrained")
-    ax = fig.add_subplot(projection="3d")
-    span = np.ptp(obj_p_hand, axis=0).max() if len(obj_p_hand) else 0.1
+    fig = _canvas_figure(figsize=(13.5, 4.8), layout="constrained")
+    ax3 = fig.add_subplot(1, 3, 1, projection="3d")
+    flat = [fig.add_subplot(1, 3, k) for k in (2, 3)]
     for j, kind in enumerate(model.kinds_):
         c = _COLOURS[j % len(_COLOURS)]
-        pts = obj_p_hand[labels == j]
+        sel = labels == j
+        pts = obj_p_hand[sel]
         mu = np.asarray(model.means_[j])
+        cov = np.asarray(model.covariances_[j])
+        # offsets: from a few hand positions x_i to their reference points x_i + R_i s_j
+        pick = np.flatnonzero(sel)[:: max(1, int(sel.sum()) // 12)][:12]
+        refs = obj_p_hand[pick] + (quat_to_matrix(obj_q_hand[pick]) @ np.asarray(model.offsets_[j]) if pick.size else 0.0)
+        ring = girdle_ring(mu, model.orientations_[j].obj_axis, pts) if kind == "girdle" and len(pts) else None
+        label = f"{j}: {kind} w={float(model.weights_[j]):.2f}"
         if len(pts):
-            ax.scatter(pts[:, 0], pts[:, 1], pts[:, 2], s=6, color=c, alpha=0.5)
-            # offsets: from a few hand positions x_i to their reference points x_i + R_i s_j
-            pick = np.flatnonzero(labels == j)[:: max(1, len(pts) // 12)][:12]
-            refs = obj_p_hand[pick] + quat_to_matrix(obj_q_hand[pick]) @ np.asarray(model.offsets_[j])
+            ax3.scatter(pts[:, 0], pts[:, 1], pts[:, 2], s=6, color=c, alpha=0.5)
+        for x, y in zip(obj_p_hand[pick], refs):
+            ax3.plot(*np.stack([x, y]).T, color=c, lw=0.8, alpha=0.8)
+        ax3.plot_wireframe(*_ellipsoid(mu, cov), color=c, lw=0.5, alpha=0.8)
+        ax3.scatter(*mu, color=c, s=40, marker="x", label=label)
+        if ring is not None:
+            ax3.plot(*ring.T, color=c, lw=1.2, ls="--")
+        for ax, (_, h, v) in zip(flat, VIEWS):
+            if len(pts):
+                ax.scatter(pts[:, h], pts[:, v], s=4, color=c, alpha=0.4)
             for x, y in zip(obj_p_hand[pick], refs):
-                ax.plot(*np.stack([x, y]).T, color=c, lw=0.8, alpha=0.8)
-        ax.plot_wireframe(*_ellipsoid(mu, np.asarray(model.covariances_[j])), color=c, lw=0.5, alpha=0.8)
-        ax.scatter(*mu, color=c, s=40, marker="x",
-                   label=f"{j}: {kind} w={float(model.weights_[j]):.2f}")
-        if kind == "girdle":
-            a = np.asarray(model.orientations_[j].obj_axis) * 0.35 * span
-            ax.plot(*np.stack([mu - a, mu + a]).T, color=c, lw=1.5, ls="--")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.set_zlabel("z [m]")
+                ax.plot([x[h], y[h]], [x[v], y[v]], color=c, lw=0.8, alpha=0.8)
+            ax.plot(*_ellipse(mu[[h, v]], cov[np.ix_([h, v], [h, v])]).T, color=c, lw=1.0)
+            ax.scatter(mu[h], mu[v], color=c, s=40, marker="x")
+            if ring is not None:
+                ax.plot(ring[:, h], ring[:, v], color=c, lw=1.2, ls="--")
     extent = np.vstack([obj_p_hand, np.asarray(model.means_)])
     lo, hi = extent.min(axis=0), extent.max(axis=0)
-    mid, half = (lo + hi) / 2, max((hi - lo).max() / 2, 1e-3)
-    ax.set_xlim(mid[0] - half, mid[0] + half)
-    ax.set_ylim(mid[1] - half, mid[1] + half)
-    ax.set_zlim(mid[2] - half, mid[2] + half)
-    ax.set_title(title, fontsize=9)
-    ax.legend(fontsize=7, loc="upper left")
-    fig.savefig(path, dpi=110)
+    mid, half = (lo + hi) / 2, max((hi - lo).max() / 2, 1e-3) * 1.05
+    ax3.set_xlim(mid[0] - half, mid[0] + half)
+    ax3.set_ylim(mid[1] - half, mid[1] + half)
+    ax3.set_zlim(mid[2] - half, mid[2] + half)
+    ax3.set_xlabel("x [m]")
+    ax3.set_ylabel("y [m]")
+    ax3.set_zlabel("z [m]")
+    ax3.legend(fontsize=7, loc="upper left")
+    names = "xyz"
+    for ax, (view, h, v) in zip(flat, VIEWS):
+        ax.set_xlim(mid[h] - half, mid[h] + half)
+        ax.set_ylim(mid[v] - half, mid[v] + half)
+        ax.set_aspect("equal")
+        ax.locator_params(nbins=5)
+        ax.set_xlabel(f"{names[h]} [m]")
+        ax.set_ylabel(f"{names[v]} [m]")
+        ax.set_title(view, fontsize=8)
+    fig.suptitle(f"{title}: hand positions, offsets to the centroid Gaussians (2 sd), girdle rings (dashed)",
+                 fontsize=9)
+    fig.savefig(path, dpi=100)
     return path
 
 

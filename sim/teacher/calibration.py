@@ -9,6 +9,7 @@ holds the object, and :func:`tune_family` searches posture corrections that make
 
 from __future__ import annotations
 
+import dataclasses
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -151,8 +152,6 @@ def tune_family(
         ``rotvec_deg`` and ``shift_m`` (the correction relative to ``family``), ``rate``
         (its success on the check draws), ``start_rate`` and ``hand_s0`` (corrected).
     """
-    import dataclasses
-
     from scipy.spatial.transform import Rotation
 
     from sim.grasp_test import evaluate_postures
@@ -243,8 +242,6 @@ def settle_family(
         ``shift_mm`` (change of ``hand_s0``), ``turn_deg`` (change of ``obj_R_hand0``) and
         ``backoff_mm``.
     """
-    import dataclasses
-
     from scipy.spatial.transform import Rotation
 
     from sim.grasp_test import evaluate_postures, placement_penetration
@@ -298,17 +295,34 @@ RETUNE_PASSES = (
     ((40, 5.0, 0.004), (32, 2.5, 0.002)),
 )
 
+#: Small steps only (``retune_family(passes=LOCAL_PASSES)``): a family whose contacts must stay
+#: where they are (the index on the bottle's trigger) or that is close to holding already.
+LOCAL_PASSES = (
+    ((40, 6.0, 0.004), (32, 3.0, 0.002)),
+    ((32, 3.0, 0.002), (32, 1.5, 0.001)),
+)
+
+#: The teacher's variability with every drawn posture from a take of its own (two frames), for
+#: scoring and held-out rates: a 12 s take's wobbles are slow (correlation time 1 s), so 48
+#: postures drawn from one 2000-frame sweep are few independent draws and its held-out rate is
+#: biased by the sweep's means (plate rim: 81 % held out on one sweep, 64 % on the SPEC seed's
+#: calibration draws, 74 % on independent draws).
+INDEPENDENT_DRAWS = dataclasses.replace(Variability(), take_duration_s=2.0 / Variability().frame_rate_hz)
+
 
 def heldout_rate(
     family: GraspFamily,
     *,
-    n: int = 48,
+    n: int = 96,
     seed: int = 99,
+    variability: Variability = INDEPENDENT_DRAWS,
     n_threads: int | None = None,
     protocol: GraspProtocol | str = "reference",
 ) -> dict:
     """Type-true success of ``n`` postures drawn with the teacher's variability from draws
     that :func:`tune_family` does not score on (sweep seed ``seed``), resting on the object.
+    ``variability``: default :data:`INDEPENDENT_DRAWS` (the families retuned before it was
+    introduced were judged with ``n=48`` draws of one ``Variability()`` sweep).
 
     Returns ``{"ok", "true", "reasons", "classes", "grip_median"}``: the success fraction, the
     type-true fraction, failure counts, contact classes of the successes and their median grip
@@ -318,7 +332,7 @@ def heldout_rate(
 
     from sim.grasp_test import evaluate_postures
 
-    sweep = sample_sweep(2000, girdle=family.girdle, band=family.band, variability=Variability(), rng=np.random.default_rng(seed))
+    sweep = sample_sweep(2000, girdle=family.girdle, band=family.band, variability=variability, rng=np.random.default_rng(seed))
     pick = np.random.default_rng(seed + 1).choice(len(sweep), n, replace=False)
     poses = rest_on_object(
         family.object_name,
@@ -343,6 +357,8 @@ def retune_family(
     *,
     settle: bool = True,
     target: float = 0.95,
+    passes: tuple = RETUNE_PASSES,
+    variability: Variability = INDEPENDENT_DRAWS,
     n_threads: int | None = None,
     protocol: GraspProtocol | str = "reference",
 ) -> tuple[GraspFamily, list[dict]]:
@@ -350,31 +366,33 @@ def retune_family(
     its comment names (run by ``scripts/calibrate_teacher.py --tune``; a start other than the
     family in ``grasps.py`` is set with ``dataclasses.replace``): :func:`settle_family`
     (2 iterations, when ``settle``), then up to two passes of :func:`tune_family`
-    (:data:`RETUNE_PASSES`, seeds 10 and 11), keeping whichever stage has the best
-    :func:`heldout_rate` and stopping once it reaches ``target``.
+    (``passes``: :data:`RETUNE_PASSES`, or :data:`LOCAL_PASSES` for small steps; seeds 10 and
+    11; 12 screening and 48 checking draws of ``variability``), keeping whichever stage has the
+    best :func:`heldout_rate` (on the same ``variability``) and stopping once it reaches
+    ``target``. The families tuned before :data:`INDEPENDENT_DRAWS` were tuned with
+    ``variability=Variability()``, 8 / 32 draws and a 48-draw held-out rate.
 
     Returns the best family and one log entry per stage (``stage`` and its held-out rate).
     """
-    import dataclasses
-
     from scipy.spatial.transform import Rotation
 
     kw = {"n_threads": n_threads, "protocol": protocol}
-    log = [{"stage": "start", **heldout_rate(family, **kw)}]
+    log = [{"stage": "start", **heldout_rate(family, variability=variability, **kw)}]
     best = (log[0]["true"], family)
     if settle:
         settled, _ = settle_family(family, iterations=2, **kw)
-        log.append({"stage": "settled", **heldout_rate(settled, **kw)})
+        log.append({"stage": "settled", **heldout_rate(settled, variability=variability, **kw)})
         if log[-1]["true"] >= best[0]:
             best = (log[-1]["true"], settled)
-    for k, rounds in enumerate(RETUNE_PASSES):
+    for k, rounds in enumerate(passes):
         if best[0] >= target:
             break
         start = best[1]
-        res = tune_family(start, rounds=rounds, screen_draws=8, check_draws=32, keep=6, seed=10 + k, **kw)
+        res = tune_family(start, rounds=rounds, screen_draws=12, check_draws=48, keep=6, seed=10 + k,
+                          variability=variability, **kw)
         R = start.obj_R_hand0 @ Rotation.from_rotvec(np.radians(res["rotvec_deg"])).as_matrix()
         tuned = dataclasses.replace(start, obj_R_hand0=R, hand_s0=np.array(res["hand_s0"]))
-        log.append({"stage": f"tune{k}", **heldout_rate(tuned, **kw)})
+        log.append({"stage": f"tune{k}", **heldout_rate(tuned, variability=variability, **kw)})
         if log[-1]["true"] > best[0]:
             best = (log[-1]["true"], tuned)
     return best[1], log

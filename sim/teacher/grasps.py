@@ -482,7 +482,43 @@ def _spoon() -> list[dict]:
     ]
 
 
-_BUILDERS = {"hammer": _hammer, "spray_bottle": _spray_bottle, "plate": _plate, "spoon": _spoon}
+def _hammer_handle() -> list[dict]:
+    d = OBJECTS["hammer_handle"].dims
+    axis = dict(axis=_Z, axis_point=np.zeros(3), ref0=np.zeros(3), ref_dir=_Z)
+    return [
+        dict(
+            name="precision",
+            synergy="precision",
+            # Fingertip pinch across the handle. Start: the hammer's pinch (52.1 % held out on
+            # the bare handle); settled (74.0 %) and tuned with INDEPENDENT_DRAWS, LOCAL_PASSES
+            # (97.9 %).
+            obj_R_hand0=_frame(x_axis=(-0.95998, -0.27986, -0.01033), z_axis=(-0.27051, 0.93617, -0.22451)),
+            hand_s0=np.array([0.10838, 0.00152, 0.04917]),
+            band=(d["precision_band_min"], d["precision_band_max"]),
+            **axis,
+        ),
+        dict(
+            name="power",
+            synergy="power",
+            # The handle across the palm as on the hammer. Start: the hammer's wrap (32.3 %
+            # held out on the bare handle: its 0.15 kg take a 10 N grip, which leaves the handle
+            # 1 mm off the palm, closing as a pinch); settled (79.2 %) and tuned with
+            # INDEPENDENT_DRAWS, LOCAL_PASSES (91.7 %).
+            obj_R_hand0=_frame(x_axis=(0.45514, 0.71957, 0.52446), z_axis=(-0.84399, 0.53635, -0.00344)),
+            hand_s0=np.array([0.04994, -0.00292, 0.01413]),
+            band=(d["power_band_min"], d["power_band_max"]),
+            **axis,
+        ),
+    ]
+
+
+_BUILDERS = {
+    "hammer": _hammer,
+    "spray_bottle": _spray_bottle,
+    "plate": _plate,
+    "spoon": _spoon,
+    "hammer_handle": _hammer_handle,
+}
 
 
 @functools.cache

@@ -11,7 +11,7 @@ from graspaff.metrics import match_components, physical_judgement, wilson_interv
 from graspaff.algorithms import ALGORITHMS, offset_errors, offset_mode
 from graspaff.metrics import MatchResult
 from graspaff.mixture import AffordanceMixture
-from graspaff.pipeline.report import aggregate, judge_record, plot_model, representative, write_report
+from graspaff.pipeline.report import aggregate, girdle_ring, judge_record, plot_model, representative, write_report
 from graspaff.results import ResultsStore, atomic_write_json
 from graspaff.synthetic import two_rings
 
@@ -160,3 +160,17 @@ def test_model_figure(tmp_path):
     model = AffordanceMixture(1, 2, n_init=3, max_iter=10, random_state=0).fit(data.obj_p_hand, data.obj_q_hand)
     path = plot_model(model, data.obj_p_hand, data.obj_q_hand, tmp_path / "m.png", "two rings")
     assert path.stat().st_size > 5000
+
+
+def test_girdle_ring_is_the_circle_of_hand_positions_about_the_axis():
+    axis = np.array([0.0, 0.6, 0.8])
+    u = np.cross(axis, [1.0, 0.0, 0.0])
+    u /= np.linalg.norm(u)
+    v = np.cross(axis, u)
+    t = np.random.default_rng(0).uniform(0, 2 * np.pi, 200)
+    mean = np.array([0.1, 0.2, 0.3])
+    hands = mean + 0.02 * axis + 0.07 * (np.outer(np.cos(t), u) + np.outer(np.sin(t), v))
+    ring = girdle_ring(mean, 3 * axis, hands)
+    d = ring - mean
+    np.testing.assert_allclose(d @ axis, 0.02, atol=1e-12)  # in the hands' plane
+    np.testing.assert_allclose(np.linalg.norm(d - np.outer(d @ axis, axis), axis=1), 0.07, atol=1e-12)

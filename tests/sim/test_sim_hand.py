@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from sim.hand import AUTO_PINCH_CLEARANCE, JOINTS, SYNERGIES, auto_synergy, synergy_vector
-from sim.objects import HAMMER
+from sim.objects import HAMMER, HAMMER_HANDLE
 from sim.scene import MODELS_DIR, load_scene, model_path
 
 
@@ -120,6 +120,30 @@ def test_hammer_model_matches_objects_spec():
     com = (dims["handle_mass"] * dims["handle_length"] / 2
            + dims["head_mass"] * (dims["handle_length"] + dims["head_height"] / 2)) / HAMMER.mass  # fmt: skip
     assert m.body_ipos[body] == pytest.approx([0, 0, com], abs=1e-9)
+
+
+def test_hammer_handle_model_matches_objects_spec_and_is_a_hickory_handle():
+    import trimesh
+
+    m = mujoco.MjModel.from_xml_path(str(MODELS_DIR / "hammer_handle" / "scene.xml"))
+    dims = HAMMER_HANDLE.dims
+    body = m.body("hammer_handle").id
+    assert m.body_mass[body] == pytest.approx(HAMMER_HANDLE.mass, rel=1e-9)
+    handle = m.geom("handle")
+    r, half = m.geom_size[handle.id][:2]
+    assert r == pytest.approx(dims["handle_radius"])
+    assert m.geom_pos[handle.id][2] - half - r == pytest.approx(0.0, abs=1e-12)
+    assert m.geom_pos[handle.id][2] + half + r == pytest.approx(dims["handle_length"])
+    assert m.body_ipos[body] == pytest.approx([0, 0, dims["handle_length"] / 2], abs=1e-9)
+    # the hammer's handle alone: same section, length and mass
+    assert (r, dims["handle_length"], HAMMER_HANDLE.mass) == (HAMMER.dims["handle_radius"], HAMMER.dims["handle_length"],
+                                                             HAMMER.dims["handle_mass"])  # fmt: skip
+    volume = trimesh.creation.capsule(height=2 * half, radius=r).volume
+    assert volume == pytest.approx(2.05e-4, rel=0.01)
+    assert 600 < HAMMER_HANDLE.mass / volume < 830  # kg/m^3: ash to hickory
+    bands = [(dims[f"{t}_band_min"], dims[f"{t}_band_max"]) for t in ("precision", "power")]
+    overlap = min(bands[0][1], bands[1][1]) - max(bands[0][0], bands[1][0])
+    assert overlap >= 0.7 * min(hi - lo for lo, hi in bands)  # one shared region (issue 11)
 
 
 def test_composed_scene_has_the_shared_contact_settings():

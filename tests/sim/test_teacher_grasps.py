@@ -44,6 +44,27 @@ def test_hammer_bands_come_from_the_object_spec():
     assert r["precision"][0] > r["power"][0] + 0.02
 
 
+def test_hammer_handle_types_share_one_region_and_differ_in_offset():
+    """The original study's case (issue 11): precision and power over one shared region of the
+    bare handle, from every approach direction, told apart only by the hand's distance from it."""
+    from sim.teacher import demonstrate
+
+    bands = [grasp_family("hammer_handle", t).band for t in ("precision", "power")]
+    overlap = min(b[1] for b in bands) - max(b[0] for b in bands)
+    assert overlap >= 0.7 * min(b[1] - b[0] for b in bands)
+    d = demonstrate("hammer_handle", noise=False, seed=2)
+    prec, power = (d.labels == d.grasp_names.index(t) for t in ("precision", "power"))
+    # hand_s_true z: the palm-normal component of the hand-to-reference-point offset
+    assert np.median(d.hand_s_true[prec, 2]) - np.median(d.hand_s_true[power, 2]) >= 0.015
+    for sel in (prec, power):  # every approach direction round the handle
+        theta = np.arctan2(d.obj_ref_points[sel, 1] - d.obj_p_hand[sel, 1], d.obj_ref_points[sel, 0] - d.obj_p_hand[sel, 0])
+        assert np.histogram(theta, bins=8, range=(-np.pi, np.pi))[0].min() > 0
+    for t, sel in (("precision", prec), ("power", power)):  # the reference points sweep the type's band
+        z = d.obj_ref_points[sel, 2]
+        lo, hi = grasp_family("hammer_handle", t).band
+        assert lo - 1e-9 <= z.min() and z.max() <= hi + 1e-9 and np.ptp(z) > 0.5 * (hi - lo)
+
+
 def test_plate_rim_reference_point_is_the_plate_centre():
     for t in ("rim", "palm"):
         ref = grasp_family("plate", t).nominal(n_theta=5).obj_ref_points

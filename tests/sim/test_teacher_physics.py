@@ -13,8 +13,8 @@ pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")
 
 N_PER_TYPE = 5
 #: Types far below the calibration criterion under the corrected grasp test (issue 9, open;
-#: 100 per type: trigger 27 %, neck 9 %, docs/sim.md).
-SHORT_OF_THE_CRITERION = {("spray_bottle", "trigger_power"), ("spray_bottle", "neck_precision")}
+#: 100 per type: neck 9 %, docs/sim.md, "Issue 9: where it stands").
+SHORT_OF_THE_CRITERION = {("spray_bottle", "neck_precision")}
 
 
 @pytest.fixture(scope="module")
