@@ -20,7 +20,7 @@ from collections.abc import Mapping
 import numpy as np
 from numpy.typing import ArrayLike
 
-from graspaff.offsets import best_fixed_offset
+from graspaff.offsets import best_fixed_offset, offset_widening
 
 ALGORITHMS: tuple[str, ...] = ("learned", "fixed", "fixed-best")
 """Algorithm names, in the order the records and the report list them."""
@@ -75,8 +75,12 @@ def offset_errors(
     offsets: ArrayLike,
     type_to_component: Mapping[int, int],
     true_offsets: ArrayLike,
+    obj_q_hand: ArrayLike,
+    labels: ArrayLike,
 ) -> list[float | None]:
-    """Distance (m) of each grasp type's offset in a fitted model from the type's true offset.
+    """How far each grasp type's offset in a fitted model is from the type's true offset, as
+    the widening of the type's reference-point cloud it causes (m, RMS:
+    :func:`graspaff.offsets.offset_widening` on the given postures).
 
     Parameters
     ----------
@@ -87,24 +91,25 @@ def offset_errors(
     type_to_component : mapping int -> int
         The true-positive component of each matched grasp type (``MatchResult``).
     true_offsets : (K, 3) array_like
-        Each type's mean true offset on the training draw.
+        Each type's mean true offset (:func:`type_offsets`).
+    obj_q_hand, labels : array_like
+        The postures (e.g. the training draw) and their grasp types.
 
     Returns
     -------
     list of float or None
         One per type. For ``"learned"`` the offset of the type's true-positive component (None
         when the type has none); for the fixed algorithms their one offset, matched or not.
-        Along a girdle's axis in the hand frame the likelihood does not see the offset: there
-        every algorithm keeps its start, so that part of the distance is the same for all.
     """
     s = np.asarray(offsets, dtype=np.float64).reshape(-1, 3)
     truth = np.asarray(true_offsets, dtype=np.float64).reshape(-1, 3)
     if check_algorithm(algorithm) != "learned":
-        return [float(np.linalg.norm(s[0] - t)) for t in truth]
-    return [
-        float(np.linalg.norm(s[type_to_component[k]] - t)) if k in type_to_component else None
-        for k, t in enumerate(truth)
-    ]
+        given = np.tile(s[0], (truth.shape[0], 1))
+    else:
+        given = np.array([s[type_to_component[k]] if k in type_to_component else np.full(3, np.nan)
+                          for k in range(truth.shape[0])])  # fmt: skip
+    widening = offset_widening(obj_q_hand, labels, given, truth)
+    return [None if np.isnan(w) else float(w) for w in widening]
 
 
 def type_offsets(hand_s_true: ArrayLike, labels: ArrayLike, n_types: int) -> np.ndarray:

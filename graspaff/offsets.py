@@ -120,3 +120,43 @@ def reference_spread(obj_p_hand: ArrayLike, obj_q_hand: ArrayLike, labels: Array
     n_groups = int(groups.max()) + 1
     return np.sqrt(np.bincount(groups, weights=sq, minlength=n_groups)
                    / np.bincount(groups, minlength=n_groups))
+
+
+def offset_widening(obj_q_hand: ArrayLike, labels: ArrayLike, hand_s: ArrayLike, true_hand_s: ArrayLike) -> np.ndarray:
+    """How much an offset's error scatters each type's reference points, m (RMS).
+
+    With the true offset ``t_k`` of type ``k`` the reference points are ``x_i + R_i t_k``; with
+    ``s_k`` they move by ``R_i (s_k - t_k)``, and the part of that move which differs between
+    the type's postures, ``(R_i - Rbar_k)(s_k - t_k)``, widens its cloud. This is its RMS over
+    the type's postures: the error in the directions the postures' rotations turn, which is all
+    an offset can be judged by (along a girdle's axis in the hand frame no likelihood sees it).
+
+    Parameters
+    ----------
+    obj_q_hand : (N, 4) array_like
+        Hand orientations, scalar-first unit quaternions (e.g. the training draw).
+    labels : (N,) array_like of int
+        Grasp type of every posture, 0 .. K-1.
+    hand_s, true_hand_s : (K, 3) array_like
+        The offset given to each type and its true offset (m); a row of NaN gives NaN.
+
+    Returns
+    -------
+    ndarray, shape (K,)
+    """
+    R = quat_to_matrix(as_unit_quaternions(obj_q_hand))
+    lab = np.asarray(labels)
+    if lab.shape != (R.shape[0],) or (lab.size and not np.issubdtype(lab.dtype, np.integer)):
+        raise ValueError(f"labels: expected {R.shape[0]} integer grasp types like obj_q_hand, got {lab.shape} {lab.dtype}")
+    s = np.asarray(hand_s, dtype=np.float64).reshape(-1, 3)
+    t = np.asarray(true_hand_s, dtype=np.float64).reshape(-1, 3)
+    if s.shape != t.shape:
+        raise ValueError(f"hand_s: expected the shape of true_hand_s {t.shape}, got {s.shape}")
+    out = np.full(s.shape[0], np.nan)
+    for k in range(s.shape[0]):
+        Rk = R[lab == k]
+        if Rk.shape[0] == 0:
+            continue
+        moved = (Rk - Rk.mean(axis=0)) @ (s[k] - t[k])
+        out[k] = float(np.sqrt(np.mean(np.sum(moved**2, axis=1))))
+    return out

@@ -6,7 +6,7 @@ Each mutation is a textual edit of one line of ``sim/`` in a scratch copy of the
 fresh process. The check passes when the unmutated copy passes and every mutant fails.
 Usage::
 
-    .venv/bin/python scripts/mutation_check.py [--tests tests/sim/test_sim_protocol.py]
+    .venv/bin/python scripts/mutation_check.py [--tests tests/sim/test_sim_protocol.py tests/sim/test_sim_hand.py]
 """
 
 from __future__ import annotations
@@ -35,6 +35,10 @@ MUTATIONS: tuple[tuple[str, str, str, str], ...] = (
      '        worst = np.fmax(np.asarray(settle_motion, dtype=np.float64), worst)', "        pass"),
     ("pinch may touch the palm", "sim/grasp_test.py", "    if thumb and tips and not palm:", "    if thumb and tips:"),
     ("wrap without the thumb", "sim/grasp_test.py", "    if palm and fingers and thumb:", "    if palm and fingers:"),
+    ("auto pinches whatever is off the palm (clearance 20 mm -> 0)", "sim/hand.py", "AUTO_PINCH_CLEARANCE = 0.02",
+     "AUTO_PINCH_CLEARANCE = 0.0"),
+    ("auto never pinches (clearance 20 mm -> 1 m)", "sim/hand.py", "AUTO_PINCH_CLEARANCE = 0.02",
+     "AUTO_PINCH_CLEARANCE = 1.0"),
 )  # fmt: skip
 """(name, file, original line fragment, weakened fragment)."""
 
@@ -57,7 +61,7 @@ def _run_tests(where: Path, tests: list[str]) -> bool:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--tests", nargs="+", default=["tests/sim/test_sim_protocol.py"])
+    ap.add_argument("--tests", nargs="+", default=["tests/sim/test_sim_protocol.py", "tests/sim/test_sim_hand.py"])
     args = ap.parse_args()
     with tempfile.TemporaryDirectory(prefix="graspaff-mutation-") as tmp:
         base = Path(tmp) / "base"

@@ -477,7 +477,8 @@ def recorded_versions(results_dir: str | os.PathLike) -> list[str]:
 
 
 def _offset_section(records: list[dict], objs: list[str], algs: list[str]) -> list[str]:
-    """Markdown: per object and grasp type, each algorithm's offset error (mm) over runs."""
+    """Markdown: per object and grasp type, each algorithm's offset error (mm, the reference-point
+    widening of :func:`graspaff.offsets.offset_widening`) over runs."""
     rows = []
     for o in objs:
         rs = [r for r in records if r["object"] == o and r.get("offset_error") is not None]
@@ -493,11 +494,12 @@ def _offset_section(records: list[dict], objs: list[str], algs: list[str]) -> li
     if not rows:
         return []
     return ["### Offsets", "",
-            "Distance (mm) of each grasp type's offset from its true offset (the mean of `hand_s_true` over "
-            "the training draw): for `learned` the offset of the type's true-positive component (runs with one "
-            "/ runs), for the fixed algorithms their one offset. Mean ± std over runs. Along a girdle's axis "
-            "(in the hand frame) the likelihood does not see the offset and every algorithm keeps its start, "
-            "so that part of the distance is common to all.", "",
+            "Offset error of each grasp type (mm): how much the error of its offset, against its true offset "
+            "(the mean of `hand_s_true` over the training draw), scatters the type's reference points, "
+            "RMS over the training draw (`graspaff.offsets.offset_widening`: the error in the directions the "
+            "postures turn; along a girdle's axis in the hand frame no likelihood sees an offset). For `learned` "
+            "the offset of the type's true-positive component (runs with one / runs), for the fixed algorithms "
+            "their one offset. Mean ± std over runs.", "",
             _md_table(["object", "grasp type", *(f"{a} offset" for a in algs)], rows), ""]
 
 

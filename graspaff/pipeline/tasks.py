@@ -194,7 +194,8 @@ def run_task(task: dict) -> dict:
         "fixed_offset": offset,
         "offsets": np.asarray(model.offsets_, dtype=float),
         "offset_error": offset_errors(alg, model.offsets_, match.type_to_component,
-                                      type_offsets(demos.hand_s_true[idx["train"]], train_labels, len(demos.grasp_names))),
+                                      type_offsets(demos.hand_s_true[idx["train"]], train_labels, len(demos.grasp_names)),
+                                      sets["train"][1], train_labels),
     }
     t1 = time.perf_counter()
     if cfg["samples_back"] > 0:

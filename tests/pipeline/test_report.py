@@ -45,7 +45,8 @@ def _record(obj, run, alg, rng, data):
                                                    "wrap": int(ok[slab == j].sum()) * (j != 0), "other": 0}}
                               for j in range(model.n_components)],
         "match": match.to_dict(),
-        "offset_error": offset_errors(alg, model.offsets_, match.type_to_component, TRUE_OFFSETS),
+        "offset_error": offset_errors(alg, model.offsets_, match.type_to_component, TRUE_OFFSETS,
+                                      data.obj_q_hand, data.labels),
         "timing": {"select_s": 1.0, "score_s": 0.1, "sim_s": 2.0, "total_s": 3.1},
     }
 
