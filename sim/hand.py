@@ -55,9 +55,6 @@ JOINTS: tuple[str, ...] = tuple(
 ) + ("thumb_cmc_abd", "thumb_cmc_flex", "thumb_mcp", "thumb_ip")
 """Finger joints (= servo names) of the hand model, in the model's actuator order."""
 
-FLEXION_JOINTS: tuple[str, ...] = tuple(f"{f}_{j}" for f in FINGERS for j in ("mcp", "pip", "dip"))
-THUMB_JOINTS: tuple[str, ...] = JOINTS[-4:]
-
 
 def _targets(**joint_values: float) -> Mapping[str, float]:
     unknown = set(joint_values) - set(JOINTS)

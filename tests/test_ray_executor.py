@@ -4,6 +4,7 @@ import pytest
 
 ray = pytest.importorskip("ray", reason="optional extra: pip install '.[ray]'")
 
+from graspaff.algorithms import ALGORITHMS  # noqa: E402
 from graspaff.pipeline.config import ExperimentConfig  # noqa: E402
 from graspaff.pipeline.runner import run_experiment  # noqa: E402
 
@@ -27,7 +28,7 @@ def test_ray_matches_serial(local_ray, tmp_path):
     via_ray = run_experiment(CONFIG, tmp_path / "ray", executor="ray", progress=False)
     assert ray.is_initialized()  # the executor reused the test's instance and left it running
     serial = run_experiment(CONFIG, tmp_path / "serial", executor="serial", progress=False)
-    assert len(via_ray) == 4
+    assert len(via_ray) == 2 * len(ALGORITHMS)  # one object, two runs
     a, b = _strip(via_ray), _strip(serial)
     assert a.keys() == b.keys()
     diff = {k: sorted(f for f in a[k] if a[k][f] != b[k].get(f)) for k in a if a[k] != b[k]}

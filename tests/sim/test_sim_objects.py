@@ -58,6 +58,9 @@ def _expected_aabb(name: str) -> tuple[list[float], list[float]]:
     if name == "plate":
         r = d["radius"]
         return [-r, -r, 0.0], [r, r, d["height"]]
+    if name == "hammer_handle":
+        r = d["handle_radius"]
+        return [-r, -r, 0.0], [r, r, d["handle_length"]]
     if name == "spoon":
         w = d["bowl_width"] / 2
         return (
