@@ -1,0 +1,166 @@
+"""Where the protocol's time goes (issue 12 §1): one object-run of each object, stage by stage,
+and one grasp trial's step split by MuJoCo's own timers (not a test).
+
+1. *Stages.* One run (``runs=1``) of ``graspaff experiment`` at the given settings (default:
+   the protocol's, ``ExperimentConfig()``), with the baseline cache off, in a scratch folder.
+   Per object: the demonstrations (timed here, as the runner does not time them), model
+   selection, scoring and sampled-back physics of each algorithm (the records' ``timing``), and
+   the ceiling + floor (the baseline's ``seconds``). Every task runs on one core, so these are
+   CPU seconds. The projection for ``--project-runs`` runs on ``--workers`` cores assumes
+   perfect packing: (runs x the run tasks + the baselines + the demonstrations) / workers.
+2. *Profile.* Each object's family fixtures (``tests/sim/fixtures/known_good``), each stepped
+   through one trial of the reference protocol's phases on one ``MjData`` (close held, grip,
+   ramped release, settle, one 1 s push; the grip's scaled force limits are left out: they
+   change forces, not the work of a step), with MuJoCo's timers (``MjData.timer``) summed: the
+   share of a step spent in collision, the constraint solver, the rest of ``mj_forward`` and
+   the integration.
+
+    .venv/bin/python benchmarks/bench_protocol.py [--objects hammer spoon] [--samples-back 500]
+        [--attempts 60] [--workers 2] [--project-runs 30] [--profile-only] [--out bench.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import tempfile
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from graspaff.pipeline.config import ExperimentConfig
+from graspaff.pipeline.runner import run_experiment
+from graspaff.results import atomic_write_json, read_json, read_jsonl
+from sim.grasp_test import (
+    DEFAULT_PROTOCOL,
+    _closing_targets,
+    _hold_control,
+    _initial_states,
+    _release_control,
+    _Steps,
+    push_control,
+)
+from sim.objects import OBJECTS
+from sim.scene import load_scene
+from sim.teacher import demonstrate
+
+FIXTURES = Path(__file__).resolve().parent.parent / "tests" / "sim" / "fixtures" / "known_good"
+
+#: MuJoCo timers of one step: what ``mj_step`` spends its time on.
+TIMERS = {
+    "collision": mujoco.mjtTimer.mjTIMER_POS_COLLISION,
+    "constraint solver": mujoco.mjtTimer.mjTIMER_CONSTRAINT,
+    "constraint assembly": mujoco.mjtTimer.mjTIMER_POS_MAKE,
+    "kinematics and inertia": mujoco.mjtTimer.mjTIMER_POS_KINEMATICS,
+    "forward (all)": mujoco.mjtTimer.mjTIMER_FORWARD,
+    "step (all)": mujoco.mjtTimer.mjTIMER_STEP,
+}
+
+
+def stage_times(config: ExperimentConfig, workers: int) -> dict:
+    """CPU seconds per object and stage of one run of ``config`` (runs forced to 1), and its wall."""
+    with tempfile.TemporaryDirectory(prefix="bench-protocol-") as tmp:
+        out = Path(tmp) / "run"
+        t0 = time.perf_counter()
+        run_experiment(config, out, workers=workers, progress=False, use_cache=False)
+        wall = time.perf_counter() - t0
+        records = read_jsonl(out / "results.jsonl")
+        baselines = {o: read_json(out / "baselines" / f"{o}.json") for o in config.objects} if config.samples_back else {}
+    stages: dict[str, dict[str, float]] = {}
+    for o in config.objects:
+        t0 = time.perf_counter()
+        demonstrate(o, seed=config.seed)
+        row = {"demonstrations": time.perf_counter() - t0}
+        for r in (r for r in records if r["object"] == o):
+            a = r["algorithm"]
+            row[f"select {a}"] = r["timing"]["select_s"]
+            row[f"score {a}"] = r["timing"]["score_s"]
+            row[f"physics {a}"] = r["timing"]["sim_s"]
+        row["ceiling + floor"] = baselines[o]["seconds"] if o in baselines else 0.0
+        stages[o] = row
+    return {"wall_s": wall, "stages": stages}
+
+
+def projection(stages: dict[str, dict[str, float]], runs: int, workers: int) -> float:
+    """Wall seconds of ``runs`` runs on ``workers`` cores, every task packed perfectly."""
+    once = sum(row["demonstrations"] + row["ceiling + floor"] for row in stages.values())
+    per_run = sum(v for row in stages.values() for k, v in row.items() if k not in ("demonstrations", "ceiling + floor"))
+    return (runs * per_run + once) / workers
+
+
+def profile(object_name: str) -> dict[str, float]:
+    """Seconds per step in each of :data:`TIMERS`, over the object's family fixture trials."""
+    fixture = json.loads((FIXTURES / f"{object_name}.json").read_text())["postures"]
+    postures = [x for x in fixture if x.get("family")] or fixture
+    scene = load_scene(object_name)
+    model = scene.model
+    data = mujoco.MjData(model)
+    steps = _Steps.of(DEFAULT_PROTOCOL, model.opt.timestep)
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS.value
+    totals = dict.fromkeys(TIMERS, 0.0)
+    n_steps = 0
+    for x in postures:
+        p = np.array([x["obj_p_hand"]], dtype=float)
+        q = np.array([x["obj_q_hand"]], dtype=float)
+        q /= np.linalg.norm(q)
+        targets = _closing_targets(scene, x["synergy"])
+        controls = np.concatenate([
+            np.repeat(_hold_control(scene, targets, 1.0, p[0], q[0], "ramp")[None], steps.close, axis=0),
+            _release_control(scene, targets, p[0], q[0], steps, "ramp"),
+            np.repeat(push_control(scene, targets, p[0], q[0], DEFAULT_PROTOCOL.push_load)[:1], steps.push, axis=0),
+        ])  # fmt: skip
+        mujoco.mj_resetData(model, data)
+        mujoco.mj_setState(model, data, _initial_states(scene, p, q, data)[0], spec)
+        for control in controls:
+            data.ctrl[:] = control[: model.nu]
+            data.eq_active[:] = control[model.nu : model.nu + model.neq]
+            data.mocap_pos[0] = control[-7:-4]
+            data.mocap_quat[0] = control[-4:]
+            mujoco.mj_step(model, data)
+        for name, timer in TIMERS.items():
+            totals[name] += data.timer[timer].duration
+        n_steps += controls.shape[0]
+    return {name: total / n_steps for name, total in totals.items()} | {"steps": n_steps}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    default = ExperimentConfig()
+    ap.add_argument("--objects", nargs="+", default=list(OBJECTS), choices=list(OBJECTS))
+    ap.add_argument("--samples-back", type=int, default=default.samples_back)
+    ap.add_argument("--attempts", type=int, default=default.attempts)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--project-runs", type=int, default=default.runs)
+    ap.add_argument("--profile-only", action="store_true", help="only the MuJoCo timer profile")
+    ap.add_argument("--out", type=Path, default=None, help="also write everything as JSON")
+    args = ap.parse_args()
+    result: dict = {"profile": {}}
+    print("per step, reference protocol phases (close, grip, release, settle, one push), MuJoCo timers:")
+    for o in args.objects:
+        prof = profile(o)
+        result["profile"][o] = prof
+        step = prof["step (all)"]
+        shares = ", ".join(f"{k} {100 * prof[k] / step:.0f} %" for k in TIMERS if k != "step (all)")
+        print(f"  {o:14s} {1e6 * step:6.1f} us/step ({prof['steps']} steps): {shares}")
+    if not args.profile_only:
+        config = ExperimentConfig(objects=tuple(args.objects), runs=1, samples_back=args.samples_back,
+                                  attempts=args.attempts)  # fmt: skip
+        timed = stage_times(config, args.workers)
+        result.update(timed)
+        names = sorted({k for row in timed["stages"].values() for k in row}, key=lambda k: (k.split()[0], k))
+        print(f"\none object-run of each object ({args.workers} workers, wall {timed['wall_s']:.0f} s), CPU s:")
+        print(f"  {'stage':24s}" + "".join(f"{o:>14s}" for o in args.objects))
+        for k in names:
+            print(f"  {k:24s}" + "".join(f"{timed['stages'][o].get(k, 0.0):14.1f}" for o in args.objects))
+        proj = projection(timed["stages"], args.project_runs, args.workers)
+        result["projected_wall_s"] = proj
+        print(f"\nprojected: {args.project_runs} runs x {len(args.objects)} objects on {args.workers} cores "
+              f"~ {proj / 60:.0f} min (perfect packing)")
+    if args.out:
+        atomic_write_json(args.out, result)
+
+
+if __name__ == "__main__":
+    main()
