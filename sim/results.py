@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from collections import Counter
 from dataclasses import dataclass, field
@@ -223,6 +224,27 @@ class GraspResults:
             records=records,
             **arrays,
         )
+
+    def with_rows(self, mask: np.ndarray, other: GraspResults) -> GraspResults:
+        """These results with the rows where ``mask`` is true replaced, in order, by ``other``'s
+        (one row of ``other`` per true entry; ``meta`` stays this one's)."""
+        mask = np.asarray(mask, dtype=bool)
+        if mask.shape != (len(self),) or int(mask.sum()) != len(other) or other.object_name != self.object_name:
+            raise ValueError(f"mask: need {len(self)} flags with one row of {other.object_name!r} results per true "
+                             f"flag, got {mask.shape} flags, {int(mask.sum())} true, {len(other)} rows")
+        rows = np.cumsum(mask) - 1
+        fields = {}
+        for f in dataclasses.fields(self):
+            mine, theirs = getattr(self, f.name), getattr(other, f.name)
+            if isinstance(mine, np.ndarray):
+                merged = mine.copy() if mine.dtype == theirs.dtype else mine.astype(np.result_type(mine, theirs))
+                merged[mask] = theirs
+                fields[f.name] = merged
+            elif f.name in ("contact_set", "records") and mine is not None and theirs is not None:
+                fields[f.name] = tuple(theirs[rows[i]] if m else x for i, (x, m) in enumerate(zip(mine, mask)))
+            elif f.name == "records":
+                fields[f.name] = None
+        return dataclasses.replace(self, **fields)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-able dict (NaN kept as ``float('nan')``; use :meth:`to_json` for strict JSON)."""

@@ -101,6 +101,8 @@ def sample_back(model, object_name: str, n: int, sample_seed: int, sim_seed: int
 
 def baseline_task(task: dict) -> dict:
     """Ceiling (teacher postures, "auto" and own synergy) and floor (random postures) of one object."""
+    from sim.hand import auto_synergy
+
     name, n, seed = task["object"], task["samples"], task["seed"]
     t0 = time.perf_counter()
     demos = load_demonstrations(task["demos"])
@@ -110,9 +112,16 @@ def baseline_task(task: dict) -> dict:
     p, q, lab = demos.obj_p_hand[idx], demos.obj_q_hand[idx], demos.labels[idx]
     k = len(demos.grasp_names)
     sim_seed = stage_seed(seed, name, "ceiling", 1)
-    auto = _sim_summary(_evaluate(name, p, q, "auto", sim_seed), lab, k)
     own_synergies = np.asarray(demos.synergies)[lab]
-    own = _sim_summary(_evaluate(name, p, q, own_synergies, sim_seed), lab, k)
+    own_res = _evaluate(name, p, q, own_synergies, sim_seed)
+    # An "auto" trial that chooses the posture's own synergy is the own-synergy trial bitwise:
+    # only the postures auto closes otherwise are simulated again.
+    other = np.array([auto_synergy(c) for c in own_res.palm_clearance]) != own_synergies
+    auto_res = own_res
+    if other.any():
+        auto_res = own_res.with_rows(other, _evaluate(name, p[other], q[other], "auto", sim_seed))
+    auto = _sim_summary(auto_res, lab, k)
+    own = _sim_summary(own_res, lab, k)
     from sim.baseline import sample_postures
 
     fp, fq = sample_postures(name, n, np.random.default_rng(stage_seed(seed, name, "floor")))

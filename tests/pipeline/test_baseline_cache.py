@@ -187,3 +187,31 @@ def test_two_writers_of_one_key_leave_one_valid_file(first, tmp_path, demos):
         assert w.exitcode == 0
     assert cache.load(path, inputs)["floor"] == baseline["floor"]
     assert [p.name for p in path.parent.iterdir()] == [path.name]
+
+
+def test_the_auto_ceiling_reuses_the_own_synergy_trials_and_equals_a_full_auto_run(tmp_path, monkeypatch):
+    """baseline_task simulates the teacher's postures once with their own synergies and then
+    only those that "auto" closes otherwise; its auto ceiling is the full auto run's."""
+    import numpy as np
+
+    from sim.teacher import demonstrate
+
+    demos = demonstrate("spray_bottle", 40, seed=3, noise=False)
+    path = demos.save(tmp_path / "bottle.npz")
+    calls = []
+    real = tasks._evaluate
+
+    def counting(name, p, q, synergy, seed, n_threads=1):
+        calls.append((synergy if isinstance(synergy, str) else "own", len(p)))
+        return real(name, p, q, synergy, seed, n_threads)
+
+    monkeypatch.setattr(tasks, "_evaluate", counting)
+    task = {"object": "spray_bottle", "samples": 24, "seed": 5, "demos": str(path), "path": str(tmp_path / "b.json"),
+            "code_version": "test", "source": {}}
+    out = tasks.baseline_task(task)
+    auto_calls = [n for s, n in calls if s == "auto" and n != 24]
+    assert calls[0] == ("own", 24) and auto_calls and sum(auto_calls) < 24  # the neck pinches, mostly
+    idx = np.random.default_rng(tasks.stage_seed(5, "spray_bottle", "ceiling")).choice(len(demos.labels), 24, replace=False)
+    full = real("spray_bottle", demos.obj_p_hand[idx], demos.obj_q_hand[idx], "auto",
+                tasks.stage_seed(5, "spray_bottle", "ceiling", 1))
+    assert out["ceiling_auto"] == tasks._sim_summary(full, demos.labels[idx], len(demos.grasp_names))

@@ -321,3 +321,22 @@ def test_auto_closes_teacher_postures_with_their_types_synergy():
     assert list(a.closed_with) == own and np.isfinite(a.palm_clearance[a.closed_with == "power"]).all()
     for field in ("reason", "displacement", "rotation", "grip_force", "contact_class"):
         np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
+
+
+def test_with_rows_replaces_the_masked_rows_in_order():
+    fixture = json.loads((Path(__file__).parent / "fixtures" / "known_good" / "hammer.json").read_text())["postures"]
+    p = np.array([x["obj_p_hand"] for x in fixture[:3]])
+    q = np.array([x["obj_q_hand"] for x in fixture[:3]])
+    base = sim.evaluate_postures("hammer", p, q, synergy="power", n_threads=2)
+    other = sim.evaluate_postures("hammer", p[[0, 2]], q[[0, 2]], synergy="precision", n_threads=2)
+    merged = base.with_rows(np.array([True, False, True]), other)
+    whole = sim.evaluate_postures("hammer", p, q, synergy=["precision", "power", "precision"], n_threads=2)
+    for f in dataclasses.fields(whole):
+        if f.name != "meta":
+            got, want = getattr(merged, f.name), getattr(whole, f.name)
+            if isinstance(want, np.ndarray):
+                np.testing.assert_array_equal(got, want, err_msg=f.name)
+            else:
+                assert got == want, f.name
+    with pytest.raises(ValueError, match="mask"):
+        base.with_rows(np.array([True, False, False]), other)
