@@ -106,8 +106,8 @@ APPROACH_STEP = 0.001
 APPROACH_MAX = 0.05
 PALM_RAYS = 5  # per side of the palm clearance's ray grid: 2 cm apart along the palm, 1.25 cm across
 # m from the palm's wrist and finger ends, and from its sides: a ray at a side edge meets what a
-# pinch passes beside (the hammer's head, 1-6 mm from the palm's corner in 8-15 % of the pinches
-# near it), while a wrapped handle or a plate lies across the middle of the palm
+# pinch passes beside (the hammer's head, 1-6 mm from the palm's corner in 8-15 % of the hammer's
+# pinches), while a wrapped handle or a plate lies across the middle of the palm
 PALM_RAY_INSET = (0.005, 0.015)
 MAX_SPEED = 50.0  # m/s of any material point: far beyond any grasping motion (a flung spoon: 3 m/s)
 GRAVITY = 9.81
