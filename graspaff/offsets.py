@@ -152,11 +152,9 @@ def offset_widening(obj_q_hand: ArrayLike, labels: ArrayLike, hand_s: ArrayLike,
     t = np.asarray(true_hand_s, dtype=np.float64).reshape(-1, 3)
     if s.shape != t.shape:
         raise ValueError(f"hand_s: expected the shape of true_hand_s {t.shape}, got {s.shape}")
-    out = np.full(s.shape[0], np.nan)
-    for k in range(s.shape[0]):
-        Rk = R[lab == k]
-        if Rk.shape[0] == 0:
-            continue
-        moved = (Rk - Rk.mean(axis=0)) @ (s[k] - t[k])
-        out[k] = float(np.sqrt(np.mean(np.sum(moved**2, axis=1))))
-    return out
+    k = s.shape[0]
+    with np.errstate(invalid="ignore", divide="ignore"):  # a type with no posture: NaN
+        dR, _ = _centred(np.zeros((R.shape[0], 3)), R, lab)
+        moved = np.einsum("nij,nj->ni", dR, (s - t)[lab])
+        return np.sqrt(np.bincount(lab, weights=np.sum(moved**2, axis=1), minlength=k)[:k]
+                       / np.bincount(lab, minlength=k)[:k])

@@ -6,7 +6,7 @@ Each mutation is a textual edit of one line of ``sim/`` in a scratch copy of the
 fresh process. The check passes when the unmutated copy passes and every mutant fails.
 Usage::
 
-    .venv/bin/python scripts/mutation_check.py [--tests tests/sim/test_sim_protocol.py tests/sim/test_sim_hand.py]
+    .venv/bin/python scripts/mutation_check.py [--tests tests/sim/test_sim_protocol.py ...]
 """
 
 from __future__ import annotations
@@ -39,6 +39,8 @@ MUTATIONS: tuple[tuple[str, str, str, str], ...] = (
      "AUTO_PINCH_CLEARANCE = 0.0"),
     ("auto never pinches (clearance 20 mm -> 1 m)", "sim/hand.py", "AUTO_PINCH_CLEARANCE = 0.02",
      "AUTO_PINCH_CLEARANCE = 1.0"),
+    ("palm rays reach the palm's sides (inset 15 mm -> 5 mm)", "sim/grasp_test.py",
+     "PALM_RAY_INSET = (0.005, 0.015)", "PALM_RAY_INSET = (0.005, 0.005)"),
 )  # fmt: skip
 """(name, file, original line fragment, weakened fragment)."""
 
@@ -61,7 +63,9 @@ def _run_tests(where: Path, tests: list[str]) -> bool:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--tests", nargs="+", default=["tests/sim/test_sim_protocol.py", "tests/sim/test_sim_hand.py"])
+    ap.add_argument("--tests", nargs="+", default=[
+        "tests/sim/test_sim_protocol.py", "tests/sim/test_sim_hand.py",
+        "tests/sim/test_sim_grasp_test.py::test_auto_closes_teacher_postures_with_their_types_synergy"])
     args = ap.parse_args()
     with tempfile.TemporaryDirectory(prefix="graspaff-mutation-") as tmp:
         base = Path(tmp) / "base"

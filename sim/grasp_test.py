@@ -451,9 +451,7 @@ def run_trials(
         elif out.penetration > protocol.penetration_limit:
             out.reason = "penetration"
         out.palm_clearance = _palm_clearance(scene, datas[0])
-    closed_with = np.array(
-        [auto_synergy(o.palm_clearance) if s == "auto" else s for s, o in zip(synergy, outcomes)], dtype=object
-    )
+    closed_with = np.array([_resolve_synergy(s, o.palm_clearance) for s, o in zip(synergy, outcomes)], dtype=object)
 
     runner = rollout.Rollout(nthread=n_threads if n_threads > 1 else 0)
     try:
@@ -604,6 +602,12 @@ def _placement_report(scene: Scene, data: mujoco.MjData, p: np.ndarray, q: np.nd
     return depth, int(np.unique(scene.model.geom_bodyid[geoms]).size)
 
 
+def _resolve_synergy(name: str, palm_clearance: float) -> str:
+    """The synergy a posture closes with: ``name``, or for ``"auto"`` the one its palm clearance
+    chooses (:func:`sim.hand.auto_synergy`)."""
+    return auto_synergy(palm_clearance) if name == "auto" else name
+
+
 def _palm_clearance(scene: Scene, data: mujoco.MjData) -> float:
     """Shortest distance (m) from the palm's skin to the object along the palm normal, over a
     grid of :data:`PALM_RAYS` x :data:`PALM_RAYS` points inset :data:`PALM_RAY_INSET` (along,
@@ -629,6 +633,28 @@ def _palm_clearance(scene: Scene, data: mujoco.MjData) -> float:
             if dist >= 0.0 and scene.obj_geom_mask[hit[0]]:
                 best = min(best, dist)
     return float(best)
+
+
+def as_auto(results: GraspResults, obj_p_hand: ArrayLike, obj_q_hand: ArrayLike, *,
+            n_threads: int | None = None) -> GraspResults:
+    """The results ``"auto"`` gives on the postures ``results`` were run on, from those results.
+
+    An ``"auto"`` trial that closes with the synergy a posture was run with is that trial,
+    bitwise (``auto`` chooses from the palm clearance at placement, which ``results`` holds):
+    only the postures for which :func:`sim.hand.auto_synergy` chooses otherwise are simulated,
+    with the protocol and seed recorded in ``results.meta``. Every field then equals a full
+    ``"auto"`` run's (``synergy`` reads ``"auto"``).
+    """
+    p, q = _check_postures(obj_p_hand, obj_q_hand)
+    if p.shape[0] != len(results):
+        raise ValueError(f"obj_p_hand: expected the {len(results)} postures of results, got {p.shape[0]}")
+    other = np.array([_resolve_synergy("auto", c) for c in results.palm_clearance], dtype=str) != results.closed_with
+    merged = results
+    if other.any():
+        rerun = evaluate_postures(results.object_name, p[other], q[other], synergy="auto", seed=results.meta["seed"],
+                                  n_threads=n_threads, protocol=GraspProtocol(**results.meta["protocol"]))  # fmt: skip
+        merged = results.with_rows(other, rerun)
+    return dataclasses.replace(merged, synergy=np.full(len(results), "auto"))
 
 
 def palm_clearance(object_name: str, obj_p_hand: ArrayLike, obj_q_hand: ArrayLike) -> np.ndarray:
@@ -913,15 +939,15 @@ def _close(
     steps: _Steps,
     protocol: GraspProtocol,
     through_settle: bool,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[list[tuple[int, np.ndarray]]]]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Close the fingers on the held object (postures with initial states ``init``), each with
     its synergy's constant targets (``synergy``: ``"precision"`` or ``"power"``, ``"auto"``
     already resolved).
 
-    Returns (servo targets (n, n_servos), last states, unstable flags, per trial the
-    rollouts' (last step before them, states)). With ``through_settle`` the rollout goes on,
+    Returns (servo targets (n, n_servos), the states of the rollout (n, steps, state), unstable
+    flags). With ``through_settle`` the rollout goes on,
     with the same targets, through the grip, release and settle (the grip is then not reset,
-    so the trajectory is not cut), and the last states are the post-settle ones.
+    so the trajectory is not cut), and its last states are the post-settle ones.
     """
     final = np.stack([_closing_targets(scene, s) for s in synergy])
     ctrl = np.stack([_hold_control(scene, final[j], 1.0, p[j], q[j], protocol.release) for j in range(len(synergy))])
@@ -930,9 +956,7 @@ def _close(
         tail = np.stack([_release_control(scene, final[j], p[j], q[j], steps, protocol.release) for j in range(len(synergy))])
         ctrl = np.concatenate([ctrl, tail], axis=1)
     states = _rollout(scene, runner, datas, init, ctrl, ctrl.shape[1])
-    bad = _unstable(scene, states, init[:, 0], protocol.max_speed)
-    parts = [[(0, traj)] for traj in states]
-    return final, states[:, -1], bad, parts
+    return final, states, _unstable(scene, states, init[:, 0], protocol.max_speed)
 
 
 def _hold_schedule(steps: _Steps, release: str) -> np.ndarray:
@@ -1081,9 +1105,12 @@ def _run_chunk(
     if record:
         for k in range(n):
             out[k].samples.append((np.zeros(1), ["close"], reference[k : k + 1]))
-    grip, settled, bad, parts = _close(
+    grip, closing, bad = _close(
         scene, runner, datas, init, p, q, synergy, steps, protocol, through_settle=not protocol.human_grip
     )
+    settled = closing[:, -1]
+    parts = [[(0, traj)] for traj in closing]
+    del closing
     n_release = steps.grip + steps.release + steps.settle
     ok = np.flatnonzero(~bad)
     models = [model] * n
@@ -1222,14 +1249,14 @@ def close_hand(
     steps = _Steps.of(protocol, scene.model.opt.timestep)
     data = mujoco.MjData(scene.model)
     (name,) = _check_synergy(synergy, 1)
-    if name == "auto":
-        _placement_report(scene, data, p[0], q[0])
-        name = auto_synergy(_palm_clearance(scene, data))
+    _placement_report(scene, data, p[0], q[0])
+    name = _resolve_synergy(name, _palm_clearance(scene, data))
     init = _initial_states(scene, p, q, data)
     runner = rollout.Rollout(nthread=0)
     try:
-        targets, last, _, _ = _close(scene, runner, [data], init, p, q, np.array([name]), steps,
-                                     protocol, through_settle=not protocol.human_grip)  # fmt: skip
+        targets, states, _ = _close(scene, runner, [data], init, p, q, np.array([name]), steps,
+                                    protocol, through_settle=not protocol.human_grip)  # fmt: skip
+        last = states[:, -1]
         if protocol.human_grip:
             (grip_model,), states, _, _ = _grip_and_release(scene, runner, [data], last, targets, p, q, steps, protocol)
             last = states[:, -1]

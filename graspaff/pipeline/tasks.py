@@ -101,7 +101,7 @@ def sample_back(model, object_name: str, n: int, sample_seed: int, sim_seed: int
 
 def baseline_task(task: dict) -> dict:
     """Ceiling (teacher postures, "auto" and own synergy) and floor (random postures) of one object."""
-    from sim.hand import auto_synergy
+    from sim.grasp_test import as_auto
 
     name, n, seed = task["object"], task["samples"], task["seed"]
     t0 = time.perf_counter()
@@ -114,13 +114,8 @@ def baseline_task(task: dict) -> dict:
     sim_seed = stage_seed(seed, name, "ceiling", 1)
     own_synergies = np.asarray(demos.synergies)[lab]
     own_res = _evaluate(name, p, q, own_synergies, sim_seed)
-    # An "auto" trial that chooses the posture's own synergy is the own-synergy trial bitwise:
-    # only the postures auto closes otherwise are simulated again.
-    other = np.array([auto_synergy(c) for c in own_res.palm_clearance]) != own_synergies
-    auto_res = own_res
-    if other.any():
-        auto_res = own_res.with_rows(other, _evaluate(name, p[other], q[other], "auto", sim_seed))
-    auto = _sim_summary(auto_res, lab, k)
+    # only the postures "auto" closes with another synergy are simulated again
+    auto = _sim_summary(as_auto(own_res, p, q, n_threads=1), lab, k)
     own = _sim_summary(own_res, lab, k)
     from sim.baseline import sample_postures
 

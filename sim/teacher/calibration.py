@@ -58,8 +58,7 @@ def physics_calibration(
         ``"auto"`` trials that close with the own synergy are the own-synergy trials bitwise,
         so only the others are simulated again.
     """
-    from sim.grasp_test import evaluate_postures, palm_clearance
-    from sim.hand import auto_synergy
+    from sim.grasp_test import as_auto, evaluate_postures
     from sim.teacher.generate import demonstrate
 
     spec = get_object(object_name)
@@ -83,20 +82,9 @@ def physics_calibration(
         protocol=protocol,
     )
     expected = [TYPE_CLASS[s] for s in synergy]
-    clearance = palm_clearance(spec.name, demo.obj_p_hand[pick], demo.obj_q_hand[pick])
-    own = np.array([auto_synergy(c) for c in clearance]) == np.array(synergy)
-    auto_true = res.type_true(np.array(expected))
-    if not own.all():
-        other = evaluate_postures(
-            spec.name,
-            demo.obj_p_hand[pick][~own],
-            demo.obj_q_hand[pick][~own],
-            synergy="auto",
-            seed=seed,
-            n_threads=n_threads,
-            protocol=protocol,
-        )
-        auto_true[~own] = other.type_true(np.array(expected)[~own])
+    auto = as_auto(res, demo.obj_p_hand[pick], demo.obj_q_hand[pick], n_threads=n_threads)
+    own = auto.closed_with == np.array(synergy)
+    auto_true = auto.type_true(np.array(expected))
 
     def summarise(mask: np.ndarray, syn: str) -> dict:
         auto = {"n_own_synergy": int(own[mask].sum()), "n_type_true": int(auto_true[mask].sum())}
@@ -165,13 +153,8 @@ def tune_family(
 
     def score(cands: list, k: int, draw_seed: int) -> tuple[np.ndarray, np.ndarray]:
         pick = np.random.default_rng(draw_seed).choice(len(sweep), k, replace=False)
-        poses = [
-            rest_on_object(
-                family.object_name,
-                make(*c).poses(sweep.theta[pick], sweep.u[pick], sweep.roll[pick], sweep.tilt[pick], sweep.aperture[pick]),
-            )
-            for c in cands
-        ]
+        drawn = sweep.frames(pick)
+        poses = [make(*c).sweep_poses(drawn) for c in cands]
         res = evaluate_postures(
             family.object_name,
             np.concatenate([p.obj_p_hand for p in poses]),
@@ -246,13 +229,12 @@ def settle_family(
 
     from sim.grasp_test import evaluate_postures, placement_penetration
 
+    # the approach angles of GraspFamily.nominal(n_theta)
     theta = np.linspace(0.0, 2.0 * np.pi, n_theta, endpoint=False) if family.girdle else np.zeros(1)
-    m = theta.size
-    u = np.full(m, 0.5 * (family.band[0] + family.band[1]))
     hand_z = np.array([0.0, 0.0, 1.0])
     history = []
     for _ in range(int(iterations)):
-        nominal = rest_on_object(family.object_name, family.poses(theta, u, np.zeros(m), np.zeros(m), np.zeros((m, 3))))
+        nominal = rest_on_object(family.object_name, family.nominal(n_theta))
         res = evaluate_postures(
             family.object_name, nominal.obj_p_hand, nominal.obj_q_hand, synergy=family.synergy,
             n_threads=n_threads, record=True, protocol=protocol,
@@ -275,7 +257,7 @@ def settle_family(
         backoff = 0.0
         while True:
             trial = dataclasses.replace(family, obj_R_hand0=R0.as_matrix(), hand_s0=s0 + (backoff + clearance) * hand_z)
-            placed = trial.poses(theta, u, np.zeros(m), np.zeros(m), np.zeros((m, 3)))
+            placed = trial.nominal(n_theta)
             if placement_penetration(family.object_name, placed.obj_p_hand, placed.obj_q_hand).max() == 0.0:
                 break
             backoff += backoff_step
@@ -334,10 +316,7 @@ def heldout_rate(
 
     sweep = sample_sweep(2000, girdle=family.girdle, band=family.band, variability=variability, rng=np.random.default_rng(seed))
     pick = np.random.default_rng(seed + 1).choice(len(sweep), n, replace=False)
-    poses = rest_on_object(
-        family.object_name,
-        family.poses(sweep.theta[pick], sweep.u[pick], sweep.roll[pick], sweep.tilt[pick], sweep.aperture[pick]),
-    )
+    poses = family.sweep_poses(sweep.frames(pick))
     res = evaluate_postures(
         family.object_name, poses.obj_p_hand, poses.obj_q_hand, synergy=family.synergy, n_threads=n_threads,
         protocol=protocol,

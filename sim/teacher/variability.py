@@ -142,6 +142,10 @@ class Sweep:
     def __len__(self) -> int:
         return int(self.theta.shape[0])
 
+    def frames(self, index: np.ndarray) -> Sweep:
+        """The frames at ``index`` (an integer index array), in that order."""
+        return Sweep(*(getattr(self, f.name)[index] for f in dataclasses.fields(self)))
+
 
 def ou_process(n: int, sd: float, tau: float, dt: float, rng: np.random.Generator) -> np.ndarray:
     """Stationary Ornstein–Uhlenbeck path of ``n`` samples, spacing ``dt``, correlation time ``tau``.

@@ -198,20 +198,22 @@ def test_the_auto_ceiling_reuses_the_own_synergy_trials_and_equals_a_full_auto_r
 
     demos = demonstrate("spray_bottle", 40, seed=3, noise=False)
     path = demos.save(tmp_path / "bottle.npz")
+    import sim.grasp_test as grasp_test
+
     calls = []
-    real = tasks._evaluate
+    real = grasp_test.evaluate_postures
 
-    def counting(name, p, q, synergy, seed, n_threads=1):
+    def counting(name, p, q, synergy="auto", **kw):
         calls.append((synergy if isinstance(synergy, str) else "own", len(p)))
-        return real(name, p, q, synergy, seed, n_threads)
+        return real(name, p, q, synergy=synergy, **kw)
 
-    monkeypatch.setattr(tasks, "_evaluate", counting)
+    monkeypatch.setattr(grasp_test, "evaluate_postures", counting)
     task = {"object": "spray_bottle", "samples": 24, "seed": 5, "demos": str(path), "path": str(tmp_path / "b.json"),
             "code_version": "test", "source": {}}
     out = tasks.baseline_task(task)
     auto_calls = [n for s, n in calls if s == "auto" and n != 24]
     assert calls[0] == ("own", 24) and auto_calls and sum(auto_calls) < 24  # the neck pinches, mostly
     idx = np.random.default_rng(tasks.stage_seed(5, "spray_bottle", "ceiling")).choice(len(demos.labels), 24, replace=False)
-    full = real("spray_bottle", demos.obj_p_hand[idx], demos.obj_q_hand[idx], "auto",
-                tasks.stage_seed(5, "spray_bottle", "ceiling", 1))
+    full = real("spray_bottle", demos.obj_p_hand[idx], demos.obj_q_hand[idx], synergy="auto",
+                seed=tasks.stage_seed(5, "spray_bottle", "ceiling", 1), n_threads=1)
     assert out["ceiling_auto"] == tasks._sim_summary(full, demos.labels[idx], len(demos.grasp_names))

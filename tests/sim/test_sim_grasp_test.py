@@ -193,13 +193,13 @@ def test_spoon_snapping_round_its_handle_is_graded_not_unstable():
     steps = grasp_test._Steps.of(protocol, scene.model.opt.timestep)
     runner = grasp_test.rollout.Rollout(nthread=0)
     try:
-        _, _, _, parts = grasp_test._close(
+        _, trajectories, _ = grasp_test._close(
             scene, runner, data, init, p, q, np.array(["precision"]), steps, protocol, through_settle=True
         )
     finally:
         runner.close()
-    ((first, states),) = parts[0]
-    assert first == 0 and states.shape[0] == steps.close + steps.settle
+    states = trajectories[0]
+    assert states.shape[0] == steps.close + steps.settle
     model = scene.model
     qvel = states[:, 1 + model.nq :][:, : model.nv]
     assert np.abs(qvel[:, scene.obj_dof_adr + 5]).max() > 50.0  # the old rule fires here
@@ -300,18 +300,16 @@ def test_auto_closes_teacher_postures_with_their_types_synergy():
     """
     from sim.teacher import demonstrate
 
-    chosen, n = 0, 0
+    # seed 3's hammer pinches include the ones near the head: with the palm rays inset 5 mm
+    # from the palm's sides instead of 15 (PALM_RAY_INSET), 17 of its 200 close as wraps
     for obj in ("hammer", "plate", "spoon", "spray_bottle"):
-        d = demonstrate(obj, n_per_type=200, noise=False, seed=1)
-        own = np.array(d.synergies)[d.labels]
+        d = demonstrate(obj, n_per_type=200, noise=False, seed=3)
         clearance = sim.palm_clearance(obj, d.obj_p_hand, d.obj_q_hand)
         auto = np.array([auto_synergy(c) for c in clearance])
-        neck = np.zeros(len(own), dtype=bool)
-        if obj == "spray_bottle":  # the palm 0-25 mm behind the neck: no type-blind rule tells it
-            neck = d.labels == d.grasp_names.index("neck_precision")
-        chosen += int((auto == own)[~neck].sum())
-        n += int((~neck).sum())
-    assert chosen >= 0.98 * n
+        for k, name in enumerate(d.grasp_names):
+            if (obj, name) == ("spray_bottle", "neck_precision"):  # the palm 0-25 mm behind the neck
+                continue
+            assert (auto[d.labels == k] == d.synergies[k]).mean() >= 0.97, (obj, name)
 
     d = demonstrate("hammer", n_per_type=60, noise=False, seed=2)
     pick = np.concatenate([np.flatnonzero(d.labels == k)[:3] for k in range(len(d.grasp_names))])
@@ -340,3 +338,25 @@ def test_with_rows_replaces_the_masked_rows_in_order():
                 assert got == want, f.name
     with pytest.raises(ValueError, match="mask"):
         base.with_rows(np.array([True, False, False]), other)
+
+
+def test_as_auto_equals_a_full_auto_run_and_simulates_only_what_auto_closes_otherwise():
+    from sim.teacher import demonstrate
+
+    d = demonstrate("spray_bottle", 60, noise=False, seed=4)
+    pick = np.concatenate([np.flatnonzero(d.labels == k)[::20] for k in range(len(d.grasp_names))])
+    own = [d.synergies[d.labels[i]] for i in pick]
+    p, q = d.obj_p_hand[pick], d.obj_q_hand[pick]
+    res = sim.evaluate_postures("spray_bottle", p, q, synergy=own, seed=3, n_threads=2)
+    assert (res.closed_with != [sim.auto_synergy(c) for c in res.palm_clearance]).any()  # the neck pinches
+    derived = grasp_test.as_auto(res, p, q, n_threads=2)
+    full = sim.evaluate_postures("spray_bottle", p, q, synergy="auto", seed=3, n_threads=2)
+    for f in dataclasses.fields(full):
+        if f.name != "meta":
+            got, want = getattr(derived, f.name), getattr(full, f.name)
+            if isinstance(want, np.ndarray):
+                np.testing.assert_array_equal(got, want, err_msg=f.name)
+            else:
+                assert got == want, f.name
+    with pytest.raises(ValueError, match="obj_p_hand"):
+        grasp_test.as_auto(res, p[:-1], q[:-1])
