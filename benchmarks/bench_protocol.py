@@ -2,12 +2,15 @@
 and one grasp trial's step split by MuJoCo's own timers (not a test).
 
 1. *Stages.* One run (``runs=1``) of ``graspaff experiment`` at the given settings (default:
-   the protocol's, ``ExperimentConfig()``), with the baseline cache off, in a scratch folder.
+   the protocol's, ``ExperimentConfig()``), with the baseline cache off, in a scratch folder,
+   once per grasp-test protocol of ``--protocols`` (default: ``default`` and the ``reference``
+   it is judged against, in the same process, so their ratio is measured on one machine state).
    Per object: the demonstrations (timed here, as the runner does not time them), model
    selection, scoring and sampled-back physics of each algorithm (the records' ``timing``), and
    the ceiling + floor (the baseline's ``seconds``). Every task runs on one core, so these are
    CPU seconds. The projection for ``--project-runs`` runs on ``--workers`` cores assumes
-   perfect packing: (runs x the run tasks + the baselines + the demonstrations) / workers.
+   perfect packing: (runs x the run tasks + the baselines + the demonstrations) / workers (the
+   baselines are paid once per protocol, code and library versions: the baseline cache).
 2. *Profile.* Each object's family fixtures (``tests/sim/fixtures/known_good``), each stepped
    through one trial of the reference protocol's phases on one ``MjData`` (close held, grip,
    ramped release, settle, one 1 s push; the grip's scaled force limits are left out: they
@@ -16,7 +19,8 @@ and one grasp trial's step split by MuJoCo's own timers (not a test).
    the integration.
 
     .venv/bin/python benchmarks/bench_protocol.py [--objects hammer spoon] [--samples-back 500]
-        [--attempts 60] [--workers 2] [--project-runs 30] [--profile-only] [--out bench.json]
+        [--attempts 60] [--workers 2] [--project-runs 30] [--protocols default,reference]
+        [--profile-only] [--out bench.json]
 """
 
 from __future__ import annotations
@@ -34,7 +38,7 @@ from graspaff.pipeline.config import ExperimentConfig
 from graspaff.pipeline.runner import run_experiment
 from graspaff.results import atomic_write_json, read_json, read_jsonl
 from sim.grasp_test import (
-    DEFAULT_PROTOCOL,
+    REFERENCE_PROTOCOL,
     _closing_targets,
     _hold_control,
     _initial_states,
@@ -90,6 +94,11 @@ def projection(stages: dict[str, dict[str, float]], runs: int, workers: int) -> 
     return (runs * per_run + once) / workers
 
 
+def _physics(row: dict[str, float]) -> float:
+    """CPU seconds of an object's grasp trials: sampled back and baselines."""
+    return sum(v for k, v in row.items() if k.startswith(("physics", "ceiling")))
+
+
 def profile(object_name: str) -> dict[str, float]:
     """Seconds per step in each of :data:`TIMERS`, over the object's family fixture trials."""
     fixture = json.loads((FIXTURES / f"{object_name}.json").read_text())["postures"]
@@ -97,7 +106,7 @@ def profile(object_name: str) -> dict[str, float]:
     scene = load_scene(object_name)
     model = scene.model
     data = mujoco.MjData(model)
-    steps = _Steps.of(DEFAULT_PROTOCOL, model.opt.timestep)
+    steps = _Steps.of(REFERENCE_PROTOCOL, model.opt.timestep)
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS.value
     totals = dict.fromkeys(TIMERS, 0.0)
     n_steps = 0
@@ -109,7 +118,7 @@ def profile(object_name: str) -> dict[str, float]:
         controls = np.concatenate([
             np.repeat(_hold_control(scene, targets, 1.0, p[0], q[0], "ramp")[None], steps.close, axis=0),
             _release_control(scene, targets, p[0], q[0], steps, "ramp"),
-            np.repeat(push_control(scene, targets, p[0], q[0], DEFAULT_PROTOCOL.push_load)[:1], steps.push, axis=0),
+            np.repeat(push_control(scene, targets, p[0], q[0], REFERENCE_PROTOCOL.push_load)[:1], steps.push, axis=0),
         ])  # fmt: skip
         mujoco.mj_resetData(model, data)
         mujoco.mj_setState(model, data, _initial_states(scene, p, q, data)[0], spec)
@@ -133,6 +142,8 @@ def main() -> None:
     ap.add_argument("--attempts", type=int, default=default.attempts)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--project-runs", type=int, default=default.runs)
+    ap.add_argument("--protocols", default="default,reference",
+                    help="grasp-test protocols to time, comma separated (sim.grasp_test.PROTOCOLS)")
     ap.add_argument("--profile-only", action="store_true", help="only the MuJoCo timer profile")
     ap.add_argument("--out", type=Path, default=None, help="also write everything as JSON")
     args = ap.parse_args()
@@ -145,19 +156,32 @@ def main() -> None:
         shares = ", ".join(f"{k} {100 * prof[k] / step:.0f} %" for k in TIMERS if k != "step (all)")
         print(f"  {o:14s} {1e6 * step:6.1f} us/step ({prof['steps']} steps): {shares}")
     if not args.profile_only:
-        config = ExperimentConfig(objects=tuple(args.objects), runs=1, samples_back=args.samples_back,
-                                  attempts=args.attempts)  # fmt: skip
-        timed = stage_times(config, args.workers)
-        result.update(timed)
-        names = sorted({k for row in timed["stages"].values() for k in row}, key=lambda k: (k.split()[0], k))
-        print(f"\none object-run of each object ({args.workers} workers, wall {timed['wall_s']:.0f} s), CPU s:")
-        print(f"  {'stage':24s}" + "".join(f"{o:>14s}" for o in args.objects))
-        for k in names:
-            print(f"  {k:24s}" + "".join(f"{timed['stages'][o].get(k, 0.0):14.1f}" for o in args.objects))
-        proj = projection(timed["stages"], args.project_runs, args.workers)
-        result["projected_wall_s"] = proj
-        print(f"\nprojected: {args.project_runs} runs x {len(args.objects)} objects on {args.workers} cores "
-              f"~ {proj / 60:.0f} min (perfect packing)")
+        protocols = [x for x in args.protocols.split(",") if x]
+        result["protocols"] = {}
+        for name in protocols:
+            config = ExperimentConfig(objects=tuple(args.objects), runs=1, samples_back=args.samples_back,
+                                      attempts=args.attempts, grasp_protocol=name)  # fmt: skip
+            config.validate()
+            timed = stage_times(config, args.workers)
+            timed["projected_wall_s"] = projection(timed["stages"], args.project_runs, args.workers)
+            result["protocols"][name] = timed
+        first = result["protocols"][protocols[0]]
+        names = sorted({k for row in first["stages"].values() for k in row}, key=lambda k: (k.split()[0], k))
+        for name, timed in result["protocols"].items():
+            print(f"\none object-run of each object, protocol {name!r} ({args.workers} workers, "
+                  f"wall {timed['wall_s']:.0f} s), CPU s:")
+            print(f"  {'stage':24s}" + "".join(f"{o:>14s}" for o in args.objects))
+            for k in names:
+                print(f"  {k:24s}" + "".join(f"{timed['stages'][o].get(k, 0.0):14.1f}" for o in args.objects))
+        for name, timed in result["protocols"].items():
+            print(f"projected, protocol {name!r}: {args.project_runs} runs x {len(args.objects)} objects on "
+                  f"{args.workers} cores ~ {timed['projected_wall_s'] / 60:.0f} min (perfect packing)")
+        for name in protocols[1:]:
+            other = result["protocols"][name]
+            physics = {o: _physics(other["stages"][o]) / max(_physics(first["stages"][o]), 1e-9) for o in args.objects}
+            print(f"{name!r} / {protocols[0]!r}: wall {other['wall_s'] / first['wall_s']:.2f} x, projection "
+                  f"{other['projected_wall_s'] / first['projected_wall_s']:.2f} x; physics per object: "
+                  + ", ".join(f"{o} {r:.2f} x" for o, r in physics.items()))
     if args.out:
         atomic_write_json(args.out, result)
 

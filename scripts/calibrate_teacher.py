@@ -113,7 +113,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--local", action="store_true",
                     help="with --tune: small steps only (LOCAL_PASSES), for a family whose contacts must stay put")
     ap.add_argument("--no-settle", action="store_true", help="with --tune: skip the settle step")
-    ap.add_argument("--protocol", choices=list(PROTOCOLS), default="reference",
+    ap.add_argument("--protocol", choices=list(PROTOCOLS), default="default",
                     help="grasp-test protocol by name (sim.PROTOCOLS; default the corrected test of issue 9)")
     args = ap.parse_args(argv)
     protocol = args.protocol

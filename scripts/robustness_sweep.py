@@ -93,7 +93,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--objects", nargs="+", default=list(OBJECTS), choices=list(OBJECTS))
     ap.add_argument("--n", type=int, default=12, help="postures per grasp type (default 12)")
     ap.add_argument("--seed", type=int, default=3)
-    ap.add_argument("--protocol", choices=list(PROTOCOLS), default="reference")
+    ap.add_argument("--protocol", choices=list(PROTOCOLS), default="default")
     ap.add_argument("--threads", type=int, default=None)
     ap.add_argument("--out", type=Path, default=Path("runs/robustness"))
     args = ap.parse_args(argv)

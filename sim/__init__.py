@@ -8,9 +8,10 @@ Public API
 evaluate_postures(object_name, obj_p_hand, obj_q_hand, *, synergy="auto", seed=0, n_threads=None,
                   protocol=DEFAULT_PROTOCOL, record=False)
     The SPEC §7 grasp test (``sim.grasp_test``).
-GraspProtocol, DEFAULT_PROTOCOL, FORMER_PROTOCOL, PROTOCOLS, contact_class
-    Its durations, limits and loads as a value (the corrected test of issue 9, the former one,
-    both by name); the grasp class of a contact set.
+GraspProtocol, DEFAULT_PROTOCOL, REFERENCE_PROTOCOL, FORMER_PROTOCOL, PROTOCOLS, contact_class
+    Its durations, limits and loads as a value (the default that stops failed trials, the
+    corrected test of issue 9 run to its end, the former one, all by name); the grasp class of a
+    contact set.
 palm_clearance(object_name, obj_p_hand, obj_q_hand), auto_synergy(palm_clearance)
     How far each placed object lies over the palm, and the synergy ``"auto"`` closes with.
 GraspResults, TrialRecord
@@ -36,6 +37,7 @@ _LAZY = {
     "evaluate_postures": "sim.grasp_test",
     "GraspProtocol": "sim.grasp_test",
     "DEFAULT_PROTOCOL": "sim.grasp_test",
+    "REFERENCE_PROTOCOL": "sim.grasp_test",
     "FORMER_PROTOCOL": "sim.grasp_test",
     "PROTOCOLS": "sim.grasp_test",
     "contact_class": "sim.grasp_test",

@@ -2,8 +2,9 @@
 
 Protocol for one posture (``obj_p_hand``, ``obj_q_hand``: the hand frame in the object frame),
 with the durations, limits and loads of a :class:`GraspProtocol` (defaults: the module
-constants below). :data:`DEFAULT_PROTOCOL` (by name ``"reference"``) runs all the steps below,
-SPEC §7 made precise (issue 9); :data:`FORMER_PROTOCOL` (``"former"``) is the test the project
+constants below). :data:`REFERENCE_PROTOCOL` (by name ``"reference"``) runs all the steps below,
+SPEC §7 made precise (issue 9); :data:`DEFAULT_PROTOCOL` (``"default"``) establishes the same
+criteria more cheaply, stopping a trial once it has failed (issue 12); :data:`FORMER_PROTOCOL` (``"former"``) is the test the project
 used before it, kept for comparison: weld hold dropped at once after the close, no grip phase,
 the actuators' full squeeze, motion judged from the post-settle pose.
 
@@ -47,6 +48,13 @@ the actuators' full squeeze, motion judged from the post-settle pose.
    push at least
    :data:`MIN_CONTACT_BODIES` hand bodies touch it; else ``slip`` (motion) or
    ``lost_contact`` (contacts).
+
+*Stopping failed trials* (``stop_failed``, the default protocol): a trial whose release and
+settle already broke a motion limit is graded ``slip`` without pushes, and the pushes run in
+segments of ``segment_time`` (each a rollout from where the last ended) after each of which a
+trial that broke a limit in any push leaves (``slip``). The motion limits hold over the running
+maximum, so such a trial could not have passed; only its failure reason can differ from the
+reference's, when it would have gone ``unstable`` later. Its motion measures cover the steps run.
 
 Per trial the results also hold the motion of the release + settle and of each push
 separately, the total normal force after the settle (``grip_force``), the final contact set
@@ -120,6 +128,7 @@ PUSH_PHASES = ("push_+x", "push_-x", "push_+y", "push_-y", "push_+z", "push_-z")
 PHASES = ("close", "grip", "release", "settle", *PUSH_PHASES)
 """Phase labels of the recorded samples, in protocol order."""
 RELEASE_MODES = ("ramp", "drop")
+GRADED = ("ok", "slip", "lost_contact")  # the verdicts of trials whose motion was judged
 REFERENCES = ("placement", "settle")
 
 _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS.value
@@ -168,6 +177,17 @@ class GraspProtocol:
         Sampling rate (Hz) of the recorded motion (``record=True``); at most one per step.
     max_speed : float
         Material-point speed (m/s) above which a simulation counts as diverged.
+    timestep : float or None
+        Simulation time step (s); None: the scene's own (``models/mjcf/common/options.xml``).
+    segment_time : float
+        The pushes run in segments of this length (s), each a rollout from where the last one
+        ended (the solver's warm start zero at each start); 0: each push is one rollout.
+    stop_failed : bool
+        Stop a trial as soon as its verdict is a failure: after the settle when the release
+        and settle already moved the object beyond the limits, and after any push segment in
+        which a push did or the simulation went unstable. The verdict is that of the trial
+        run to its end (the motion limits are over the running maximum, so a trial that broke
+        one cannot pass later); its motion measures cover the steps run.
     """
 
     close_time: float = CLOSE_TIME
@@ -192,14 +212,19 @@ class GraspProtocol:
     approach_max: float = APPROACH_MAX
     record_rate: float = RECORD_RATE
     max_speed: float = MAX_SPEED
+    timestep: float | None = None
+    segment_time: float = 0.0
+    stop_failed: bool = False
 
     def __post_init__(self) -> None:
         for name in ("close_time", "settle_time", "push_time", "max_displacement", "max_rotation",
                      "friction_scale", "approach_step", "record_rate", "max_speed"):  # fmt: skip
             _check_number(self, name, positive=True)
         for name in ("grip_time", "release_time", "penetration_limit", "push_load", "grip_margin", "grip_floor",
-                     "grip_load", "approach_max"):  # fmt: skip
+                     "grip_load", "approach_max", "segment_time"):  # fmt: skip
             _check_number(self, name, positive=False)
+        if self.timestep is not None:
+            _check_number(self, "timestep", positive=True)
         n = self.min_contact_bodies
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
             raise ValueError(f"min_contact_bodies must be a positive integer, got {n!r}")
@@ -209,7 +234,7 @@ class GraspProtocol:
             raise ValueError("release_time must be positive for the 'ramp' release")
         if self.reference not in REFERENCES:
             raise ValueError(f"reference must be one of {list(REFERENCES)}, got {self.reference!r}")
-        for name in ("human_grip", "approach"):
+        for name in ("human_grip", "approach", "stop_failed"):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 raise ValueError(f"{name} must be a bool, got {getattr(self, name)!r}")
 
@@ -230,9 +255,20 @@ def _check_number(protocol: GraspProtocol, name: str, *, positive: bool) -> None
         raise ValueError(f"{name} must be finite and {kind}, got {value!r}")
 
 
-DEFAULT_PROTOCOL = GraspProtocol()
-"""SPEC §7 made precise (issue 9): a human-range grip, the hold ramped down, motion judged
-from the pose at placement. Every figure of the project rests on it."""
+REFERENCE_PROTOCOL = GraspProtocol()
+"""SPEC §7 made precise (issue 9), every step run to its end: a human-range grip, the hold
+ramped down, motion judged from the pose at placement. The verdicts of
+:data:`DEFAULT_PROTOCOL` are judged against it (``scripts/verdict_agreement.py``)."""
+
+PUSH_SEGMENT_TIME = 0.25  # s: a push slips within its first segment or creeps out of a later one
+
+DEFAULT_PROTOCOL = dataclasses.replace(REFERENCE_PROTOCOL, segment_time=PUSH_SEGMENT_TIME, stop_failed=True)
+"""The reference's criteria, its durations and its physics, with the trials that have failed
+stopped: after the settle when the release already moved the object too far, and after each
+quarter of a push that moved it too far. Every step a passing trial needs is still simulated
+(the pushes may not be shortened: grasps creep out for up to a second, ``docs/sim.md``). Every
+figure of the project rests on it; ``docs/sim.md`` reports its verdict agreement with the
+reference."""
 
 FORMER_PROTOCOL = GraspProtocol(
     grip_time=0.0, release_time=0.0, release="drop", human_grip=False, reference="settle"
@@ -241,7 +277,9 @@ FORMER_PROTOCOL = GraspProtocol(
 dropped at once after the close, the fingers' full squeeze, motion judged from the post-settle
 pose, so the jump at the release and a grip of 30-400 x m g go unnoticed."""
 
-PROTOCOLS = MappingProxyType({"reference": DEFAULT_PROTOCOL, "former": FORMER_PROTOCOL})
+PROTOCOLS = MappingProxyType(
+    {"default": DEFAULT_PROTOCOL, "reference": REFERENCE_PROTOCOL, "former": FORMER_PROTOCOL}
+)
 """The named protocols ``evaluate_postures(..., protocol=NAME)`` accepts."""
 
 
@@ -265,6 +303,7 @@ class _Steps:
     release: int
     settle: int
     push: int
+    segment: int
     stride: int
 
     @classmethod
@@ -278,6 +317,7 @@ class _Steps:
             release=n(protocol.release_time),
             settle=max(1, n(protocol.settle_time)),
             push=max(1, n(protocol.push_time)),
+            segment=max(1, n(protocol.segment_time)) if protocol.segment_time > 0 else max(1, n(protocol.push_time)),
             stride=max(1, n(1.0 / protocol.record_rate)),
         )
 
@@ -365,7 +405,7 @@ def evaluate_postures(
         Rollout threads (default: the CPUs this process may use). Results do not depend on it.
     protocol : GraspProtocol or str
         Durations, limits and loads (default :data:`DEFAULT_PROTOCOL`, SPEC §7), or a name of
-        :data:`PROTOCOLS` (``"reference"``, ``"former"``).
+        :data:`PROTOCOLS` (``"default"``, ``"reference"``, ``"former"``).
     record : bool
         Also return per trial the object's pose in the hand frame over time
         (``GraspResults.records``).
@@ -432,7 +472,7 @@ def run_trials(
     unstable trial is reported rather than raised).
     """
     n = obj_p_hand.shape[0]
-    scene = _with_friction(scene, protocol.friction_scale)
+    scene = _with_options(scene, protocol)
     model = scene.model
     steps = _Steps.of(protocol, model.opt.timestep)
     datas = [mujoco.MjData(model) for _ in range(n_threads)]
@@ -485,8 +525,7 @@ def _results(
     settle = np.array([o.settle_motion for o in outcomes], dtype=np.float64).reshape(-1, 2)
     push = np.array([o.push_motion for o in outcomes], dtype=np.float64).reshape(-1, len(PUSH_DIRECTIONS), 2)
     worst = _worst_motion(settle, push, protocol)
-    tested = np.isfinite(push).all(axis=(1, 2))
-    worst[~tested] = np.nan
+    worst[~np.isin(reason, GRADED)] = np.nan
     records = None
     if record:
         records = tuple(
@@ -532,12 +571,14 @@ def _results(
     )
 
 
-def _with_friction(scene: Scene, scale: float) -> Scene:
-    """The scene, or a copy whose geoms' sliding friction is ``scale`` times theirs."""
-    if scale == 1.0:
+def _with_options(scene: Scene, protocol: GraspProtocol) -> Scene:
+    """The scene, or a copy with the protocol's friction scale and time step."""
+    if protocol.friction_scale == 1.0 and protocol.timestep in (None, scene.model.opt.timestep):
         return scene
     model = scene.model.__copy__()
-    model.geom_friction[:, 0] *= scale
+    model.geom_friction[:, 0] *= protocol.friction_scale
+    if protocol.timestep is not None:
+        model.opt.timestep = protocol.timestep
     return dataclasses.replace(scene, model=model)
 
 
@@ -886,14 +927,15 @@ def hand_pose_of_object(scene: Scene, qpos: np.ndarray) -> np.ndarray:
 
 def motion_from(scene: Scene, reference: np.ndarray, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(centre-of-mass displacement in m, rotation in rad) of object poses in the hand frame
-    ``pose`` (..., 7) relative to ``reference`` (7,) (as :func:`hand_pose_of_object` gives them).
+    ``pose`` (..., 7) relative to ``reference`` (7,) or one per pose (broadcasting) (as
+    :func:`hand_pose_of_object` gives them).
 
     The rotation is ``2 atan2(|v|, |w|)`` of the relative quaternion (= ``2 acos|w|``, so ``q``
     and ``-q`` agree, without the loss of precision of ``acos`` near 0).
     """
     com = pose[..., :3] + _qrot(pose[..., 3:], scene.obj_com)
-    com0 = reference[:3] + _qrot(reference[3:], scene.obj_com)
-    rel = _qmul(_qconj(reference[3:]), pose[..., 3:])
+    com0 = reference[..., :3] + _qrot(reference[..., 3:], scene.obj_com)
+    rel = _qmul(_qconj(reference[..., 3:]), pose[..., 3:])
     angle = 2.0 * np.arctan2(np.linalg.norm(rel[..., 1:], axis=-1), np.abs(rel[..., 0]))
     return np.linalg.norm(com - com0, axis=-1), angle
 
@@ -1111,7 +1153,6 @@ def _run_chunk(
     settled = closing[:, -1]
     parts = [[(0, traj)] for traj in closing]
     del closing
-    n_release = steps.grip + steps.release + steps.settle
     ok = np.flatnonzero(~bad)
     models = [model] * n
     if protocol.human_grip and ok.size:
@@ -1154,38 +1195,91 @@ def _run_chunk(
             grip[k] = _hold_posture(scene, datas[0])
         if out[k].n_contact < protocol.min_contact_bodies:
             out[k].reason = "no_contact"
+        elif protocol.stop_failed and protocol.reference == "placement" and _beyond_limits(out[k].settle_motion, protocol):
+            out[k].reason = "slip"
         else:
             held.append(k)
-    if not held:
-        return _drop_unstable_motion(out)
-    held_a = np.array(held)
+    if held:
+        _push(scene, runner, datas, np.array(held), settled, grip, p, q, reference, out, protocol, steps, sample, record)
+    return _drop_unstable_motion(out)
+
+
+def _beyond_limits(motion: Sequence[float] | np.ndarray, protocol: GraspProtocol) -> bool:
+    """Whether a worst (displacement, rotation) breaks :func:`grade`'s motion limits."""
+    return bool(motion[0] > protocol.max_displacement or motion[1] > protocol.max_rotation)
+
+
+def _push(
+    scene: Scene,
+    runner: rollout.Rollout,
+    datas: list[mujoco.MjData],
+    held: np.ndarray,
+    settled: np.ndarray,
+    grip: np.ndarray,
+    p: np.ndarray,
+    q: np.ndarray,
+    reference: np.ndarray,
+    out: dict[int, _Outcome],
+    protocol: GraspProtocol,
+    steps: _Steps,
+    sample,
+    record: bool,
+) -> None:
+    """The six pushes of the trials ``held`` (rows of the chunk) from their post-settle states,
+    in segments of ``steps.segment``; grades each trial into ``out``.
+
+    With ``protocol.stop_failed`` a trial leaves after the segment in which a push broke the
+    motion limits or went unstable; the others run every segment to the end.
+    """
+    model = scene.model
+    nq = model.nq
     n6 = len(PUSH_DIRECTIONS)
-    push_init = np.repeat(settled[held_a], n6, axis=0)
-    push_ctrl = np.concatenate([push_control(scene, grip[k], p[k], q[k], protocol.push_load) for k in held_a])
-    push = _rollout(scene, runner, datas, push_init, push_ctrl[:, None], steps.push)
-    traj_bad = _unstable(scene, push, push_init[:, 0], protocol.max_speed).reshape(held_a.size, n6)
-    t_push = steps.close + n_release
+    push_ctrl = {int(k): push_control(scene, grip[k], p[k], q[k], protocol.push_load) for k in held}
     push_ref = reference
     if protocol.reference == "settle":
         push_ref = hand_pose_of_object(scene, settled[:, 1 : 1 + nq])
-    for j, k in enumerate(held_a):
+    state = {int(k): np.repeat(settled[k][None], n6, axis=0) for k in held}
+    t_push = steps.close + steps.grip + steps.release + steps.settle
+    live = [int(k) for k in held]
+    pieces = {k: [[] for _ in range(n6)] for k in live} if record else {}
+    for start in range(0, steps.push, steps.segment):
+        nstep = min(steps.segment, steps.push - start)
+        init = np.concatenate([state[k] for k in live])
+        trajs = _rollout(scene, runner, datas, init, np.concatenate([push_ctrl[k] for k in live])[:, None], nstep)
+        bad = _unstable(scene, trajs, init[:, 0], protocol.max_speed).reshape(len(live), n6)
+        refs = np.repeat(push_ref[live], n6, axis=0)[:, None]
+        with np.errstate(invalid="ignore"):
+            disp, ang = motion_from(scene, refs, hand_pose_of_object(scene, trajs[:, :, 1 : 1 + nq]))
+        worst = np.stack([disp.max(axis=1), ang.max(axis=1)], axis=-1).reshape(len(live), n6, 2)
+        for j, k in enumerate(live):
+            o = out[k]
+            for d in range(n6):
+                if record:
+                    pieces[k][d].append(trajs[j * n6 + d])
+                state[k][d] = trajs[j * n6 + d, -1]
+            o.push_motion = np.where(bad[j][:, None], o.push_motion, np.fmax(o.push_motion, worst[j]))
+            if bad[j].any():
+                o.reason = "unstable"
+        if protocol.stop_failed:
+            for k in live:
+                if out[k].reason == "ok" and _beyond_limits(
+                        _worst_motion(out[k].settle_motion, out[k].push_motion, protocol), protocol):
+                    out[k].reason = "slip"
+        # an unstable trial's verdict is final; with stop_failed so is a slip
+        live = [k for k in live if out[k].reason == "ok"]
+        del trajs
+        if not live:
+            break
+    for k, per_push in pieces.items():
+        for d in range(n6):
+            sample(k, t_push, np.concatenate(per_push[d]), PUSH_PHASES[d])
+    for k in live:
         o = out[k]
-        if traj_bad[j].any():
-            o.reason = "unstable"
         counts = []
         for d in range(n6):
-            traj = push[j * n6 + d]
-            sample(k, t_push, traj, PUSH_PHASES[d])
-            if traj_bad[j, d]:
-                continue
-            disp, ang = motion_from(scene, push_ref[k], hand_pose_of_object(scene, traj[:, 1 : 1 + nq]))
-            o.push_motion[d] = (disp.max(), ang.max())
-            _set(scene, datas[0], traj[-1], push_ctrl[j * n6 + d])
+            _set(scene, datas[0], state[k][d], push_ctrl[k][d])
             counts.append(len(_touching_parts(scene, datas[0])))
-        if o.reason != "unstable":
-            o.reason = grade(o.settle_motion, o.push_motion, counts, protocol)
-    del push
-    return _drop_unstable_motion(out)
+        o.reason = grade(o.settle_motion, o.push_motion, counts, protocol)
 
 
 def grade(
@@ -1215,7 +1309,7 @@ def grade(
 def _worst_motion(settle_motion: ArrayLike, push_motion: ArrayLike, protocol: GraspProtocol) -> np.ndarray:
     """Worst (displacement, rotation) over the pushes (axis -2 of ``push_motion``) and, with
     ``reference="placement"``, the release and settle: what :func:`grade` judges."""
-    worst = np.asarray(push_motion, dtype=np.float64).max(axis=-2)
+    worst = np.fmax.reduce(np.asarray(push_motion, dtype=np.float64), axis=-2)
     if protocol.reference == "placement":
         worst = np.fmax(np.asarray(settle_motion, dtype=np.float64), worst)
     return worst
@@ -1245,7 +1339,7 @@ def close_hand(
     """
     p = as_positions(obj_p_hand, "obj_p_hand")
     q = as_unit_quaternions(obj_q_hand, "obj_q_hand")
-    scene = _with_friction(load_scene(object_name), protocol.friction_scale)
+    scene = _with_options(load_scene(object_name), protocol)
     steps = _Steps.of(protocol, scene.model.opt.timestep)
     data = mujoco.MjData(scene.model)
     (name,) = _check_synergy(synergy, 1)

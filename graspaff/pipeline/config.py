@@ -48,6 +48,9 @@ class ExperimentConfig:
     matching : str
         Matching rule of TPR and PRC (:data:`graspaff.metrics.MATCHING_RULES`): ``"purity"``
         (SPEC §4) or the literal ``"majority"`` rule.
+    grasp_protocol : str
+        The grasp test's protocol by name (``sim.grasp_test.PROTOCOLS``): ``"default"`` (the
+        reference's verdicts, trials that failed stopped), ``"reference"`` (every step run).
     """
 
     objects: tuple[str, ...] = tuple(OBJECTS)
@@ -62,6 +65,7 @@ class ExperimentConfig:
     draw: tuple[int, int, int, int] = DEFAULT_DRAW
     n_per_type: int | None = None
     matching: str = MATCHING_RULES[0]
+    grasp_protocol: str = "default"
 
     def validate(self) -> None:
         """Check every value; bad ones raise ``InputError`` naming the argument (no work done)."""
@@ -94,6 +98,10 @@ class ExperimentConfig:
             raise InputError(f"n_per_type: must be >= 1, got {self.n_per_type!r}")
         if self.matching not in MATCHING_RULES:
             raise InputError(f"matching: unknown rule {self.matching!r}; expected one of {MATCHING_RULES}")
+        from sim.grasp_test import PROTOCOLS
+
+        if self.grasp_protocol not in PROTOCOLS:
+            raise InputError(f"grasp_protocol: unknown {self.grasp_protocol!r}; choose from {list(PROTOCOLS)}")
         for name in self.objects:
             if int(self.draw[0]) < self.components_bound(name):
                 raise InputError(f"draw: a training draw of {self.draw[0]} cannot fit the {self.components_bound(name)} "

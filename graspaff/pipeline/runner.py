@@ -133,7 +133,8 @@ def _check_cached_baseline(path: Path, object_name: str, config: ExperimentConfi
     if not isinstance(b, dict):
         raise InputError(f"must be a dictionary, got {type(b).__name__}", path=path)
     _check_record_provenance(b, {"object": object_name, "samples": config.samples_back, "seed": int(config.seed),
-                                 "code_version": version, "versions": versions}, path, field="baseline")
+                                 "grasp_protocol": config.grasp_protocol, "code_version": version,
+                                 "versions": versions}, path, field="baseline")
     _check_baseline_summaries(b, path, object_name, config)
 
 
@@ -158,17 +159,21 @@ def _baseline_tasks(out: Path, config: ExperimentConfig, version: str, cache_dir
     the cache records the entry it came from in its ``source``; one computed records the entry
     it will be stored as (``None`` without a cache).
     """
+    from sim.grasp_test import get_protocol
+
     tasks = []
     for o in config.objects:
         bp = baseline_path(out, o)
         if bp.exists():
             continue
         task = {"kind": "baseline", "object": o, "samples": config.samples_back, "seed": int(config.seed),
+                "grasp_protocol": config.grasp_protocol,
                 "demos": str(demonstrations_path(out, o)), "path": str(bp), "code_version": version,
                 "source": {"origin": "computed", "cache_entry": None}}
         if cache_dir is not None:
             inputs = cache.baseline_inputs(o, config.samples_back, config.seed,
-                                           load_demonstrations(demonstrations_path(out, o)))
+                                           load_demonstrations(demonstrations_path(out, o)),
+                                           protocol=get_protocol(config.grasp_protocol))
             entry = cache.entry_path(cache_dir, o, cache.cache_key(inputs))
             if entry.exists():
                 b = cache.load(entry, inputs)

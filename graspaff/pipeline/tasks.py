@@ -50,10 +50,11 @@ def demonstrations_task(task: dict) -> str:
     return str(demos.save(task["path"]))
 
 
-def _evaluate(object_name: str, p: np.ndarray, q: np.ndarray, synergy, seed: int, n_threads: int = 1):
+def _evaluate(object_name: str, p: np.ndarray, q: np.ndarray, synergy, seed: int, n_threads: int = 1,
+              protocol: str = "default"):
     from sim.grasp_test import evaluate_postures
 
-    return evaluate_postures(object_name, p, q, synergy=synergy, seed=seed, n_threads=n_threads)
+    return evaluate_postures(object_name, p, q, synergy=synergy, seed=seed, n_threads=n_threads, protocol=protocol)
 
 
 #: Postures simulated per call of the grasp test in :func:`sample_back`: bounds the memory of
@@ -64,12 +65,13 @@ SIM_CHUNK = 256
 
 def sample_back(model, object_name: str, n: int, sample_seed: int, sim_seed: int, *,
                 synergy: str = "auto", n_threads: int | None = 1, chunk: int = SIM_CHUNK,
-                progress: bool = False) -> tuple[dict[str, Any], np.ndarray, np.ndarray]:
+                progress: bool = False, protocol: str = "default") -> tuple[dict[str, Any], np.ndarray, np.ndarray]:
     """Sample ``n`` postures from ``model`` and run the physical grasp test on them.
 
     The postures are drawn at once (7 doubles each) and simulated ``chunk`` at a time; the
     outcome of a posture does not depend on which others share its call, so the numbers are
     those of one call with all of them. With ``progress`` every chunk reports a line on stderr.
+    ``protocol`` names the grasp test's protocol (``sim.grasp_test.PROTOCOLS``).
 
     Returns
     -------
@@ -93,7 +95,7 @@ def sample_back(model, object_name: str, n: int, sample_seed: int, sim_seed: int
     parts = []
     for start in starts:
         stop = min(start + int(chunk), int(n))
-        parts.append(_evaluate(object_name, p[start:stop], q[start:stop], synergy, sim_seed, n_threads))
+        parts.append(_evaluate(object_name, p[start:stop], q[start:stop], synergy, sim_seed, n_threads, protocol))
         bar.advance(f"postures {stop}/{n}")
     res = GraspResults.concatenate(parts)
     return _sim_summary(res, labels, len(model.kinds_)), labels, np.asarray(res.success, dtype=bool)
@@ -103,7 +105,7 @@ def baseline_task(task: dict) -> dict:
     """Ceiling (teacher postures, "auto" and own synergy) and floor (random postures) of one object."""
     from sim.grasp_test import as_auto
 
-    name, n, seed = task["object"], task["samples"], task["seed"]
+    name, n, seed, protocol = task["object"], task["samples"], task["seed"], task["grasp_protocol"]
     t0 = time.perf_counter()
     demos = load_demonstrations(task["demos"])
     idx = np.random.default_rng(stage_seed(seed, name, "ceiling")).choice(
@@ -113,18 +115,19 @@ def baseline_task(task: dict) -> dict:
     k = len(demos.grasp_names)
     sim_seed = stage_seed(seed, name, "ceiling", 1)
     own_synergies = np.asarray(demos.synergies)[lab]
-    own_res = _evaluate(name, p, q, own_synergies, sim_seed)
+    own_res = _evaluate(name, p, q, own_synergies, sim_seed, protocol=protocol)
     # only the postures "auto" closes with another synergy are simulated again
     auto = _sim_summary(as_auto(own_res, p, q, n_threads=1), lab, k)
     own = _sim_summary(own_res, lab, k)
     from sim.baseline import sample_postures
 
     fp, fq = sample_postures(name, n, np.random.default_rng(stage_seed(seed, name, "floor")))
-    floor = _sim_summary(_evaluate(name, fp, fq, "auto", stage_seed(seed, name, "floor", 1)))
+    floor = _sim_summary(_evaluate(name, fp, fq, "auto", stage_seed(seed, name, "floor", 1), protocol=protocol))
     out = {
         "object": name,
         "samples": n,
         "seed": seed,
+        "grasp_protocol": protocol,
         "grasp_names": list(demos.grasp_names),
         "ceiling_auto": auto,
         "ceiling_own": own,
@@ -205,7 +208,8 @@ def run_task(task: dict) -> dict:
     if cfg["samples_back"] > 0:
         sample_seed = stage_seed(seed, name, f"sample_{alg}", run)
         sim_seed = stage_seed(seed, name, f"sim_{alg}", run)
-        summary, slab, success = sample_back(model, name, cfg["samples_back"], sample_seed, sim_seed)
+        summary, slab, success = sample_back(model, name, cfg["samples_back"], sample_seed, sim_seed,
+                                             protocol=cfg["grasp_protocol"])
         # The "purity" rule judges against the object's ceiling, which is computed in parallel
         # with the runs: this record keeps the per-component counts, the report judges.
         physical_judgement(match, slab, success)

@@ -33,12 +33,12 @@ def physics_calibration(
     seed: int = 0,
     n_threads: int | None = None,
     variability: Variability | None = None,
-    protocol: GraspProtocol | str = "reference",
+    protocol: GraspProtocol | str = "default",
 ) -> dict:
     """Success of the teacher's postures in the physical grasp test, per grasp type.
 
-    ``protocol`` is the grasp test's ``sim.GraspProtocol`` or its name (default the corrected
-    test, ``sim.DEFAULT_PROTOCOL``).
+    ``protocol`` is the grasp test's ``sim.GraspProtocol`` or its name (default
+    ``sim.DEFAULT_PROTOCOL``, the corrected test stopping trials that failed).
 
     A full-size data set is generated (``demonstrate`` with the SPEC counts, so the frames
     come from the same sweeps the experiments use) and ``n_per_type`` frames of each type are
@@ -119,7 +119,7 @@ def tune_family(
     seed: int = 0,
     variability: Variability = Variability(),
     n_threads: int | None = None,
-    protocol: GraspProtocol | str = "reference",
+    protocol: GraspProtocol | str = "default",
 ) -> dict:
     """Search a correction of a family's nominal pose that holds under the teacher's variability.
 
@@ -200,7 +200,7 @@ def settle_family(
     clearance: float = 0.001,
     backoff_step: float = 0.0005,
     n_threads: int | None = None,
-    protocol: GraspProtocol | str = "reference",
+    protocol: GraspProtocol | str = "default",
 ) -> tuple[GraspFamily, list[dict]]:
     """Move a family's nominal pose to the pose its own grasp holds the object in.
 
@@ -299,7 +299,7 @@ def heldout_rate(
     seed: int = 99,
     variability: Variability = INDEPENDENT_DRAWS,
     n_threads: int | None = None,
-    protocol: GraspProtocol | str = "reference",
+    protocol: GraspProtocol | str = "default",
 ) -> dict:
     """Type-true success of ``n`` postures drawn with the teacher's variability from draws
     that :func:`tune_family` does not score on (sweep seed ``seed``), resting on the object.
@@ -339,7 +339,7 @@ def retune_family(
     passes: tuple = RETUNE_PASSES,
     variability: Variability = INDEPENDENT_DRAWS,
     n_threads: int | None = None,
-    protocol: GraspProtocol | str = "reference",
+    protocol: GraspProtocol | str = "default",
 ) -> tuple[GraspFamily, list[dict]]:
     """The procedure that produced the families of :mod:`sim.teacher.grasps`, each from the start
     its comment names (run by ``scripts/calibrate_teacher.py --tune``; a start other than the

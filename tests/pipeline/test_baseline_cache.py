@@ -208,7 +208,8 @@ def test_the_auto_ceiling_reuses_the_own_synergy_trials_and_equals_a_full_auto_r
         return real(name, p, q, synergy=synergy, **kw)
 
     monkeypatch.setattr(grasp_test, "evaluate_postures", counting)
-    task = {"object": "spray_bottle", "samples": 24, "seed": 5, "demos": str(path), "path": str(tmp_path / "b.json"),
+    task = {"object": "spray_bottle", "samples": 24, "seed": 5, "grasp_protocol": "default", "demos": str(path),
+            "path": str(tmp_path / "b.json"),
             "code_version": "test", "source": {}}
     out = tasks.baseline_task(task)
     auto_calls = [n for s, n in calls if s == "auto" and n != 24]

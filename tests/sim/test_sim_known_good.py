@@ -68,7 +68,9 @@ def test_every_grasp_type_has_a_reference_posture(name: str, grasp: str) -> None
 @pytest.mark.parametrize("protocol", sorted(PROTOCOLS))
 @pytest.mark.parametrize("name", sorted(OBJECTS))
 def test_known_good_pass_and_shifted_copies_fail(name: str, protocol: str) -> None:
-    postures = [x for x in _load(name) if protocol in x["protocols"]]
+    # the default protocol gives the reference's verdicts: the same postures must pass under it
+    listed_as = "reference" if protocol == "default" else protocol
+    postures = [x for x in _load(name) if listed_as in x["protocols"]]
     p = np.array([x["obj_p_hand"] for x in postures], dtype=np.float64)
     q = np.array([x["obj_q_hand"] for x in postures], dtype=np.float64)
     synergy = [x["synergy"] for x in postures]

@@ -21,6 +21,7 @@ import sim.grasp_test as gt
 from sim.grasp_test import (
     DEFAULT_PROTOCOL,
     FORMER_PROTOCOL,
+    REFERENCE_PROTOCOL,
     MAX_DISPLACEMENT,
     MAX_ROTATION,
     PENETRATION_LIMIT,
@@ -50,12 +51,13 @@ def test_thresholds_are_the_spec_values():
     assert (PENETRATION_LIMIT, MAX_DISPLACEMENT) == (0.002, 0.02)
     assert MAX_ROTATION == pytest.approx(np.deg2rad(15.0), abs=1e-15)
     assert gt.PUSH_LOAD == 1.0 and gt.MIN_CONTACT_BODIES == 2
-    for proto in (FORMER_PROTOCOL, DEFAULT_PROTOCOL):
+    for proto in (FORMER_PROTOCOL, REFERENCE_PROTOCOL, DEFAULT_PROTOCOL):
         assert proto.max_displacement == MAX_DISPLACEMENT and proto.max_rotation == MAX_ROTATION
         assert proto.penetration_limit == PENETRATION_LIMIT and proto.push_load == gt.PUSH_LOAD
         assert proto.push_time == 1.0
     assert DEFAULT_PROTOCOL.reference == "placement" and DEFAULT_PROTOCOL.release == "ramp"
-    assert gt.PROTOCOLS["reference"] is DEFAULT_PROTOCOL and gt.get_protocol("former") is FORMER_PROTOCOL
+    assert gt.PROTOCOLS["reference"] is REFERENCE_PROTOCOL and gt.get_protocol("former") is FORMER_PROTOCOL
+    assert gt.get_protocol("default") is DEFAULT_PROTOCOL
     with pytest.raises(ValueError, match="protocol must be a sim.GraspProtocol or one of"):
         gt.get_protocol("fast")
 
@@ -64,7 +66,8 @@ def test_thresholds_are_the_spec_values():
     "field, value",
     [("close_time", 0.0), ("settle_time", 0.0), ("max_displacement", -0.01), ("push_load", float("nan")),
      ("friction_scale", 0.0), ("min_contact_bodies", 0), ("release", "fade"), ("reference", "end"),
-     ("approach", 1), ("grip_margin", "3"), ("record_rate", float("inf"))],
+     ("approach", 1), ("grip_margin", "3"), ("record_rate", float("inf")), ("timestep", 0.0),
+     ("segment_time", -0.1), ("stop_failed", 1)],
 )  # fmt: skip
 def test_bad_protocol_values_name_the_field(field, value):
     with pytest.raises(ValueError, match=field):

@@ -16,6 +16,7 @@ HELP = "sample postures from a saved model and run the physical grasp test"
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     from graspaff.pipeline.config import ExperimentConfig
+    from sim.grasp_test import PROTOCOLS
     from sim.hand import CLOSING_STRATEGIES
     from sim.objects import OBJECTS
 
@@ -29,6 +30,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--synergy", default=CLOSING_STRATEGIES[0],
                    help=f"closing strategy: {', '.join(CLOSING_STRATEGIES)}")
     p.add_argument("--seed", type=int, default=0, help="seed of the samples")
+    p.add_argument("--grasp-protocol", choices=list(PROTOCOLS), default=ExperimentConfig.grasp_protocol,
+                   help="the grasp test's protocol (sim.grasp_test.PROTOCOLS)")
     p.add_argument("--threads", type=int, default=None, help="simulation threads (default: all cores)")
     p.add_argument("--out", type=Path, default=None, help="also write the summary as JSON here")
     p.add_argument("--quiet", action="store_true", help="no progress line per simulated chunk")
@@ -54,7 +57,8 @@ def run(args: argparse.Namespace) -> int:
     model = AffordanceMixture.load(args.model, object_name=args.object)
     seeds = np.random.SeedSequence(args.seed).generate_state(2)
     summary, _, _ = sample_back(model, args.object, args.samples, int(seeds[0]), int(seeds[1]),
-                                synergy=args.synergy, n_threads=args.threads, progress=not args.quiet)
+                                synergy=args.synergy, n_threads=args.threads, progress=not args.quiet,
+                                protocol=args.grasp_protocol)
     lo, hi = summary["ci"]
     print(f"{args.object}: {summary['successes']}/{summary['n']} succeed = {summary['success']:.3f} "
           f"[{lo:.3f}, {hi:.3f}] (Wilson 95%)")
@@ -67,6 +71,7 @@ def run(args: argparse.Namespace) -> int:
     if args.out is not None:
         atomic_write_json(args.out, to_jsonable({"model": str(args.model), "object": args.object,
                                                  "synergy": args.synergy, "seed": args.seed,
+                                                 "grasp_protocol": args.grasp_protocol,
                                                  "versions": library_versions(), **summary}))
         print(json.dumps({"written": str(args.out)}))
     return 0

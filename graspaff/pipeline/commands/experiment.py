@@ -15,6 +15,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     from graspaff.metrics import MATCHING_RULES
     from graspaff.pipeline.config import ExperimentConfig
     from graspaff.pipeline.executors import EXECUTORS
+    from sim.grasp_test import PROTOCOLS
 
     default = ExperimentConfig()
     p = add_command(subparsers, NAME, HELP, run, description="Per object and run: draw train/val A/val B/test "
@@ -45,6 +46,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--matching", choices=MATCHING_RULES, default=default.matching,
                    help="matching rule of TPR/PRC: 'purity' (SPEC §4: candidates >= 80%% pure, the true "
                    "positive holds >= 1/3 of its type) or the literal 'majority' rule")
+    p.add_argument("--grasp-protocol", choices=list(PROTOCOLS), default=default.grasp_protocol,
+                   help="the grasp test's protocol: 'default' (the reference's verdicts, trials that "
+                   "failed stopped early), 'reference' (every step of SPEC §7 run), 'former' (before "
+                   "issue 9, for comparison)")
     p.add_argument("--workers", type=int, default=None,
                    help="worker processes of the local executor or of a local Ray instance "
                    "(default: all cores)")
@@ -71,6 +76,7 @@ def config_from_args(args: argparse.Namespace):
         objects=tuple(args.objects), algorithms=tuple(args.algorithms), runs=args.runs, attempts=args.attempts, steps=args.steps,
         samples_back=args.samples_back, max_components=args.max_components, seed=args.seed,
         zeta=args.zeta, draw=tuple(args.draw), n_per_type=args.n_per_type, matching=args.matching,
+        grasp_protocol=args.grasp_protocol,
     )
 
 

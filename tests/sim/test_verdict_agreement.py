@@ -1,0 +1,105 @@
+"""scripts/verdict_agreement.py: the posture mix, the agreement it computes, and that it catches
+a protocol that disagrees (issue 12 §2)."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sim.results import GraspResults
+
+_spec = importlib.util.spec_from_file_location(
+    "verdict_agreement", Path(__file__).resolve().parents[2] / "scripts" / "verdict_agreement.py")
+va = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(va)
+
+
+def _results(success, reason=None) -> GraspResults:
+    success = np.asarray(success, dtype=bool)
+    n = success.size
+    reason = np.where(success, "ok", "slip") if reason is None else np.asarray(reason)
+    nan = np.full(n, np.nan)
+    return GraspResults(
+        object_name="hammer", success=success, reason=reason, displacement=nan, rotation=nan,
+        n_contact_bodies=np.zeros(n, dtype=np.int64), penetration=np.zeros(n), synergy=np.full(n, "auto"),
+        closed_with=np.full(n, "power"), palm_clearance=nan, settle_displacement=nan, settle_rotation=nan,
+        push_displacement=np.full((n, 6), np.nan), push_rotation=np.full((n, 6), np.nan), grip_force=nan,
+        grip_force_target=nan, contact_set=((),) * n, contact_class=np.full(n, "other"), approach_offset=np.zeros(n),
+    )
+
+
+def test_agreement_counts_verdicts_per_object_and_source_and_applies_every_criterion():
+    src = np.array(["teacher"] * 50 + ["random"] * 50)
+    ref = np.r_[np.ones(50, bool), np.zeros(50, bool)]
+    same = va.agreement({"hammer": src}, {"hammer": _results(ref)}, {"hammer": _results(ref)})
+    assert same["passed"] and same["agreement"] == 1.0
+    assert same["objects"]["hammer"]["sources"]["teacher"]["reference_success"] == 1.0
+    # one flip in 100 postures: 99 % agreement and 2.0 points off within teacher, at the edges
+    flipped = ref.copy()
+    flipped[0] = False
+    one = va.agreement({"hammer": src}, {"hammer": _results(ref)}, {"hammer": _results(flipped)})
+    assert one["agreement"] == 0.99 and one["passed"]
+    assert one["objects"]["hammer"]["reasons"]["ok -> slip"] == 1
+    flipped[1] = False
+    two = va.agreement({"hammer": src}, {"hammer": _results(ref)}, {"hammer": _results(flipped)})
+    assert two["failures"] == ["hammer/teacher: success differs by -4.0 points", "overall agreement 98.00 % < 98.5 %"]
+    # flips that cancel in the success fraction still count against the agreement
+    swapped = ref.copy()
+    swapped[:2], swapped[50:52] = False, True
+    cancel = va.agreement({"hammer": src}, {"hammer": _results(ref)}, {"hammer": _results(swapped)})
+    assert cancel["agreement"] == 0.96 and "hammer: agreement 96.00 % < 97 %" in cancel["failures"]
+
+
+def test_protocol_overrides_name_the_field():
+    label, proto = va.parse_protocol("reference:push_load=0,stop_failed=true,release=drop")
+    assert label.startswith("reference:") and proto.push_load == 0.0 and proto.stop_failed and proto.release == "drop"
+    with pytest.raises(SystemExit, match="push_lod=0"):
+        va.parse_protocol("reference:push_lod=0")
+    with pytest.raises(ValueError, match="protocol must be"):
+        va.parse_protocol("fastest")
+
+
+@pytest.fixture(scope="module")
+def small_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("agreement")
+    code = va.main(["--objects", "hammer", "--n", "30", "--candidate", "reference:push_load=0",
+                    "--threads", "2", "--out", str(out)])
+    return out, code
+
+
+def test_the_mix_draws_every_source_in_its_share(small_run):
+    out, _ = small_run
+    with np.load(out / "mix-hammer.npz") as z:
+        src, perturbation, synergy = z["source"], z["perturbation"], z["synergy"]
+        q = z["obj_q_hand"]
+    counts = {s: int((src == s).sum()) for s in va.SOURCES}
+    assert counts == {"teacher": 7, "teacher_noisy": 4, "learned": 6, "fixed": 6, "perturbed": 6, "random": 1}
+    np.testing.assert_allclose(np.linalg.norm(q, axis=1), 1.0, atol=1e-12)
+    moved = perturbation[src == "perturbed"]
+    assert ((moved >= 0.005) & (moved <= 0.040)).sum() == 3 and ((moved >= 5) & (moved <= 30)).sum() == 3
+    assert set(synergy[src == "teacher"]) <= {"precision", "power"} and set(synergy[src != "teacher"]) == {"auto"}
+
+
+def test_a_protocol_without_pushes_is_caught(small_run):
+    out, code = small_run
+    summary = json.loads((out / "agreement.json").read_text())
+    assert code == 1 and not summary["passed"]
+    reasons = summary["objects"]["hammer"]["reasons"]
+    assert reasons.get("slip -> ok", 0) >= 1 and "NOT met" in (out / "agreement.md").read_text()
+
+
+def test_a_rerun_resumes_from_the_files(small_run, monkeypatch):
+    out, code = small_run
+    import sim.grasp_test
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("simulated again")
+
+    monkeypatch.setattr(sim.grasp_test, "evaluate_postures", refuse)
+    monkeypatch.setattr("sim.teacher.demonstrate", refuse)
+    assert va.main(["--objects", "hammer", "--n", "30", "--candidate", "reference:push_load=0",
+                    "--out", str(out)]) == code
