@@ -41,6 +41,13 @@ MUTATIONS: tuple[tuple[str, str, str, str], ...] = (
      "AUTO_PINCH_CLEARANCE = 1.0"),
     ("palm rays reach the palm's sides (inset 15 mm -> 5 mm)", "sim/grasp_test.py",
      "PALM_RAY_INSET = (0.005, 0.015)", "PALM_RAY_INSET = (0.005, 0.005)"),
+    ("trials stopped at half the displacement limit", "sim/grasp_test.py",
+     "return bool(motion[0] > protocol.max_displacement or", "return bool(motion[0] > 0.5 * protocol.max_displacement or"),
+    ("a release that broke a limit does not stop the trial", "sim/grasp_test.py",
+     'elif protocol.stop_failed and protocol.reference == "placement" and _beyond_limits(',
+     'elif protocol.stop_failed and protocol.reference == "placement" and False and _beyond_limits('),
+    ("a push that broke a limit does not stop the trial", "sim/grasp_test.py",
+     "        if protocol.stop_failed:\n", "        if False:\n"),
 )  # fmt: skip
 """(name, file, original line fragment, weakened fragment)."""
 
@@ -64,7 +71,7 @@ def _run_tests(where: Path, tests: list[str]) -> bool:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--tests", nargs="+", default=[
-        "tests/sim/test_sim_protocol.py", "tests/sim/test_sim_hand.py",
+        "tests/sim/test_sim_protocol.py", "tests/sim/test_sim_hand.py", "tests/sim/test_sim_stopping.py",
         "tests/sim/test_sim_grasp_test.py::test_auto_closes_teacher_postures_with_their_types_synergy"])
     args = ap.parse_args()
     with tempfile.TemporaryDirectory(prefix="graspaff-mutation-") as tmp:
