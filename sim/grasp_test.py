@@ -260,7 +260,9 @@ REFERENCE_PROTOCOL = GraspProtocol()
 ramped down, motion judged from the pose at placement. The verdicts of
 :data:`DEFAULT_PROTOCOL` are judged against it (``scripts/verdict_agreement.py``)."""
 
-PUSH_SEGMENT_TIME = 0.25  # s: a push slips within its first segment or creeps out of a later one
+# s: a quarter of a push; each boundary restarts the solver's warm start, and shorter segments
+# stop no sooner in CPU terms (0.1 s: 27.1 s against 27.5 s on 300 hammer postures)
+PUSH_SEGMENT_TIME = 0.25
 
 DEFAULT_PROTOCOL = dataclasses.replace(REFERENCE_PROTOCOL, segment_time=PUSH_SEGMENT_TIME, stop_failed=True)
 """The reference's criteria, its durations and its physics, with the trials that have failed

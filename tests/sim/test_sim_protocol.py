@@ -76,6 +76,20 @@ def test_bad_protocol_values_name_the_field(field, value):
         GraspProtocol(release="ramp", release_time=0.0)
 
 
+def test_the_time_step_and_the_segments_are_the_protocols(hammer):
+    p, q, synergy = hammer
+    res = evaluate_postures("hammer", p[:1], q[:1], synergy=synergy[:1],
+                            protocol=dataclasses.replace(REFERENCE_PROTOCOL, timestep=0.004, segment_time=0.1))
+    assert res.meta["timestep"] == 0.004
+    steps = res.meta["steps"]
+    assert (steps["close"], steps["push"], steps["segment"]) == (200, 250, 25)
+    assert _steps_of(REFERENCE_PROTOCOL)["segment"] == _steps_of(REFERENCE_PROTOCOL)["push"] == 500
+
+
+def _steps_of(protocol: GraspProtocol) -> dict:
+    return dataclasses.asdict(gt._Steps.of(protocol, load_scene("hammer").model.opt.timestep))
+
+
 def test_bad_protocol_synergy_and_record_arguments(hammer):
     p, q, _ = hammer
     with pytest.raises(ValueError, match="synergy: must be a closing strategy name.*None"):
