@@ -12,7 +12,7 @@ import pytest
 
 from graspaff.algorithms import ALGORITHMS
 from graspaff.pipeline.cli import main as cli
-from graspaff.pipeline.layout import demonstrations_path
+from graspaff.pipeline.layout import demonstrations_path, machine
 from graspaff.pipeline.registry import load_demonstrations
 from graspaff.results import read_jsonl
 
@@ -71,6 +71,7 @@ def test_report_holds_the_results(full_run, tmp_path):
     assert cli(["report", str(full_run), "--out", str(tmp_path / "rep")]) == 0
     text = (tmp_path / "rep" / "report.md").read_text()
     assert (tmp_path / "rep" / "metrics.png").is_file() and (tmp_path / "rep" / "physics.png").is_file()
+    assert f"Machine: {machine()}" in text
     for obj in ("hammer", "spoon"):
         for alg in ALGORITHMS:
             assert (tmp_path / "rep" / f"model_{obj}_{alg}.png").stat().st_size > 5000

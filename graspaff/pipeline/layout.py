@@ -35,15 +35,33 @@ def model_relpath(object_name: str, run: int, algorithm: str) -> str:
     return f"models/{object_name}/run{run:03d}_{algorithm}.json"
 
 
+def machine() -> str:
+    """This machine in one line: CPU model, logical CPUs this process may use, memory, OS."""
+    import platform
+
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as f:
+            cpu = next((line.split(":", 1)[1].strip() for line in f if line.startswith("model name")), cpu)
+    except OSError:
+        pass
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    memory = ""
+    if hasattr(os, "sysconf") and "SC_PHYS_PAGES" in os.sysconf_names:
+        memory = f", {os.sysconf('SC_PAGE_SIZE') * os.sysconf('SC_PHYS_PAGES') / 2**30:.0f} GiB"
+    return f"{cpu}, {cores} CPUs{memory}, {platform.system()} {platform.release()}, Python {platform.python_version()}"
+
+
 def log_invocation(out: Path, t_start: float, n_done: int, executor: str, workers: int | None,
                    version: str) -> None:
-    """Append one invocation's start, wall time, finished tasks, executor and code version."""
+    """Append one invocation's start, wall time, finished tasks, executor, code version and
+    machine (:func:`machine`)."""
     path = out / "invocations.jsonl"
     old = path.read_text(encoding="utf-8") if path.exists() else ""
     line = json.dumps(to_jsonable({
         "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(t_start)),
         "wall_s": time.time() - t_start, "tasks": n_done, "executor": executor, "workers": workers,
-        "code_version": version,
+        "code_version": version, "machine": machine(),
     }))
     atomic_write_text(path, old + line + "\n")
 

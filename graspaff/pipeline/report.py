@@ -550,6 +550,7 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
         f"Code version: {', '.join(f'`{v}`' for v in versions)}  ",
         f"Library versions: {'; '.join(f'`{v}`' for v in library_sets)}  ",
         f"Runs per object: {', '.join(f'{o} {n}' for o, n in n_runs.items())}  ",
+        *(f"Machine: {m}  " for m in sorted({i["machine"] for i in invocations if i.get("machine")})),
         f"Wall time of the invocations: {sum(i['wall_s'] for i in invocations):.1f} s "
         f"({len(invocations)} invocation(s)); task time summed over workers: "
         f"{sum(r['timing']['total_s'] for r in records):.1f} s (model selection "
