@@ -125,6 +125,26 @@ def test_killed_run_loses_nothing_finished(full_run, tmp_path):
     assert comparable(resumed) == comparable(read_jsonl(full_run / "results.jsonl"))
 
 
+def test_a_terminated_run_logs_its_invocation_and_resumes(full_run, tmp_path):
+    """SIGTERM (a scheduler ending a job) is handled as Ctrl-C: exit 130, the invocation logged."""
+    out = tmp_path / "terminated"
+    proc = subprocess.Popen([sys.executable, "-m", "graspaff", "experiment", *TINY, "--executor", "serial",
+                             "--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    results = out / "results.jsonl"
+    deadline = time.monotonic() + 120
+    while proc.poll() is None and time.monotonic() < deadline:
+        if results.exists() and results.read_text().count("\n") >= 1:
+            proc.send_signal(signal.SIGTERM)
+            break
+        time.sleep(0.02)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and "interrupted; everything finished is kept" in err
+    (logged,) = read_jsonl(out / "invocations.jsonl")
+    assert logged["tasks"] >= len(read_jsonl(results)) >= 1 and logged["wall_s"] > 0
+    assert cli(["experiment", *TINY, "--executor", "serial", "--out", str(out)]) == 0
+    assert comparable(read_jsonl(results)) == comparable(read_jsonl(full_run / "results.jsonl"))
+
+
 @pytest.mark.parametrize(
     "extra, match",
     [

@@ -18,7 +18,9 @@ library (``report``, ``tworings``) never imports the testbed ``sim`` (and so MuJ
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
+import threading
 from typing import Sequence
 
 from graspaff.exceptions import InputError
@@ -50,16 +52,39 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     A bad argument or input file (:class:`graspaff.exceptions.InputError`) ends the command with
     one line ``graspaff <command>: error: <message>`` on stderr and exit status 2, as argparse
-    does for malformed flags. Any other exception is a bug and keeps its traceback.
+    does for malformed flags. Ctrl-C or SIGTERM ends it with exit status 130 after its cleanup
+    (an experiment logs the invocation; every finished task is already on disk). Any other
+    exception is a bug and keeps its traceback.
     """
     argv = list(sys.argv[1:] if argv is None else argv)
     # the top-level parser has no flags but --help, so the first other word names the command
     parser = build_parser(next((a for a in argv if not a.startswith("-")), None))
     args = parser.parse_args(argv)
+    previous = _interrupt_on_sigterm()
     try:
         return args.func(args)
     except InputError as exc:
         parser.exit(2, f"graspaff {args.command}: error: {exc}\n")
+    except KeyboardInterrupt:
+        print(f"graspaff {args.command}: interrupted; everything finished is kept: run the same command "
+              "again to resume", file=sys.stderr)
+        return 130
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _raise_interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt
+
+
+def _interrupt_on_sigterm():
+    """Handle SIGTERM (``kill``, a cluster scheduler's end of job) as Ctrl-C, so a long run's
+    ``finally`` blocks (the invocation log, the executor's shutdown) still run; returns the
+    handler it replaced (None off the main thread, where signals cannot be handled)."""
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    return signal.signal(signal.SIGTERM, _raise_interrupt)
 
 
 if __name__ == "__main__":
