@@ -82,10 +82,12 @@ class GraspResults:
     displacement : numpy.ndarray of float
         Worst displacement of the object's centre of mass relative to the hand from its pose
         at placement, over every step from the release to the end of each push, metres; NaN
-        when no push ran.
+        for a trial not graded on its motion (``penetration``, ``no_contact``, ``unstable``). A
+        trial the protocol stopped once it failed (``stop_failed``, the default) reports the
+        worst over the steps it ran: already beyond a limit, at most the full test's.
     rotation : numpy.ndarray of float
         Worst rotation of the object relative to the hand from its pose at placement, same
-        steps, radians (from ``|w|``); NaN when no push ran.
+        steps, radians (from ``|w|``); NaN as for ``displacement``.
     n_contact_bodies : numpy.ndarray of int
         Hand bodies touching the object: the minimum over the six perturbations' final states
         when they ran, else the count at the stage where the test stopped (initial placement
@@ -103,7 +105,8 @@ class GraspResults:
     settle_displacement, settle_rotation : numpy.ndarray of float
         The same measures over the release and settle only (NaN when they did not run).
     push_displacement, push_rotation : numpy.ndarray of float, shape (N, 6)
-        The same measures over each push alone (+x, −x, +y, −y, +z, −z; NaN when not run).
+        The same measures over each push alone (+x, −x, +y, −y, +z, −z; NaN when not run; over
+        the steps run for a trial stopped once it failed).
     grip_force : numpy.ndarray of float
         Total normal force of the hand on the object after the settle, N (NaN when not run).
     grip_force_target : numpy.ndarray of float
