@@ -76,7 +76,8 @@ class GraspResults:
         penetration > 2 mm), ``"unstable"`` (NaN, a MuJoCo reset or an exploding velocity in
         any of its simulations), ``"no_contact"`` (fewer than 2 hand bodies touching the
         object after closing), ``"slip"`` (in some perturbation the object's centre of mass
-        moved >= 2 cm or it turned >= 15° relative to the hand), ``"lost_contact"`` (held
+        moved more than 2 cm or it turned more than 15° relative to the hand from its pose at
+        placement), ``"lost_contact"`` (held
         within tolerance, but fewer than 2 hand bodies touching at the end of some
         perturbation).
     displacement : numpy.ndarray of float
