@@ -104,18 +104,26 @@ def test_resume_after_interruption_matches(full_run, tmp_path):
         assert (out / r["model_path"]).read_bytes() == (full_run / r["model_path"]).read_bytes()
 
 
-def test_killed_run_loses_nothing_finished(full_run, tmp_path):
-    out = tmp_path / "killed"
+def _signal_mid_run(out, sig, after_lines: int) -> tuple[subprocess.Popen, str]:
+    """Run the serial TINY experiment in a subprocess and send it ``sig`` once ``after_lines``
+    results are stored; returns the ended process and its stderr."""
     proc = subprocess.Popen([sys.executable, "-m", "graspaff", "experiment", *TINY, "--executor", "serial",
-                             "--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                             "--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     results = out / "results.jsonl"
     deadline = time.monotonic() + 120
     while proc.poll() is None and time.monotonic() < deadline:
-        if results.exists() and results.read_text().count("\n") >= 2:
-            proc.send_signal(signal.SIGKILL)
+        if results.exists() and results.read_text().count("\n") >= after_lines:
+            proc.send_signal(sig)
             break
         time.sleep(0.02)
-    proc.wait(timeout=60)
+    _, err = proc.communicate(timeout=60)
+    return proc, err
+
+
+def test_killed_run_loses_nothing_finished(full_run, tmp_path):
+    out = tmp_path / "killed"
+    results = out / "results.jsonl"
+    _signal_mid_run(out, signal.SIGKILL, 2)
     killed = read_jsonl(results)  # every line complete: the reader would warn on a torn one
     assert 2 <= len(killed) < 8, "the run was not killed mid-way"
     assert all(json.loads(ln) for ln in results.read_text().splitlines())
@@ -128,16 +136,8 @@ def test_killed_run_loses_nothing_finished(full_run, tmp_path):
 def test_a_terminated_run_logs_its_invocation_and_resumes(full_run, tmp_path):
     """SIGTERM (a scheduler ending a job) is handled as Ctrl-C: exit 130, the invocation logged."""
     out = tmp_path / "terminated"
-    proc = subprocess.Popen([sys.executable, "-m", "graspaff", "experiment", *TINY, "--executor", "serial",
-                             "--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     results = out / "results.jsonl"
-    deadline = time.monotonic() + 120
-    while proc.poll() is None and time.monotonic() < deadline:
-        if results.exists() and results.read_text().count("\n") >= 1:
-            proc.send_signal(signal.SIGTERM)
-            break
-        time.sleep(0.02)
-    _, err = proc.communicate(timeout=60)
+    proc, err = _signal_mid_run(out, signal.SIGTERM, 1)
     assert proc.returncode == 130 and "interrupted; everything finished is kept" in err
     (logged,) = read_jsonl(out / "invocations.jsonl")
     assert logged["tasks"] >= len(read_jsonl(results)) >= 1 and logged["wall_s"] > 0
