@@ -34,7 +34,9 @@ percentage points per object and source. It exits 1 when a criterion fails.
 protocol's results per object (``results-OBJECT-PROTOCOLHASH.json``, ``sim.GraspResults``
 JSON with the CPU and wall time of the run) and the summary (``agreement.json``,
 ``agreement.md``). A rerun reuses every file whose inputs (postures, protocol, simulator code
-and library versions) are unchanged, so an interrupted run resumes where it stopped.
+and library versions) are unchanged, so an interrupted run resumes where it stopped. The mix
+is drawn once per ``--n`` and ``--seed`` and then kept as the harness's input: delete
+``mix-OBJECT.npz`` to draw it again from a changed teacher.
 """
 
 from __future__ import annotations
