@@ -70,13 +70,13 @@ def parse_protocol(text: str):
     name, _, overrides = text.partition(":")
     protocol = get_protocol(name)
     if overrides:
-        types = {f.name: f.type for f in dataclasses.fields(GraspProtocol)}
+        fields = sorted(f.name for f in dataclasses.fields(GraspProtocol))
         changes = {}
         for item in overrides.split(","):
             key, sep, value = item.partition("=")
-            if not sep or key not in types:
+            if not sep or key not in fields:
                 raise SystemExit(f"--candidate/--reference: {item!r} is not field=value of sim.GraspProtocol "
-                                 f"(fields: {sorted(types)})")
+                                 f"(fields: {fields})")
             current = getattr(protocol, key)
             if isinstance(current, bool):
                 changes[key] = value.lower() in ("1", "true", "yes")
@@ -113,8 +113,7 @@ def _perturbed(p: np.ndarray, q: np.ndarray, rng: np.random.Generator) -> tuple[
     axis /= np.linalg.norm(axis, axis=1, keepdims=True)
     p = p + np.where(shift[:, None], axis * size[:, None], 0.0)
     turn = Rotation.from_rotvec(np.where(shift[:, None], 0.0, axis * np.deg2rad(size)[:, None]))
-    q_xyzw = (Rotation.from_quat(q[:, [1, 2, 3, 0]]) * turn).as_quat()
-    return p, q_xyzw[:, [3, 0, 1, 2]], size
+    return p, (Rotation.from_quat(q, scalar_first=True) * turn).as_quat(scalar_first=True), size
 
 
 def _fitted_sample(demo, offset: str, n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
