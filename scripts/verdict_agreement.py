@@ -266,14 +266,14 @@ def markdown(summary: dict) -> str:
             lines.append(f"| {name} | {s} | {r['n']} | {100 * r['agreement']:.1f} % | {r['reference_success']:.3f} "
                          f"| {r['candidate_success']:.3f} |")
         lines.append(f"| {name} | **all** | {o['n']} | **{100 * o['agreement']:.2f} %** | | |")
-    lines += ["", "Failure reasons, reference -> candidate (off-diagonal only):", "",
-              "| object | reference -> candidate | trials |", "| --- | --- | --- |"]
+    lines += ["", "Verdicts and failure reasons, reference (rows) against candidate (columns):", ""]
     for name, o in summary["objects"].items():
-        for pair, c in o["reasons"].items():
-            a, b = pair.split(" -> ")
-            if a != b:
-                lines.append(f"| {name} | {pair} | {c} |")
-    lines += ["", "Criteria: " + ("all met." if summary["passed"] else "NOT met: " + "; ".join(summary["failures"]))]
+        pairs = {tuple(k.split(" -> ")): c for k, c in o["reasons"].items()}
+        names = sorted({r for pair in pairs for r in pair}, key=lambda r: (r != "ok", r))
+        lines += [f"| {name} | " + " | ".join(names) + " |", "| --- |" + " --- |" * len(names)]
+        lines += [f"| {a} | " + " | ".join(str(pairs.get((a, b), 0)) for b in names) + " |" for a in names]
+        lines.append("")
+    lines += ["Criteria: " + ("all met." if summary["passed"] else "NOT met: " + "; ".join(summary["failures"]))]
     return "\n".join(lines) + "\n"
 
 

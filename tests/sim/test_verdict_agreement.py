@@ -89,7 +89,12 @@ def test_a_protocol_without_pushes_is_caught(small_run):
     summary = json.loads((out / "agreement.json").read_text())
     assert code == 1 and not summary["passed"]
     reasons = summary["objects"]["hammer"]["reasons"]
-    assert reasons.get("slip -> ok", 0) >= 1 and "NOT met" in (out / "agreement.md").read_text()
+    text = (out / "agreement.md").read_text()
+    assert reasons.get("slip -> ok", 0) >= 1 and "NOT met" in text
+    # the confusion table: a reference row of slips with some of them graded ok by the candidate
+    row = next(ln for ln in text.splitlines() if ln.startswith("| slip |"))
+    header = next(ln for ln in text.splitlines() if ln.startswith("| hammer | ok |"))
+    assert int(row.split("|")[2]) == reasons["slip -> ok"] and header.split("|")[2].strip() == "ok"
 
 
 def test_a_rerun_resumes_from_the_files(small_run, monkeypatch):
