@@ -329,15 +329,20 @@ def test_with_rows_replaces_the_masked_rows_in_order():
     other = sim.evaluate_postures("hammer", p[[0, 2]], q[[0, 2]], synergy="precision", n_threads=2)
     merged = base.with_rows(np.array([True, False, True]), other)
     whole = sim.evaluate_postures("hammer", p, q, synergy=["precision", "power", "precision"], n_threads=2)
-    for f in dataclasses.fields(whole):
+    _assert_same_results(merged, whole)
+    with pytest.raises(ValueError, match="mask"):
+        base.with_rows(np.array([True, False, False]), other)
+
+
+def _assert_same_results(got_results, want_results) -> None:
+    """Every field of two GraspResults but ``meta`` equal, arrays bitwise."""
+    for f in dataclasses.fields(want_results):
         if f.name != "meta":
-            got, want = getattr(merged, f.name), getattr(whole, f.name)
+            got, want = getattr(got_results, f.name), getattr(want_results, f.name)
             if isinstance(want, np.ndarray):
                 np.testing.assert_array_equal(got, want, err_msg=f.name)
             else:
                 assert got == want, f.name
-    with pytest.raises(ValueError, match="mask"):
-        base.with_rows(np.array([True, False, False]), other)
 
 
 def test_as_auto_equals_a_full_auto_run_and_simulates_only_what_auto_closes_otherwise():
@@ -351,12 +356,6 @@ def test_as_auto_equals_a_full_auto_run_and_simulates_only_what_auto_closes_othe
     assert (res.closed_with != [sim.auto_synergy(c) for c in res.palm_clearance]).any()  # the neck pinches
     derived = grasp_test.as_auto(res, p, q, n_threads=2)
     full = sim.evaluate_postures("spray_bottle", p, q, synergy="auto", seed=3, n_threads=2)
-    for f in dataclasses.fields(full):
-        if f.name != "meta":
-            got, want = getattr(derived, f.name), getattr(full, f.name)
-            if isinstance(want, np.ndarray):
-                np.testing.assert_array_equal(got, want, err_msg=f.name)
-            else:
-                assert got == want, f.name
+    _assert_same_results(derived, full)
     with pytest.raises(ValueError, match="obj_p_hand"):
         grasp_test.as_auto(res, p[:-1], q[:-1])
