@@ -120,11 +120,14 @@ def harness(p: np.ndarray, q: np.ndarray, synergy: list[str], n_threads: int) ->
 
 
 def default_protocol(p: np.ndarray, q: np.ndarray, synergy: list[str], n_threads: int) -> tuple[float, int]:
-    """Seconds of the default protocol on the same postures, and its steps (every trial that
-    is still held after the settle runs its six pushes)."""
+    """Seconds of the default protocol on the same postures, and its steps (the postures all
+    hold, so no trial stops early and each runs its six pushes)."""
     t0 = time.perf_counter()
     res = evaluate_postures("hammer", p, q, synergy=synergy, n_threads=n_threads, protocol=DEFAULT_PROTOCOL)
     elapsed = time.perf_counter() - t0
+    if not res.success.all():
+        # A failed trial stops early under this protocol, and the step count below assumes none did.
+        raise RuntimeError(f"known-good postures failed under the default protocol: {res.summary()}")
     n = res.meta["steps"]
     pre = n["close"] + n["grip"] + n["release"] + n["settle"]
     pushed = int(np.isfinite(res.push_displacement).all(axis=1).sum())
