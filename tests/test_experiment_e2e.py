@@ -127,10 +127,14 @@ def test_killed_run_loses_nothing_finished(full_run, tmp_path):
     killed = read_jsonl(results)  # every line complete: the reader would warn on a torn one
     assert 2 <= len(killed) < 8, "the run was not killed mid-way"
     assert all(json.loads(ln) for ln in results.read_text().splitlines())
+    (log,) = read_jsonl(out / "invocations.jsonl")  # written as it ran: the kill left it behind
+    assert log["status"] == "running" and log["tasks"] >= len(killed) and log["wall_s"] > 0
     assert cli(["experiment", *TINY, "--executor", "serial", "--out", str(out)]) == 0
     resumed = read_jsonl(results)
     assert comparable(resumed[: len(killed)]) == comparable(killed)
     assert comparable(resumed) == comparable(read_jsonl(full_run / "results.jsonl"))
+    first, second = read_jsonl(out / "invocations.jsonl")
+    assert first == log and second["status"] == "finished"
 
 
 def test_a_terminated_run_logs_its_invocation_and_resumes(full_run, tmp_path):
@@ -141,6 +145,7 @@ def test_a_terminated_run_logs_its_invocation_and_resumes(full_run, tmp_path):
     assert proc.returncode == 130 and "interrupted; everything finished is kept" in err
     (logged,) = read_jsonl(out / "invocations.jsonl")
     assert logged["tasks"] >= len(read_jsonl(results)) >= 1 and logged["wall_s"] > 0
+    assert logged["status"] == "interrupted"
     assert cli(["experiment", *TINY, "--executor", "serial", "--out", str(out)]) == 0
     assert comparable(read_jsonl(results)) == comparable(read_jsonl(full_run / "results.jsonl"))
 

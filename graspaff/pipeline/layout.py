@@ -2,7 +2,7 @@
 
     config.json                    the configuration (everything that changes numbers)
     results.jsonl                  one line per finished (object, run, algorithm)
-    invocations.jsonl              wall time of every invocation (for the report)
+    invocations.jsonl              wall time of every invocation, kept up to date as it runs (for the report)
     demonstrations/<object>.npz    the teacher's demonstrations (cached)
     baselines/<object>.json        ceiling and floor of the object (a copy of the baseline cache's entry
                                    or computed here; its ``source`` says which)
@@ -52,18 +52,33 @@ def machine() -> str:
     return f"{cpu}, {cores} CPUs{memory}, {platform.system()} {platform.release()}, Python {platform.python_version()}"
 
 
-def log_invocation(out: Path, t_start: float, n_done: int, executor: str, workers: int | None,
-                   version: str) -> None:
-    """Append one invocation's start, wall time, finished tasks, executor, code version and
-    machine (:func:`machine`)."""
-    path = out / "invocations.jsonl"
-    old = path.read_text(encoding="utf-8") if path.exists() else ""
-    line = json.dumps(to_jsonable({
-        "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(t_start)),
-        "wall_s": time.time() - t_start, "tasks": n_done, "executor": executor, "workers": workers,
-        "code_version": version, "machine": machine(),
-    }))
-    atomic_write_text(path, old + line + "\n")
+class InvocationLog:
+    """One invocation's line of ``invocations.jsonl``: its start, wall time, finished tasks,
+    executor, code version, machine (:func:`machine`) and ``status``.
+
+    The line is written when the invocation starts and rewritten after every finished task, so
+    an invocation killed without warning (SIGKILL, a machine taken back, the out-of-memory
+    killer) keeps ``status: "running"`` with its wall time up to its last finished task;
+    :meth:`end` sets ``"finished"`` (every task done) or ``"interrupted"`` (Ctrl-C, SIGTERM, an
+    error, ``stop_after``). Invocations of one folder run one at a
+    time (they append to the same results file), so the lines before this one stay as read.
+    """
+
+    def __init__(self, out: Path, executor: str, workers: int | None, version: str) -> None:
+        self.path = out / "invocations.jsonl"
+        self.before = self.path.read_text(encoding="utf-8") if self.path.exists() else ""
+        self.t_start = time.time()
+        self.fields = {"started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(self.t_start)),
+                       "executor": executor, "workers": workers, "code_version": version, "machine": machine()}
+        self.update(0)
+
+    def update(self, n_done: int, status: str = "running") -> None:
+        line = json.dumps(to_jsonable({**self.fields, "wall_s": time.time() - self.t_start, "tasks": n_done,
+                                       "status": status}))
+        atomic_write_text(self.path, self.before + line + "\n")
+
+    def end(self, n_done: int, finished: bool) -> None:
+        self.update(n_done, "finished" if finished else "interrupted")
 
 
 def _check_invocation(rec: dict) -> None:

@@ -507,6 +507,12 @@ def _reasons(counts: dict) -> str:
     return ", ".join(f"{k} {v}" for k, v in sorted(counts.items(), key=lambda kv: -kv[1])) or "none"
 
 
+def _killed(invocations: list[dict]) -> str:
+    """How many invocations ended without a word (their log line still says ``running``)."""
+    n = sum(i.get("status") == "running" for i in invocations)
+    return f", {n} killed without warning: their wall time runs to their last finished task" if n else ""
+
+
 def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) -> Path:
     """Write ``report.md`` and its figures for the experiment in ``results_dir``.
 
@@ -552,7 +558,7 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
         f"Runs per object: {', '.join(f'{o} {n}' for o, n in n_runs.items())}  ",
         *(f"Machine: {m}  " for m in sorted({i["machine"] for i in invocations if i.get("machine")})),
         f"Wall time of the invocations: {sum(i['wall_s'] for i in invocations):.1f} s "
-        f"({len(invocations)} invocation(s)); task time summed over workers: "
+        f"({len(invocations)} invocation(s){_killed(invocations)}); task time summed over workers: "
         f"{sum(r['timing']['total_s'] for r in records):.1f} s (model selection "
         f"{sum(r['timing']['select_s'] for r in records):.1f} s, sampled-back physics "
         f"{sum(r['timing']['sim_s'] for r in records):.1f} s)",

@@ -18,7 +18,6 @@ the same settings made.
 from __future__ import annotations
 
 import os
-import time
 from pathlib import Path
 
 from graspaff.exceptions import InputError
@@ -28,7 +27,7 @@ from graspaff.pipeline.executors import check_executor_spec, check_workers, make
 from graspaff.pipeline.layout import (
     baseline_path,
     demonstrations_path,
-    log_invocation,
+    InvocationLog,
     model_relpath,
     read_invocations,
 )
@@ -271,23 +270,28 @@ def run_experiment(
         for a in config.algorithms
         if (o, r, a) not in finished
     ]
-    t_start = time.time()
     n_done = 0
     n_base = sum(config.samples_back > 0 and not baseline_path(out, o).exists() for o in config.objects)
     total = len(demo_tasks) + n_base + len(run_tasks)
     bar = Progress(total, "experiment", enabled=progress)
+    log = InvocationLog(out, executor, workers, version)
+
+    def advance(description: str) -> None:
+        nonlocal n_done
+        n_done += 1
+        log.update(n_done)
+        bar.advance(description)
+
     try:
         with make_executor(executor, workers) as ex:
             for task, _ in ex.imap_unordered(demonstrations_task, demo_tasks):
-                n_done += 1
-                bar.advance(f"{task['object']} demonstrations")
+                advance(f"{task['object']} demonstrations")
                 if stop_after is not None and n_done >= stop_after:
                     break
             if stop_after is None or n_done < stop_after:
                 base_tasks = _baseline_tasks(out, config, version, cache_dir) if config.samples_back > 0 else []
                 for _ in range(n_base - len(base_tasks)):
-                    n_done += 1
-                    bar.advance("baseline from the cache")
+                    advance("baseline from the cache")
                 for task, res in ex.imap_unordered(dispatch, base_tasks + run_tasks):
                     if task["kind"] == "run":
                         store.append(res)
@@ -295,12 +299,11 @@ def run_experiment(
                         # stored by the driver, so workers of a cluster need no access to the cache
                         cache.store(task["source"]["cache_entry"], task["cache_inputs"],
                                     {k: v for k, v in res.items() if k not in ("source", "code_version")})
-                    n_done += 1
-                    bar.advance(_describe(task, res))
+                    advance(_describe(task, res))
                     if stop_after is not None and n_done >= stop_after:
                         break
     finally:
-        log_invocation(out, t_start, n_done, executor, workers, version)
+        log.end(n_done, finished=n_done == total)
     keys = {(o, r, a) for o in config.objects for r in range(config.runs) for a in config.algorithms}
     return [rec for rec in ResultsStore(out / "results.jsonl").records()
             if (rec["object"], rec["run"], rec["algorithm"]) in keys]

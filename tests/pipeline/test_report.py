@@ -73,7 +73,9 @@ def results_dir(tmp_path_factory):
         "floor": {"success": 0.025, "ci": [0.0, 0.1], "reasons": {"no_contact": 39}},
     })
     (out / "invocations.jsonl").write_text(json.dumps({"wall_s": 12.5, "tasks": 12}) + "\n"
-                                           + json.dumps({"wall_s": 2.0, "machine": "Test CPU, 2 CPUs"}) + "\n")
+                                           + json.dumps({"wall_s": 2.0, "machine": "Test CPU, 2 CPUs",
+                                                         "status": "finished"}) + "\n"
+                                           + json.dumps({"wall_s": 1.5, "status": "running"}) + "\n")
     return out
 
 
@@ -103,7 +105,7 @@ def test_report_tables_hold_the_numbers(results_dir, tmp_path):
     assert re.search(rf"\| hammer \| precision \| [^|]+ \| {np.mean(err):.1f} ± {np.std(err):.1f} \(3/3\) \|", text)
     # physics table: ceiling, own synergy and floor of the hammer
     assert re.search(r"\| hammer \| learned \| 0\.875 \[0\.700, 0\.950\] \| 0\.925 \|.*\| 0\.025 ", text)
-    assert "no_contact 39" in text and "14.5 s (2 invocation(s))" in text and "Machine: Test CPU, 2 CPUs" in text
+    assert "no_contact 39" in text and "16.0 s (3 invocation(s), 1 killed without warning" in text and "Machine: Test CPU, 2 CPUs" in text
     # how each component's successes closed (a precision component closing as wraps shows)
     assert "| closed as |" in text and re.search(r"\| (pinch|wrap) [1-9]\d* \|", text)
     assert "(no figure: model or demonstrations file missing" in text
