@@ -507,6 +507,32 @@ def _reasons(counts: dict) -> str:
     return ", ".join(f"{k} {v}" for k, v in sorted(counts.items(), key=lambda kv: -kv[1])) or "none"
 
 
+def reproduce_command(fingerprint: dict, objects: list[str], algorithms: list[str], runs: int) -> str | None:
+    """The shell command that regenerates a results folder, models included (``None`` when the
+    fingerprint is not this code's configuration, e.g. a folder of an older version)."""
+    import shlex
+
+    from graspaff.pipeline.commands.experiment import command_line
+    from graspaff.pipeline.config import ExperimentConfig
+
+    try:
+        config = ExperimentConfig(objects=tuple(objects), algorithms=tuple(algorithms), runs=runs,
+                                  **{k: tuple(v) if isinstance(v, list) else v for k, v in fingerprint.items()})
+    except TypeError:
+        return None
+    return shlex.join(command_line(config))
+
+
+def _reproduce_lines(fingerprint: dict, records: list[dict], objs: list[str], algs: list[str],
+                     versions: list[str]) -> list[str]:
+    command = reproduce_command(fingerprint, objs, algs, 1 + max(r["run"] for r in records))
+    if command is None:
+        return []
+    return [f"Regenerate the folder, models and demonstrations included (the same numbers, every seed "
+            f"follows from the master seed), with the code at {', '.join(f'`{v}`' for v in versions)} "
+            f"installed from its lock: `{command}` (DIR: an empty folder, or this one to resume it).", ""]
+
+
 def _killed(invocations: list[dict]) -> str:
     """How many invocations ended without a word (their log line still says ``running``)."""
     n = sum(i.get("status") == "running" for i in invocations)
@@ -546,6 +572,7 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
         raise InputError("must be a dictionary with a 'fingerprint' dictionary", path=src / "config.json",
                          field="fingerprint")
     library_sets = _library_sets(config, records)
+    fingerprint = config.get("fingerprint") or records[0]["params"]
     dst.mkdir(parents=True, exist_ok=True)
 
     md: list[str] = ["# graspaff experiment report", ""]
@@ -565,9 +592,10 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
         "",
         "Parameters: "
         + ", ".join(f"`{k}={'default' if v is None else v}`"
-                    for k, v in sorted((config.get("fingerprint") or records[0]["params"]).items()))
+                    for k, v in sorted(fingerprint.items()))
         + " (`max_components=default`: B of the object; `n_per_type=default`: the SPEC §5 counts)",
         "",
+        *_reproduce_lines(fingerprint, records, objs, algs, versions),
         "Log-likelihoods are w.r.t. Lebesgue measure on positions (m³) times the uniform probability "
         "measure on S³ for orientations; test CLL is the sum over the test draw.",
         "",
