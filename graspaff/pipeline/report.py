@@ -507,27 +507,27 @@ def _reasons(counts: dict) -> str:
     return ", ".join(f"{k} {v}" for k, v in sorted(counts.items(), key=lambda kv: -kv[1])) or "none"
 
 
-def reproduce_command(fingerprint: dict, objects: list[str], algorithms: list[str], runs: int) -> str | None:
-    """The shell command that regenerates a results folder, models included (``None`` when the
-    fingerprint is not this code's configuration, e.g. a folder of an older version)."""
+def reproduce_command(fingerprint: dict, objects: list[str], algorithms: list[str], runs: int) -> str:
+    """The ``graspaff experiment`` command that regenerates a results folder, models included.
+
+    Every setting is spelled out, so that a later version's defaults do not change what it
+    runs; a ``None`` setting (the object's own bound or counts) is left out, since no flag takes
+    it. Each key of the fingerprint is the flag of its name
+    (``tests/pipeline/test_reproduce_command.py`` parses the command back to the configuration).
+    """
     import shlex
 
-    from graspaff.pipeline.commands.experiment import command_line
-    from graspaff.pipeline.config import ExperimentConfig
-
-    try:
-        config = ExperimentConfig(objects=tuple(objects), algorithms=tuple(algorithms), runs=runs,
-                                  **{k: tuple(v) if isinstance(v, list) else v for k, v in fingerprint.items()})
-    except TypeError:
-        return None
-    return shlex.join(command_line(config))
+    argv = ["graspaff", "experiment"]
+    for key, value in {"objects": objects, "algorithms": algorithms, "runs": runs, **fingerprint}.items():
+        if value is not None:
+            argv += ["--" + key.replace("_", "-"),
+                     ",".join(map(str, value)) if isinstance(value, (list, tuple)) else str(value)]
+    return shlex.join(argv + ["--out", "DIR"])
 
 
 def _reproduce_lines(fingerprint: dict, records: list[dict], objs: list[str], algs: list[str],
                      versions: list[str]) -> list[str]:
     command = reproduce_command(fingerprint, objs, algs, 1 + max(r["run"] for r in records))
-    if command is None:
-        return []
     return [f"Regenerate the folder, models and demonstrations included (the same numbers, every seed "
             f"follows from the master seed), with the code at {', '.join(f'`{v}`' for v in versions)} "
             f"installed from its lock: `{command}` (DIR: an empty folder, or this one to resume it).", ""]

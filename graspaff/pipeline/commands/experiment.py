@@ -80,22 +80,6 @@ def config_from_args(args: argparse.Namespace):
     )
 
 
-def command_line(config, out: str = "DIR") -> list[str]:
-    """The ``graspaff experiment`` command that rebuilds ``config`` (the inverse of
-    :func:`config_from_args`): every setting spelled out, so that a later code version's
-    defaults do not change it; a ``None`` setting (the object's own bound or counts) is left
-    out, since no flag takes it."""
-    import dataclasses
-
-    argv = ["graspaff", NAME]
-    for field in dataclasses.fields(config):
-        value = getattr(config, field.name)
-        if value is not None:
-            argv += ["--" + field.name.replace("_", "-"),
-                     ",".join(map(str, value)) if isinstance(value, tuple) else str(value)]
-    return argv + ["--out", out]
-
-
 def run(args: argparse.Namespace) -> int:
     from graspaff.pipeline.runner import run_experiment
     from graspaff.pipeline.table import summary_table
