@@ -534,9 +534,10 @@ def _reproduce_lines(fingerprint: dict, records: list[dict], objs: list[str], al
 
 
 def _killed(invocations: list[dict]) -> str:
-    """How many invocations ended without a word (their log line still says ``running``)."""
+    """How many invocations did not end (their log line still says ``running``): killed without
+    warning, or still running while the report is made."""
     n = sum(i.get("status") == "running" for i in invocations)
-    return f", {n} killed without warning: their wall time runs to their last finished task" if n else ""
+    return f", {n} killed without warning or still running: their wall time runs to their last finished task" if n else ""
 
 
 def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) -> Path:

@@ -107,7 +107,7 @@ def test_report_tables_hold_the_numbers(results_dir, tmp_path):
     assert re.search(r"\| hammer \| learned \| 0\.875 \[0\.700, 0\.950\] \| 0\.925 \|.*\| 0\.025 ", text)
     assert re.search(r"Regenerate the folder.*`graspaff experiment --objects hammer,plate --algorithms "
                      r"learned,fixed,fixed-best --runs 3 --attempts 2 .*--draw 10,5,5,5 .*--out DIR`", text)
-    assert "no_contact 39" in text and "16.0 s (3 invocation(s), 1 killed without warning" in text and "Machine: Test CPU, 2 CPUs" in text
+    assert "no_contact 39" in text and "16.0 s (3 invocation(s), 1 killed without warning or still running" in text and "Machine: Test CPU, 2 CPUs" in text
     # how each component's successes closed (a precision component closing as wraps shows)
     assert "| closed as |" in text and re.search(r"\| (pinch|wrap) [1-9]\d* \|", text)
     assert "(no figure: model or demonstrations file missing" in text
