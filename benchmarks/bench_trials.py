@@ -130,8 +130,7 @@ def default_protocol(p: np.ndarray, q: np.ndarray, synergy: list[str], n_threads
         raise RuntimeError(f"known-good postures failed under the default protocol: {res.summary()}")
     n = res.meta["steps"]
     pre = n["close"] + n["grip"] + n["release"] + n["settle"]
-    pushed = int(np.isfinite(res.push_displacement).all(axis=1).sum())
-    return elapsed, p.shape[0] * pre + pushed * len(res.push_displacement[0]) * n["push"]
+    return elapsed, p.shape[0] * (pre + res.push_displacement.shape[1] * n["push"])
 
 
 def main() -> None:

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 import os
+import shlex
 import time
 from collections import Counter, defaultdict
 from pathlib import Path
@@ -515,8 +516,6 @@ def reproduce_command(fingerprint: dict, objects: list[str], algorithms: list[st
     it. Each key of the fingerprint is the flag of its name
     (``tests/pipeline/test_reproduce_command.py`` parses the command back to the configuration).
     """
-    import shlex
-
     argv = ["graspaff", "experiment"]
     for key, value in {"objects": objects, "algorithms": algorithms, "runs": runs, **fingerprint}.items():
         if value is not None:
