@@ -17,30 +17,73 @@ Two questions, each printed as a table:
    ``ttest_ind``, and a paired test on the shared draws with no correlation credited) detects
    with power 0.8 at alpha 0.05, for p = 0.5 (the largest binomial variance).
 
-Run: ``python scripts/power_samples_back.py`` (under a minute on one core, no simulator).
+3. **What the full study measured** (``--study``, default the published
+   ``docs/results/full-study``): per object and algorithm, the between-run spread
+   ``sigma_b`` of the per-run sampled-back success (:func:`between_run_sd`, the spread left
+   after the binomial part), the smallest difference the t-test detects at that spread for
+   ``S`` = 200, 250 and 500, and the learned offset's measured lead over each baseline.
+
+Table 1's object rows use every grasp type's own ``auto`` ceiling, measured by the study's
+baselines (the physical judgement compares a component with its type's ceiling).
+
+Run: ``python scripts/power_samples_back.py [--study DIR]`` (about a minute on one core, no
+simulator).
 """
 
 from __future__ import annotations
 
 import argparse
 import functools
+from pathlib import Path
 
 import numpy as np
 from scipy import optimize, stats
 
+from graspaff.exceptions import InputError
 from graspaff.metrics import CEILING_FRACTION, wilson_interval
+from graspaff.results import read_json, read_jsonl
 from sim.objects import get_object
 
 POWER = 0.8
 ALPHA = 0.05
-#: The object's "auto" ceiling measured by the one-run-per-object study of docs/experiments.md.
-OBJECT_CEILING = {"hammer": 0.964, "spray_bottle": 0.806, "plate": 0.454, "spoon": 0.544}
+FRACTIONS = (0.4, 0.5, 0.6, 0.7)
+DEFAULT_STUDY = Path(__file__).resolve().parents[1] / "docs" / "results" / "full-study"
 
 
-def smallest_share(name: str) -> float:
-    """Smallest grasp-type share of the object's demonstrations (SPEC §5 counts, ``sim.objects``)."""
-    counts = [g.n_samples for g in get_object(name).grasp_types]
-    return min(counts) / sum(counts)
+def type_shares(name: str) -> dict[str, float]:
+    """Each grasp type's share of the object's demonstrations (SPEC §5 counts, ``sim.objects``)."""
+    counts = {g.name: g.n_samples for g in get_object(name).grasp_types}
+    total = sum(counts.values())
+    return {t: n / total for t, n in counts.items()}
+
+
+def type_ceilings(study: Path) -> dict[str, dict[str, float]]:
+    """Per object, each grasp type's ``auto`` ceiling from the study's cached baselines."""
+    out = {}
+    for path in sorted((study / "baselines").glob("*.json")):
+        b = read_json(path)
+        groups = b["ceiling_auto"]["per_group"]
+        out[b["object"]] = {name: g["success"] for name, g in zip(b["grasp_names"], groups)}
+    if not out:
+        raise InputError("has no baselines/*.json: pass the folder of a finished experiment", field="--study",
+                         path=study)
+    return out
+
+
+def between_run_sd(successes: np.ndarray, n: int) -> float:
+    """Between-run standard deviation of per-run success fractions of ``n`` postures each.
+
+    A run's fraction varies by the between-run variance plus its binomial variance
+    ``p (1 - p) / n``; ``p̂ (1 - p̂) / (n - 1)`` estimates the latter without bias, so the
+    method-of-moments estimate is the sample variance less its mean, floored at zero.
+    """
+    p = np.asarray(successes, dtype=float)
+    if p.ndim != 1 or p.size < 2:
+        raise ValueError(f"successes: need a 1-D array of at least 2 runs, got shape {p.shape}")
+    if n < 2:
+        raise ValueError(f"n: need at least 2 postures per run, got {n}")
+    binomial = float(np.mean(p * (1.0 - p))) / (n - 1)
+    return float(np.sqrt(max(float(np.var(p, ddof=1)) - binomial, 0.0)))
 
 
 @functools.lru_cache(maxsize=None)
@@ -96,35 +139,37 @@ def detectable_difference(sigma: float, n_runs: int, paired: bool) -> float:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=30, help="runs per object and algorithm")
+    ap.add_argument("--study", type=Path, default=DEFAULT_STUDY,
+                    help="results folder of a finished experiment (baselines/, results.jsonl)")
     args = ap.parse_args(argv)
     if args.runs < 2:
         ap.error(f"--runs: need at least 2 runs for a t-test, got {args.runs}")
+    ceilings = type_ceilings(args.study)
 
-    ceilings = (1.0, 0.96, 0.8, 0.54, 0.45)
-    fractions = (0.4, 0.5, 0.6, 0.7)
     print(f"1. Postures per component for power {POWER} to judge a component at p = f x ceiling failing")
     print("   (Wilson 95 % upper end < 0.8 x ceiling); last columns: false alarms at p = ceiling and p = 0.8 x ceiling, n = 80")
-    print("   ceiling | " + " | ".join(f"f={f:.1f}" for f in fractions) + " | P(fail | p=c) | P(fail | p=0.8c)")
-    needed = {}
-    for c in ceilings:
-        row = [smallest_n(f * c, c) for f in fractions]
-        needed[c] = dict(zip(fractions, row))
+    print("   ceiling | " + " | ".join(f"f={f:.1f}" for f in FRACTIONS) + " | P(fail | p=c) | P(fail | p=0.8c)")
+    for c in (1.0, 0.9, 0.8, 0.7, 0.55):
+        row = [smallest_n(f * c, c) for f in FRACTIONS]
         alarm = judged_failing_probability(80, c, c)
         edge = judged_failing_probability(80, CEILING_FRACTION * c, c)
         print(f"   {c:7.2f} | " + " | ".join(f"{'>1000' if n is None else n:>5}" for n in row)
               + f" | {alarm:13.2e} | {edge:.3f}")
     print()
-    print("   samples_back that gives an object's smallest type that many postures (n / share), at the")
-    print("   object's measured ceiling:")
-    print("   object        share ceiling | " + " | ".join(f"f={f:.1f}" for f in fractions)
+    print("   samples_back that gives each type that many postures (n / share) at its own measured")
+    print(f"   ceiling ({args.study}); an object needs its largest row:")
+    print("   object        type             share ceiling | " + " | ".join(f"f={f:.1f}" for f in FRACTIONS)
           + " | power at 500 for f=0.5 / 0.6")
-    for o, c in OBJECT_CEILING.items():
-        share = smallest_share(o)
-        row = [smallest_n(f * c, c) for f in fractions]
-        n500 = int(500 * share)
-        print(f"   {o:13s} {share:5.3f} {c:7.3f} | "
-              + " | ".join(f"{'-' if n is None else int(np.ceil(n / share)):>5}" for n in row)
-              + f" | {judged_failing_probability(n500, 0.5 * c, c):.3f} / {judged_failing_probability(n500, 0.6 * c, c):.3f}")
+    for o, per_type in ceilings.items():
+        shares = type_shares(o)
+        for t, c in per_type.items():
+            share = shares[t]
+            row = [smallest_n(f * c, c) for f in FRACTIONS]
+            n500 = int(500 * share)
+            print(f"   {o:13s} {t:16s} {share:5.3f} {c:7.3f} | "
+                  + " | ".join(f"{'-' if n is None else int(np.ceil(n / share)):>5}" for n in row)
+                  + f" | {judged_failing_probability(n500, 0.5 * c, c):.3f} / "
+                  f"{judged_failing_probability(n500, 0.6 * c, c):.3f}")
     print()
     print(f"2. Smallest learned - fixed difference in per-run success detected with power {POWER} "
           f"(alpha {ALPHA}, {args.runs} runs, p = 0.5)")
@@ -135,7 +180,35 @@ def main(argv: list[str] | None = None) -> int:
             row = [detectable_difference(np.sqrt(sigma_b**2 + 0.25 / s), args.runs, paired) for s in sizes]
             print(f"   {sigma_b:7.2f} | {'paired' if paired else 'ttest_ind':8s} | "
                   + " | ".join(f"{d:6.3f}" for d in row))
+    print()
+    print_measured_spread(args.study)
     return 0
+
+
+def print_measured_spread(study: Path) -> None:
+    """Table 3: the between-run spread the study measured, and what the t-test resolves at it."""
+    records = [r for r in read_jsonl(study / "results.jsonl") if r.get("sim_success") is not None]
+    cells: dict[tuple[str, str], list[dict]] = {}
+    for r in records:
+        cells.setdefault((r["object"], r["algorithm"]), []).append(r)
+    sizes = (200, 250, 500)
+    print(f"3. Measured in {study}: per-run sampled-back success, its between-run spread sigma_b, the")
+    print(f"   smallest difference ttest_ind detects (power {POWER}, alpha {ALPHA}) at that spread and S postures,")
+    print("   and the learned offset's lead over the baseline")
+    print("   object        algorithm  runs   mean     sd  sigma_b | " + " | ".join(f"S={s:>4}" for s in sizes)
+          + " | learned lead")
+    for (o, a), rs in sorted(cells.items(), key=lambda kv: (kv[0][0], kv[0][1] != "learned", kv[0][1])):
+        p = np.array([r["sim_success"] for r in rs])
+        n = int(rs[0]["sim_n"])
+        sigma_b = between_run_sd(p, n)
+        mean = float(p.mean())
+        row = [detectable_difference(np.sqrt(sigma_b**2 + mean * (1 - mean) / s), len(p), paired=False)
+               for s in sizes]
+        learned = cells.get((o, "learned"))
+        lead = "" if a == "learned" or learned is None else \
+            f"{np.mean([r['sim_success'] for r in learned]) - mean:+.3f}"
+        print(f"   {o:13s} {a:10s} {len(p):4d} {mean:6.3f} {p.std(ddof=1):6.3f} {sigma_b:8.3f} | "
+              + " | ".join(f"{d:6.3f}" for d in row) + f" | {lead}")
 
 
 if __name__ == "__main__":

@@ -477,6 +477,35 @@ def recorded_versions(results_dir: str | os.PathLike) -> list[str]:
                          read_jsonl(src / "results.jsonl", check=check_record))
 
 
+def _per_type_section(records: list[dict], baselines: dict[str, dict], objs: list[str],
+                      algs: list[str]) -> list[str]:
+    """Markdown: per grasp type, its ceiling beside the pooled sampled-back success of the
+    components that are its true positive, and in how many runs the physical judgement failed them."""
+    rows = []
+    for o in objs:
+        b = baselines.get(o)
+        if not b or "per_group" not in b["ceiling_auto"]:
+            continue
+        for k, (name, ceiling) in enumerate(zip(b["grasp_names"], b["ceiling_auto"]["per_group"])):
+            cells = []
+            for a in algs:
+                tps = [c for r in records if r["object"] == o and r["algorithm"] == a
+                       for c in r["match"]["components"] if c["status"] == "tp" and c["matched_type"] == k]
+                n = sum(c.get("sim_n", 0) for c in tps)
+                failed = sum(c.get("physical_status") == "sim_fail" for c in tps)
+                cells.append(f"{sum(c.get('sim_successes', 0) for c in tps) / n:.3f} ({failed}/{len(tps)} failed)"
+                             if n else "—")
+            rows.append([o, name, f"{fmt(ceiling['success'], '.3f')}", *cells])
+    if not rows:
+        return []
+    return ["### Sampled-back success per grasp type", "",
+            "Each type's true-positive components, their sampled-back postures pooled over runs, beside "
+            "the type's ceiling (\"auto\"); in brackets the runs whose true positive the physical judgement "
+            f"failed (upper end of its Wilson 95% interval below {CEILING_FRACTION:g} × the ceiling) "
+            "of the runs that found the type.", "",
+            _md_table(["object", "grasp type", "ceiling", *(f"{a} offset" for a in algs)], rows), ""]
+
+
 def _offset_section(records: list[dict], objs: list[str], algs: list[str]) -> list[str]:
     """Markdown: per object and grasp type, each algorithm's offset error (mm, the reference-point
     widening of :func:`graspaff.offsets.offset_widening`) over runs."""
@@ -681,6 +710,7 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
                 rows.append([o, name, str(auto["n"]), f"{fmt(auto['success'], '.3f')} {fmt_ci(auto['ci'])}",
                              f"{fmt(own['success'], '.3f')} {fmt_ci(own['ci'])}"])
         md += [_md_table(["object", "grasp type", "postures", "auto", "own synergy"], rows), ""]
+        md += _per_type_section(records, baselines, objs, algs)
 
     md += ["### Failure reasons", "", "Counts of failed postures, summed over runs.", ""]
     rows = []

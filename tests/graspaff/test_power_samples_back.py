@@ -2,12 +2,14 @@
 detectable difference is the t-test's."""
 
 import importlib.util
+import json
 from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy import stats
 
+from graspaff.exceptions import InputError
 from graspaff.metrics import CEILING_FRACTION, wilson_interval
 
 _spec = importlib.util.spec_from_file_location(
@@ -41,3 +43,58 @@ def test_the_detectable_difference_has_the_t_tests_power():
     b = rng.normal(0.0, sigma, size=(4000, runs))
     hits = stats.ttest_ind(a, b, axis=1).pvalue < power.ALPHA
     assert hits.mean() == pytest.approx(power.POWER, abs=0.025)
+
+
+@pytest.mark.parametrize("sigma_b", [0.0, 0.03, 0.08])
+def test_the_between_run_spread_is_recovered_from_simulated_runs(sigma_b):
+    rng = np.random.default_rng(1)
+    n, runs = 500, 4000
+    p = np.clip(rng.normal(0.55, sigma_b, size=runs), 0.0, 1.0)
+    fractions = rng.binomial(n, p) / n
+    # the naive sd carries the binomial part, sqrt(0.55 * 0.45 / 500) = 0.022 at sigma_b = 0
+    assert power.between_run_sd(fractions, n) == pytest.approx(sigma_b, abs=0.004)
+    assert np.std(fractions, ddof=1) > power.between_run_sd(fractions, n) + 0.002
+
+
+@pytest.mark.parametrize("successes, n, field", [(np.array([0.5]), 500, "successes"),
+                                                  (np.ones((3, 2)), 500, "successes"),
+                                                  (np.array([0.4, 0.6]), 1, "n")])
+def test_the_between_run_spread_refuses_what_it_cannot_estimate(successes, n, field):
+    with pytest.raises(ValueError, match=field):
+        power.between_run_sd(successes, n)
+
+
+def _study(tmp_path, records):
+    (tmp_path / "baselines").mkdir()
+    (tmp_path / "baselines" / "hammer.json").write_text(json.dumps({
+        "object": "hammer", "grasp_names": ["precision", "power"],
+        "ceiling_auto": {"success": 0.9, "per_group": [{"success": 0.8}, {"success": 1.0}]}}))
+    (tmp_path / "results.jsonl").write_text("".join(json.dumps(r) + "\n" for r in records))
+    return tmp_path
+
+
+def test_each_types_ceiling_comes_from_the_studys_baselines(tmp_path):
+    assert power.type_ceilings(_study(tmp_path, [])) == {"hammer": {"precision": 0.8, "power": 1.0}}
+    assert set(power.type_shares("hammer")) == {"precision", "power"}
+
+
+def test_a_folder_without_baselines_is_refused_by_name(tmp_path):
+    with pytest.raises(InputError, match="--study"):
+        power.type_ceilings(tmp_path)
+
+
+def test_the_measured_table_gives_each_cells_spread_and_the_learned_lead(tmp_path, capsys):
+    rng = np.random.default_rng(2)
+    records = [{"object": "hammer", "algorithm": a, "run": i, "sim_n": 500,
+                "sim_success": float(rng.binomial(500, p) / 500)}
+               for a, p in (("learned", 0.6), ("fixed", 0.1)) for i in range(30)]
+    records.append({"object": "hammer", "algorithm": "fixed", "run": 30, "sim_n": 0, "sim_success": None})
+    power.print_measured_spread(_study(tmp_path, records))
+    rows = {line.split()[1]: line.split() for line in capsys.readouterr().out.splitlines()
+            if line.strip().startswith("hammer")}
+    learned = np.mean([r["sim_success"] for r in records[:30]])
+    fixed = np.mean([r["sim_success"] for r in records[30:60]])
+    assert rows["learned"][2] == rows["fixed"][2] == "30"
+    assert float(rows["fixed"][3]) == pytest.approx(fixed, abs=5e-4)
+    assert float(rows["fixed"][-1]) == pytest.approx(learned - fixed, abs=5e-4)
+    assert rows["learned"][-1] == "|"  # no lead of the learned offset over itself

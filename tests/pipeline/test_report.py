@@ -180,3 +180,24 @@ def test_girdle_ring_is_the_circle_of_hand_positions_about_the_axis():
     d = ring - mean
     np.testing.assert_allclose(d @ axis, 0.02, atol=1e-12)  # in the hands' plane
     np.testing.assert_allclose(np.linalg.norm(d - np.outer(d @ axis, axis), axis=1), 0.07, atol=1e-12)
+
+
+@pytest.mark.filterwarnings("ignore:Precision loss occurred")
+def test_each_types_true_positives_are_pooled_beside_its_ceiling(results_dir, tmp_path):
+    text = write_report(results_dir, tmp_path / "rep").read_text()
+    records = ResultsStore(results_dir / "results.jsonl").records()
+    ceiling = [0.95, 0.8]
+    for k, name in enumerate(["power", "precision"]):
+        cells = []
+        for alg in ALGORITHMS:
+            n = s = failed = runs = 0
+            for r in records:
+                if r["object"] != "hammer" or r["algorithm"] != alg or r["match"]["type_to_component"].get(str(k)) is None:
+                    continue
+                j = r["match"]["type_to_component"][str(k)]
+                comp = next(c for c in r["sim_per_component"] if c["component"] == j)
+                n, s, runs = n + comp["n"], s + comp["successes"], runs + 1
+                failed += comp["n"] > 0 and wilson_interval(comp["successes"], comp["n"])[1] < 0.8 * ceiling[k]
+            cells.append(f"{s / n:.3f} ({failed}/{runs} failed)" if n else "—")
+        assert f"| hammer | {name} | {ceiling[k]:.3f} | " + " | ".join(cells) + " |" in text
+    assert "| plate | power |" not in text.split("### Sampled-back success per grasp type")[1].split("###")[0]
