@@ -86,22 +86,31 @@ def between_run_sd(successes: np.ndarray, n: int) -> float:
     return float(np.sqrt(max(float(np.var(p, ddof=1)) - binomial, 0.0)))
 
 
-@functools.lru_cache(maxsize=None)
-def largest_failing_count(n: int, ceiling: float) -> int:
-    """Largest count of ``n`` whose Wilson upper end is below CEILING_FRACTION × ceiling (-1: none).
+N_MAX = 1000
 
-    The Wilson upper end grows with the count, so the failing counts are 0 .. this one: a
-    bisection with the library's own :func:`~graspaff.metrics.wilson_interval`.
+
+@functools.lru_cache(maxsize=None)
+def failing_counts(ceiling: float, n_max: int = N_MAX) -> tuple[int, ...]:
+    """For every ``n`` in 0 .. n_max, the largest count of ``n`` whose Wilson upper end is below
+    CEILING_FRACTION × ceiling (-1: none).
+
+    The Wilson upper end grows with the count and falls with ``n`` at a fixed count, so the
+    failing counts are 0 .. this one, and a count failing at ``n`` fails at ``n + 1``: one walk
+    up ``n`` with the library's own :func:`~graspaff.metrics.wilson_interval` (about two of its
+    calls per ``n``; it costs ~2 ms each).
     """
     bar = CEILING_FRACTION * ceiling
-    lo, hi = -1, n  # invariant: count lo fails (or lo == -1), count hi + 1 does not (or hi == n)
-    while lo < hi:
-        mid = (lo + hi + 1) // 2
-        if wilson_interval(mid, n)[1] < bar:
-            lo = mid
-        else:
-            hi = mid - 1
-    return lo
+    out, x = [-1], -1
+    for n in range(1, n_max + 1):
+        while x + 1 <= n and wilson_interval(x + 1, n)[1] < bar:
+            x += 1
+        out.append(x)
+    return tuple(out)
+
+
+def largest_failing_count(n: int, ceiling: float) -> int:
+    """Largest count of ``n`` whose Wilson upper end is below CEILING_FRACTION × ceiling (-1: none)."""
+    return failing_counts(ceiling, max(n, N_MAX))[n]
 
 
 def judged_failing_probability(n: int, p: float, ceiling: float) -> float:
@@ -110,7 +119,7 @@ def judged_failing_probability(n: int, p: float, ceiling: float) -> float:
     return float(stats.binom.cdf(x_max, n, p)) if x_max >= 0 else 0.0
 
 
-def smallest_n(p: float, ceiling: float, power: float = POWER, n_max: int = 1000) -> int | None:
+def smallest_n(p: float, ceiling: float, power: float = POWER, n_max: int = N_MAX) -> int | None:
     """Smallest postures per component with ``judged_failing_probability >= power`` (None: more than n_max).
 
     The power is not monotone in ``n`` (the binomial lattice), so this is the smallest ``n``
@@ -153,7 +162,7 @@ def main(argv: list[str] | None = None) -> int:
         row = [smallest_n(f * c, c) for f in FRACTIONS]
         alarm = judged_failing_probability(80, c, c)
         edge = judged_failing_probability(80, CEILING_FRACTION * c, c)
-        print(f"   {c:7.2f} | " + " | ".join(f"{'>1000' if n is None else n:>5}" for n in row)
+        print(f"   {c:7.2f} | " + " | ".join(f"{f'>{N_MAX}' if n is None else n:>5}" for n in row)
               + f" | {alarm:13.2e} | {edge:.3f}")
     print()
     print("   samples_back that gives each type that many postures (n / share) at its own measured")

@@ -98,3 +98,11 @@ def test_the_measured_table_gives_each_cells_spread_and_the_learned_lead(tmp_pat
     assert float(rows["fixed"][3]) == pytest.approx(fixed, abs=5e-4)
     assert float(rows["fixed"][-1]) == pytest.approx(learned - fixed, abs=5e-4)
     assert rows["learned"][-1] == "|"  # no lead of the learned offset over itself
+
+
+@pytest.mark.parametrize("ceiling", [0.9, 0.45])
+def test_the_walk_finds_the_largest_failing_count_of_every_n(ceiling):
+    bar = CEILING_FRACTION * ceiling
+    for n in (1, 2, 7, 40, 133):
+        brute = max((x for x in range(n + 1) if wilson_interval(x, n)[1] < bar), default=-1)
+        assert power.largest_failing_count(n, ceiling) == brute
