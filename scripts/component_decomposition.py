@@ -106,8 +106,15 @@ def main(argv: list[str] | None = None) -> int:
     print("| component | kind | grasp type | " + " | ".join(CASES) + " |")
     print("| --- " * (3 + len(CASES)) + "|")
     for j, k in enumerate(types):
+        if k is None:  # no test sample was assigned to it: it has no grasp type to compare with
+            print(f"| {j} | {model.kinds_[j]} | — |" + " — |" * len(CASES))
+            continue
         own = demos.labels == k
-        sets = posture_sets(model, j, demos.obj_p_hand[own], demos.obj_q_hand[own], args.n, rng)
+        try:
+            sets = posture_sets(model, j, demos.obj_p_hand[own], demos.obj_q_hand[own], args.n, rng)
+        except ValueError as exc:
+            print(f"error: --{exc}", file=sys.stderr)
+            return 2
         cells = [np.mean(evaluate_postures(args.object, p, q, synergy="auto", seed=args.seed,
                                            n_threads=args.threads).success) for p, q in sets.values()]
         print(f"| {j} | {model.kinds_[j]} | {demos.grasp_names[k]} | " + " | ".join(f"{c:.3f}" for c in cells) + " |",

@@ -83,3 +83,15 @@ def test_a_run_the_results_do_not_hold_is_refused_by_name(tmp_path, capsys):
     assert "no learned result of hammer run 0" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         cd.main(["--results", str(tmp_path), "--object", "hammer", "--n", "0"])
+
+
+def test_a_component_without_a_type_is_shown_empty_and_too_large_an_n_refused(tmp_path, capsys, fitted, monkeypatch):
+    model, tp, tq = fitted
+    monkeypatch.setattr(cd, "component_types", lambda *a: ("m.json", [None, 0]))
+    monkeypatch.setattr(cd.AffordanceMixture, "load", classmethod(lambda cls, path: model))
+    monkeypatch.setattr(cd.Demonstrations, "load", classmethod(
+        lambda cls, path: type("D", (), {"labels": np.zeros(len(tp), dtype=int), "obj_p_hand": tp,
+                                         "obj_q_hand": tq, "grasp_names": ["ring"]})()))
+    assert cd.main(["--results", str(tmp_path), "--object", "hammer", "--n", str(len(tp) + 1)]) == 2
+    out, err = capsys.readouterr()
+    assert "| 0 | girdle | — |" in out and f"--n: the type has {len(tp)} teacher postures" in err
