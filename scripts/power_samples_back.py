@@ -1,6 +1,6 @@
 """Power analysis behind ``graspaff experiment --samples-back`` (issue 12 §3; docs/experiments.md).
 
-Two questions, each printed as a table:
+Three tables:
 
 1. **Physical judgement of one component** (``graspaff.metrics.judge_physically``, "purity"
    rule): a true positive is ``sim_fail`` when the upper end of the Wilson 95 % interval of its
@@ -8,26 +8,21 @@ Two questions, each printed as a table:
    succeeds with probability ``p`` and receives ``n`` postures, the chance it is judged failing
    is the binomial mass of the counts whose Wilson upper end is below the bar (exact, no normal
    approximation). The table gives the smallest ``n`` with power >= 0.8 against components at
-   ``p = f × ceiling`` for ceilings the objects measure, and the ``samples_back`` that gives
-   the *smallest* type of each object that many postures at the object's measured ceiling (a
-   true positive draws about its type's share of the samples back).
+   ``p = f × ceiling`` over a grid of ceilings, and the ``samples_back`` that gives each grasp
+   type that many postures at its own ceiling measured by the study (a true positive draws
+   about its type's share of the samples back).
 2. **Learned vs fixed over 30 runs** (per-run sampled-back success): its variance per run is
    the between-run variance ``sigma_b^2`` plus the binomial ``p (1 - p) / S`` of ``S`` postures.
    The table gives the smallest difference either t-test (the report's two-sample
    ``ttest_ind``, and a paired test on the shared draws with no correlation credited) detects
    with power 0.8 at alpha 0.05, for p = 0.5 (the largest binomial variance).
-
 3. **What the full study measured** (``--study``, default the published
    ``docs/results/full-study``): per object and algorithm, the between-run spread
    ``sigma_b`` of the per-run sampled-back success (:func:`between_run_sd`, the spread left
    after the binomial part), the smallest difference the t-test detects at that spread for
    ``S`` = 200, 250 and 500, and the learned offset's measured lead over each baseline.
 
-Table 1's object rows use every grasp type's own ``auto`` ceiling, measured by the study's
-baselines (the physical judgement compares a component with its type's ceiling).
-
-Run: ``python scripts/power_samples_back.py [--study DIR]`` (about a minute on one core, no
-simulator).
+Run: ``python scripts/power_samples_back.py [--study DIR]`` (45 s on one core, no simulator).
 """
 
 from __future__ import annotations
@@ -41,7 +36,8 @@ from scipy import optimize, stats
 
 from graspaff.exceptions import InputError
 from graspaff.metrics import CEILING_FRACTION, wilson_interval
-from graspaff.results import read_json, read_jsonl
+from graspaff.pipeline.report import read_baselines, type_ceilings
+from graspaff.results import read_jsonl
 from sim.objects import get_object
 
 POWER = 0.8
@@ -57,16 +53,13 @@ def type_shares(name: str) -> dict[str, float]:
     return {t: n / total for t, n in counts.items()}
 
 
-def type_ceilings(study: Path) -> dict[str, dict[str, float]]:
-    """Per object, each grasp type's ``auto`` ceiling from the study's cached baselines."""
-    out = {}
-    for path in sorted((study / "baselines").glob("*.json")):
-        b = read_json(path)
-        groups = b["ceiling_auto"]["per_group"]
-        out[b["object"]] = {name: g["success"] for name, g in zip(b["grasp_names"], groups)}
+def study_type_ceilings(study: Path) -> dict[str, dict[str, float]]:
+    """Per object, each grasp type's ``auto`` ceiling from the study's baselines (the report's reading)."""
+    out = {o: dict(zip(b["grasp_names"], type_ceilings(b))) for o, b in read_baselines(study).items()
+           if type_ceilings(b) is not None}
     if not out:
-        raise InputError("has no baselines/*.json: pass the folder of a finished experiment", field="--study",
-                         path=study)
+        raise InputError("has no baselines/*.json split by grasp type: pass the folder of a finished experiment",
+                         field="--study", path=study)
     return out
 
 
@@ -153,7 +146,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.runs < 2:
         ap.error(f"--runs: need at least 2 runs for a t-test, got {args.runs}")
-    ceilings = type_ceilings(args.study)
+    ceilings = study_type_ceilings(args.study)
 
     print(f"1. Postures per component for power {POWER} to judge a component at p = f x ceiling failing")
     print("   (Wilson 95 % upper end < 0.8 x ceiling); last columns: false alarms at p = ceiling and p = 0.8 x ceiling, n = 80")

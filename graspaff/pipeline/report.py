@@ -418,10 +418,16 @@ def _check_summary(s: Any, part: str, path: Path, group: bool = False) -> None:
             _check_summary(g, f"{part}.per_group[{i}]", path, group=True)
 
 
-def _baselines(results_dir: Path) -> dict[str, dict]:
-    """The cached baselines of the folder, each validated."""
+def read_baselines(results_dir: str | os.PathLike) -> dict[str, dict]:
+    """The cached baselines of an experiment folder (``baselines/<object>.json``), each validated.
+
+    Raises
+    ------
+    InputError
+        When a baseline file is malformed, naming the file and the field.
+    """
     out = {}
-    folder = results_dir / "baselines"
+    folder = Path(results_dir) / "baselines"
     if folder.is_dir():
         for p in sorted(folder.glob("*.json")):
             b = read_json(p)
@@ -483,10 +489,10 @@ def _per_type_section(records: list[dict], baselines: dict[str, dict], objs: lis
     components that are its true positive, and in how many runs the physical judgement failed them."""
     rows = []
     for o in objs:
-        b = baselines.get(o)
-        if not b or "per_group" not in b["ceiling_auto"]:
+        ceilings = type_ceilings(baselines.get(o))
+        if ceilings is None:
             continue
-        for k, (name, ceiling) in enumerate(zip(b["grasp_names"], b["ceiling_auto"]["per_group"])):
+        for k, (name, ceiling) in enumerate(zip(baselines[o]["grasp_names"], ceilings)):
             cells = []
             for a in algs:
                 tps = [c for r in records if r["object"] == o and r["algorithm"] == a
@@ -495,7 +501,7 @@ def _per_type_section(records: list[dict], baselines: dict[str, dict], objs: lis
                 failed = sum(c.get("physical_status") == "sim_fail" for c in tps)
                 cells.append(f"{sum(c.get('sim_successes', 0) for c in tps) / n:.3f} ({failed}/{len(tps)} failed)"
                              if n else "—")
-            rows.append([o, name, f"{fmt(ceiling['success'], '.3f')}", *cells])
+            rows.append([o, name, fmt(ceiling, ".3f"), *cells])
     if not rows:
         return []
     return ["### Sampled-back success per grasp type", "",
@@ -588,7 +594,7 @@ def write_report(results_dir: str | os.PathLike, report_dir: str | os.PathLike) 
     check_output_dir(dst, "out")
     records.sort(key=lambda r: (r["object"], r["run"], r["algorithm"]))
     objs = ordered_objects(records)
-    baselines = _baselines(src)
+    baselines = read_baselines(src)
     records = [judge_record(r, baselines.get(r["object"])) for r in records]
     stats = aggregate(records)
     algs = algorithms_in(records)

@@ -66,21 +66,23 @@ def test_the_between_run_spread_refuses_what_it_cannot_estimate(successes, n, fi
 
 def _study(tmp_path, records):
     (tmp_path / "baselines").mkdir()
+    summary = {"success": 0.9, "ci": [0.8, 0.95], "reasons": {"slip": 2},
+               "per_group": [{"n": 10, "success": 0.8, "ci": [0.5, 0.9]}, {"n": 10, "success": 1.0, "ci": [0.7, 1.0]}]}
     (tmp_path / "baselines" / "hammer.json").write_text(json.dumps({
         "object": "hammer", "grasp_names": ["precision", "power"],
-        "ceiling_auto": {"success": 0.9, "per_group": [{"success": 0.8}, {"success": 1.0}]}}))
+        "ceiling_auto": summary, "ceiling_own": summary, "floor": {"success": 0.0, "ci": [0.0, 0.3], "reasons": {}}}))
     (tmp_path / "results.jsonl").write_text("".join(json.dumps(r) + "\n" for r in records))
     return tmp_path
 
 
 def test_each_types_ceiling_comes_from_the_studys_baselines(tmp_path):
-    assert power.type_ceilings(_study(tmp_path, [])) == {"hammer": {"precision": 0.8, "power": 1.0}}
+    assert power.study_type_ceilings(_study(tmp_path, [])) == {"hammer": {"precision": 0.8, "power": 1.0}}
     assert set(power.type_shares("hammer")) == {"precision", "power"}
 
 
 def test_a_folder_without_baselines_is_refused_by_name(tmp_path):
     with pytest.raises(InputError, match="--study"):
-        power.type_ceilings(tmp_path)
+        power.study_type_ceilings(tmp_path)
 
 
 def test_the_measured_table_gives_each_cells_spread_and_the_learned_lead(tmp_path, capsys):
