@@ -14,7 +14,8 @@ in-process) per offset mode.
 (``sim.teacher.demonstrate``, 1000 / 250 / 250 samples as ``graspaff experiment`` draws
 them) and runs both offset modes, the fixed one with the object's hand-measured offset.
 
-Run: ``python benchmarks/bench_em.py`` (the issue's sizes) or ``--quick``. On a shared
+Run: ``python benchmarks/bench_em.py`` (N = 1000, M in {2, 5, 10}, 60 restarts of 20 steps) or
+``--quick``. On a shared
 machine use ``--threads 1 --clock cpu``: process CPU time is what each library itself
 spends, so the ratio does not depend on how much of a core other jobs leave it.
 """

@@ -1,25 +1,26 @@
-"""Where the protocol's time goes (issue 12 §1): one object-run of each object, stage by stage,
-and one grasp trial's step split by MuJoCo's own timers (not a test).
+"""Where the experiment's time goes, to see what to make faster: one object-run of each object,
+stage by stage, and one grasp trial's step split by MuJoCo's own timers (not a test).
 
 1. *Stages.* One run (``runs=1``) of ``graspaff experiment`` at the given settings (default:
-   the protocol's, ``ExperimentConfig()``), with the baseline cache off, in a scratch folder,
-   once per grasp-test protocol of ``--protocols`` (default: ``default`` and the ``reference``
+   the experiment's, ``ExperimentConfig()``), with the bounds cache off, in a scratch folder,
+   once per grasp protocol of ``--grasp-protocols`` (default: ``default`` and the ``reference``
    it is judged against, in the same process, so their ratio is measured on one machine state).
    Per object: the demonstrations (timed here, as the runner does not time them), model
    selection, scoring and sampled-back physics of each algorithm (the records' ``timing``), and
-   the ceiling + floor (the baseline's ``seconds``). Every task runs on one core, so these are
+   the ceiling + floor (the bounds' ``seconds``). Every task runs on one core, so these are
    CPU seconds. The projection for ``--project-runs`` runs on ``--workers`` cores assumes
-   perfect packing: (runs x the run tasks + the baselines + the demonstrations) / workers (the
-   baselines are paid once per protocol, code and library versions: the baseline cache).
+   perfect packing: (runs x the run tasks + the bounds + the demonstrations) / workers (the
+   bounds are paid once per grasp protocol, code and library versions: the bounds cache).
 2. *Profile.* Each object's family fixtures (``tests/sim/fixtures/known_good``), each stepped
    through one trial of the reference protocol's phases on one ``MjData`` (close held, grip,
    ramped release, settle, one 1 s push; the grip's scaled force limits are left out: they
-   change forces, not the work of a step), with MuJoCo's timers (``MjData.timer``) summed: the
-   share of a step spent in collision, the constraint solver, the rest of ``mj_forward`` and
-   the integration.
+   change forces, not the work of a step), replayed from the grasp test's own state and control
+   builders (``sim.controls``), with MuJoCo's timers (``MjData.timer``) summed: the share of a
+   step spent in collision, the constraint solver, the rest of ``mj_forward`` and the
+   integration.
 
-    .venv/bin/python benchmarks/bench_protocol.py [--objects hammer spoon] [--samples-back 500]
-        [--attempts 60] [--workers 2] [--project-runs 30] [--protocols default,reference]
+    .venv/bin/python benchmarks/bench_protocol.py [--objects hammer,spoon] [--samples-back 500]
+        [--attempts 60] [--workers 2] [--project-runs 30] [--grasp-protocols default,reference]
         [--profile-only] [--out bench.json]
 """
 
@@ -34,18 +35,13 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from graspaff.files import atomic_write_json
+from graspaff.pipeline.arguments import object_list
 from graspaff.pipeline.config import ExperimentConfig
+from graspaff.pipeline.layout import read_bounds
 from graspaff.pipeline.runner import run_experiment
-from graspaff.results import atomic_write_json, read_json, read_jsonl
-from sim.grasp_test import (
-    REFERENCE_PROTOCOL,
-    _closing_targets,
-    _hold_control,
-    _initial_states,
-    _release_control,
-    _Steps,
-    push_control,
-)
+from sim.controls import STATE_SPEC, closing_targets, hold_control, initial_states, push_control, release_control
+from sim.grasp_protocol import REFERENCE_PROTOCOL, PhaseSteps
 from sim.objects import OBJECTS
 from sim.scene import load_scene
 from sim.teacher import demonstrate
@@ -68,21 +64,20 @@ def stage_times(config: ExperimentConfig, workers: int) -> dict:
     with tempfile.TemporaryDirectory(prefix="bench-protocol-") as tmp:
         out = Path(tmp) / "run"
         t0 = time.perf_counter()
-        run_experiment(config, out, workers=workers, progress=False, use_cache=False)
+        records = run_experiment(config, out, workers=workers, progress=False, use_cache=False)
         wall = time.perf_counter() - t0
-        records = read_jsonl(out / "results.jsonl")
-        baselines = {o: read_json(out / "baselines" / f"{o}.json") for o in config.objects} if config.samples_back else {}
+        bounds = read_bounds(out) if config.samples_back else {}
     stages: dict[str, dict[str, float]] = {}
     for o in config.objects:
         t0 = time.perf_counter()
         demonstrate(o, seed=config.seed)
         row = {"demonstrations": time.perf_counter() - t0}
-        for r in (r for r in records if r["object"] == o):
-            a = r["algorithm"]
-            row[f"select {a}"] = r["timing"]["select_s"]
-            row[f"score {a}"] = r["timing"]["score_s"]
-            row[f"physics {a}"] = r["timing"]["sim_s"]
-        row["ceiling + floor"] = baselines[o]["seconds"] if o in baselines else 0.0
+        for r in (r for r in records if r.object == o):
+            a = r.algorithm
+            row[f"select {a}"] = r.timing["select_s"]
+            row[f"score {a}"] = r.timing["score_s"]
+            row[f"physics {a}"] = r.timing["sim_s"]
+        row["ceiling + floor"] = bounds[o]["seconds"] if o in bounds else 0.0
         stages[o] = row
     return {"wall_s": wall, "stages": stages}
 
@@ -95,7 +90,7 @@ def projection(stages: dict[str, dict[str, float]], runs: int, workers: int) -> 
 
 
 def _physics(row: dict[str, float]) -> float:
-    """CPU seconds of an object's grasp trials: sampled back and baselines."""
+    """CPU seconds of an object's grasp trials: sampled back, ceiling and floor."""
     return sum(v for k, v in row.items() if k.startswith(("physics", "ceiling")))
 
 
@@ -106,22 +101,21 @@ def profile(object_name: str) -> dict[str, float]:
     scene = load_scene(object_name)
     model = scene.model
     data = mujoco.MjData(model)
-    steps = _Steps.of(REFERENCE_PROTOCOL, model.opt.timestep)
-    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS.value
+    steps = PhaseSteps.of(REFERENCE_PROTOCOL, model.opt.timestep)
     totals = dict.fromkeys(TIMERS, 0.0)
     n_steps = 0
     for x in postures:
         p = np.array([x["obj_p_hand"]], dtype=float)
         q = np.array([x["obj_q_hand"]], dtype=float)
         q /= np.linalg.norm(q)
-        targets = _closing_targets(scene, x["synergy"])
+        targets = closing_targets(scene, x["synergy"])
         controls = np.concatenate([
-            np.repeat(_hold_control(scene, targets, 1.0, p[0], q[0], "ramp")[None], steps.close, axis=0),
-            _release_control(scene, targets, p[0], q[0], steps, "ramp"),
+            np.repeat(hold_control(scene, targets, 1.0, p[0], q[0], "ramp")[None], steps.close, axis=0),
+            release_control(scene, targets, p[0], q[0], steps, "ramp"),
             np.repeat(push_control(scene, targets, p[0], q[0], REFERENCE_PROTOCOL.push_load)[:1], steps.push, axis=0),
         ])  # fmt: skip
         mujoco.mj_resetData(model, data)
-        mujoco.mj_setState(model, data, _initial_states(scene, p, q, data)[0], spec)
+        mujoco.mj_setState(model, data, initial_states(scene, p, q, data)[0], STATE_SPEC)
         for control in controls:
             data.ctrl[:] = control[: model.nu]
             data.eq_active[:] = control[model.nu : model.nu + model.neq]
@@ -137,13 +131,14 @@ def profile(object_name: str) -> dict[str, float]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     default = ExperimentConfig()
-    ap.add_argument("--objects", nargs="+", default=list(OBJECTS), choices=list(OBJECTS))
+    ap.add_argument("--objects", type=object_list, default=tuple(OBJECTS), metavar="A,B,...",
+                    help="objects, comma separated (default: all)")
     ap.add_argument("--samples-back", type=int, default=default.samples_back)
     ap.add_argument("--attempts", type=int, default=default.attempts)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--project-runs", type=int, default=default.runs)
-    ap.add_argument("--protocols", default="default,reference",
-                    help="grasp-test protocols to time, comma separated (sim.grasp_test.PROTOCOLS)")
+    ap.add_argument("--grasp-protocols", default="default,reference",
+                    help="grasp protocols to time, comma separated (sim.grasp_protocol.PROTOCOLS)")
     ap.add_argument("--profile-only", action="store_true", help="only the MuJoCo timer profile")
     ap.add_argument("--out", type=Path, default=None, help="also write everything as JSON")
     args = ap.parse_args()
@@ -156,7 +151,7 @@ def main() -> None:
         shares = ", ".join(f"{k} {100 * prof[k] / step:.0f} %" for k in TIMERS if k != "step (all)")
         print(f"  {o:14s} {1e6 * step:6.1f} us/step ({prof['steps']} steps): {shares}")
     if not args.profile_only:
-        protocols = [x for x in args.protocols.split(",") if x]
+        protocols = [x for x in args.grasp_protocols.split(",") if x]
         result["protocols"] = {}
         for name in protocols:
             config = ExperimentConfig(objects=tuple(args.objects), runs=1, samples_back=args.samples_back,
@@ -168,13 +163,13 @@ def main() -> None:
         first = result["protocols"][protocols[0]]
         names = sorted({k for row in first["stages"].values() for k in row}, key=lambda k: (k.split()[0], k))
         for name, timed in result["protocols"].items():
-            print(f"\none object-run of each object, protocol {name!r} ({args.workers} workers, "
+            print(f"\none object-run of each object, grasp protocol {name!r} ({args.workers} workers, "
                   f"wall {timed['wall_s']:.0f} s), CPU s:")
             print(f"  {'stage':24s}" + "".join(f"{o:>14s}" for o in args.objects))
             for k in names:
                 print(f"  {k:24s}" + "".join(f"{timed['stages'][o].get(k, 0.0):14.1f}" for o in args.objects))
         for name, timed in result["protocols"].items():
-            print(f"projected, protocol {name!r}: {args.project_runs} runs x {len(args.objects)} objects on "
+            print(f"projected, grasp protocol {name!r}: {args.project_runs} runs x {len(args.objects)} objects on "
                   f"{args.workers} cores ~ {timed['projected_wall_s'] / 60:.0f} min (perfect packing)")
         for name in protocols[1:]:
             other = result["protocols"][name]

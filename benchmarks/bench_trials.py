@@ -7,7 +7,7 @@ Measures, in one run:
   ``mujoco.mj_step`` that simulates the same trials (same model, same initial states, same
   controls, same total number of steps) on one ``MjData``. The bare loop replays
   ``FORMER_PROTOCOL`` (close + settle, then six 1 s pushes = 3500 steps of 2 ms), whose controls
-  are fixed in advance;
+  are fixed in advance, from the grasp test's own state and control builders (``sim.controls``);
 * the default protocol's cost per simulated step relative to that bare loop, at 1 and 2
   threads (its grip uses one model per trial and its pushes start from targets read after the
   settle, which a bare loop would have to rebuild, so it is compared per step).
@@ -30,18 +30,10 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from graspaff.results import atomic_write_json
+from graspaff.files import atomic_write_json
 from sim import evaluate_postures
-from sim.grasp_test import (
-    DEFAULT_PROTOCOL,
-    FORMER_PROTOCOL,
-    _closing_targets,
-    _hold_control,
-    _initial_states,
-    _release_control,
-    _Steps,
-    push_control,
-)
+from sim.controls import STATE_SPEC, closing_targets, hold_control, initial_states, push_control, release_control
+from sim.grasp_protocol import DEFAULT_PROTOCOL, FORMER_PROTOCOL, PhaseSteps
 from sim.scene import load_scene
 
 FIXTURE = Path(__file__).resolve().parent.parent / "tests" / "sim" / "fixtures" / "known_good" / "hammer.json"
@@ -60,11 +52,10 @@ def bare_loop(p: np.ndarray, q: np.ndarray, synergy: list[str]) -> tuple[float, 
     scene = load_scene("hammer")
     model = scene.model
     data = mujoco.MjData(model)
-    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS.value
-    init = _initial_states(scene, p, q, data)
-    after = np.empty(mujoco.mj_stateSize(model, spec))
-    protocol = FORMER_PROTOCOL
-    n = _Steps.of(protocol, model.opt.timestep)
+    init = initial_states(scene, p, q, data)
+    after = np.empty(mujoco.mj_stateSize(model, STATE_SPEC))
+    grasp_protocol = FORMER_PROTOCOL
+    n = PhaseSteps.of(grasp_protocol, model.opt.timestep)
     steps = 0
     elapsed = 0.0
 
@@ -85,22 +76,22 @@ def bare_loop(p: np.ndarray, q: np.ndarray, synergy: list[str]) -> tuple[float, 
         return total
 
     for i in range(p.shape[0]):
-        targets = _closing_targets(scene, synergy[i])
-        held = _hold_control(scene, targets, 1.0, p[i], q[i], protocol.release)
+        targets = closing_targets(scene, synergy[i])
+        held = hold_control(scene, targets, 1.0, p[i], q[i], grasp_protocol.release)
         mujoco.mj_resetData(model, data)
-        mujoco.mj_setState(model, data, init[i], spec)
+        mujoco.mj_setState(model, data, init[i], STATE_SPEC)
         apply(held)
         t0 = time.perf_counter()
         for _ in range(n.close):
             mujoco.mj_step(model, data)
         elapsed += time.perf_counter() - t0
-        release = _release_control(scene, targets, p[i], q[i], n, protocol.release)
+        release = release_control(scene, targets, p[i], q[i], n, grasp_protocol.release)
         elapsed += run(release)
-        mujoco.mj_getState(model, data, after, spec)
+        mujoco.mj_getState(model, data, after, STATE_SPEC)
         steps += n.close + release.shape[0]
-        for control in push_control(scene, targets, p[i], q[i], protocol.push_load):
+        for control in push_control(scene, targets, p[i], q[i], grasp_protocol.push_load):
             mujoco.mj_resetData(model, data)
-            mujoco.mj_setState(model, data, after, spec)
+            mujoco.mj_setState(model, data, after, STATE_SPEC)
             apply(control)
             t0 = time.perf_counter()
             for _ in range(n.push):
@@ -112,7 +103,7 @@ def bare_loop(p: np.ndarray, q: np.ndarray, synergy: list[str]) -> tuple[float, 
 
 def harness(p: np.ndarray, q: np.ndarray, synergy: list[str], n_threads: int) -> tuple[float, int]:
     t0 = time.perf_counter()
-    res = evaluate_postures("hammer", p, q, synergy=synergy, n_threads=n_threads, protocol=FORMER_PROTOCOL)
+    res = evaluate_postures("hammer", p, q, synergy=synergy, n_threads=n_threads, grasp_protocol=FORMER_PROTOCOL)
     elapsed = time.perf_counter() - t0
     if not res.success.all():
         raise RuntimeError(f"known-good postures failed: {res.summary()}")
@@ -123,7 +114,7 @@ def default_protocol(p: np.ndarray, q: np.ndarray, synergy: list[str], n_threads
     """Seconds of the default protocol on the same postures, and its steps (the postures all
     hold, so no trial stops early and each runs its six pushes)."""
     t0 = time.perf_counter()
-    res = evaluate_postures("hammer", p, q, synergy=synergy, n_threads=n_threads, protocol=DEFAULT_PROTOCOL)
+    res = evaluate_postures("hammer", p, q, synergy=synergy, n_threads=n_threads, grasp_protocol=DEFAULT_PROTOCOL)
     elapsed = time.perf_counter() - t0
     if not res.success.all():
         # A failed trial stops early under this protocol, and the step count below assumes none did.

@@ -1,9 +1,9 @@
-"""Which update order of the offset Gaussian gives better held-out CLL? (issue 2, item 3)
+"""Which update order of the offset Gaussian gives better held-out CLL? (It decides the default.)
 
 Fits the learned-offset model with ``update="joint"`` and ``update="parallel"`` from the same
 seeds (hence the same initial conditions) on two-ring sets and compares the completed
 log-likelihood on an independent test set from the same generator. Settings: the paper's
-protocol (``n_init`` attempts x ``max_iter`` steps, best training ELL kept), and single
+schedule (``n_init`` attempts x ``max_iter`` steps, best training ELL kept), and single
 attempts, where differences in convergence speed are not hidden by the restarts.
 
 Run: ``python benchmarks/compare_update_orders.py [--seeds 10]``; prints one line per setting

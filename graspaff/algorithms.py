@@ -1,4 +1,4 @@
-"""The three offset algorithms the experiments compare (SPEC §4, issue 11 §5).
+"""The three offset algorithms the experiments compare (docs/spec.md §4).
 
 ``"learned"``
     Every component learns its own hand-to-reference offset inside EM (the method this project
@@ -25,7 +25,7 @@ from graspaff.offsets import best_fixed_offset, offset_widening
 ALGORITHMS: tuple[str, ...] = ("learned", "fixed", "fixed-best")
 """Algorithm names, in the order the records and the report list them."""
 
-BASELINES: tuple[str, ...] = ("fixed", "fixed-best")
+COMPARISONS: tuple[str, ...] = ("fixed", "fixed-best")
 """The algorithms ``"learned"`` is compared with (one t-test each)."""
 
 

@@ -44,7 +44,8 @@ from pathlib import Path
 import numpy as np
 
 from graspaff.exceptions import InputError
-from graspaff.results import MAX_FILE_EXTENT_M, atomic_write_bytes, to_jsonable
+from graspaff.files import MAX_FILE_EXTENT_M, atomic_write_bytes, to_jsonable
+from graspaff.orientation import KINDS
 from graspaff.rotations import as_positions, as_unit_quaternions
 
 __all__ = ["FORMAT", "Demonstrations", "check_object_name"]
@@ -138,9 +139,9 @@ class Demonstrations:
                 f"kinds, synergies: need one per grasp type ({k}), got {len(self.kinds)}, "
                 f"{len(self.synergies)}"
             )
-        bad = [f for f in self.kinds if f not in ("watson", "girdle")]
+        bad = [kind for kind in self.kinds if kind not in KINDS]
         if bad:
-            raise ValueError(f"kinds: must be 'watson' or 'girdle', got {bad}")
+            raise ValueError(f"kinds: must be {' or '.join(repr(kind) for kind in KINDS)}, got {bad}")
         if not isinstance(self.params, dict):
             raise ValueError(f"params: must be a dictionary, got {type(self.params).__name__}")
         self.labels = np.asarray(self.labels)

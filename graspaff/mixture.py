@@ -1,6 +1,6 @@
 """The affordance mixture: offset-aware Gaussian x orientation density, fitted by batched EM.
 
-SPEC §3. ``h(x, R) = sum_j w_j p_j(x, R) f_j(q)`` with the position part of
+docs/spec.md §3. ``h(x, R) = sum_j w_j p_j(x, R) f_j(q)`` with the position part of
 :mod:`graspaff.position` and a Dimroth-Watson or girdle orientation part from
 :mod:`graspaff.orientation`. Densities are with respect to Lebesgue measure on R^3 (metres)
 times the uniform *probability* measure on S^3, so ``score_samples`` is in log(1/m^3).
@@ -24,6 +24,7 @@ import numpy as np
 from scipy.special import logsumexp
 
 from graspaff.exceptions import InputError, NotFittedError
+from graspaff.files import MAX_FILE_EXTENT_M, atomic_write_text, read_json, to_jsonable
 from graspaff.orientation import (
     DimrothWatson,
     Girdle,
@@ -45,9 +46,11 @@ from graspaff.position import (
     qq_from_z,
     update_offset_gaussian,
 )
-from graspaff.results import MAX_FILE_EXTENT_M, atomic_write_text, library_versions, read_json, to_jsonable
+from graspaff.provenance import library_versions
 from graspaff.rotations import as_positions, as_unit_quaternions, quat_to_matrix
 
+#: The estimator's own offset modes (``offset=``). The experiment's algorithms
+#: (:mod:`graspaff.algorithms`) map onto them; the estimator never sees those names.
 OFFSET_MODES: tuple[str, ...] = ("learned", "fixed")
 #: Concentration every orientation part starts from.
 INITIAL_KAPPA = 5.0
@@ -139,7 +142,7 @@ class AffordanceMixture:
     n_init : number of EM attempts from random initial conditions, advanced together.
     max_iter : EM steps per attempt (0 leaves the initial conditions).
     tol : an attempt stops once its mean log-likelihood changes by less than ``tol``
-        (0: always run ``max_iter`` steps, as the paper's protocol does).
+        (0: always run ``max_iter`` steps, as the paper's schedule does).
     reg_covar : added to the diagonal of every covariance (m^2), as in scikit-learn.
     zeta : ICL penalty factor.
     random_state : None, int, ``numpy.random.SeedSequence`` or ``Generator``. Attempt ``k``
@@ -185,7 +188,7 @@ class AffordanceMixture:
         EM steps the kept attempt ran.
     converged_ : bool
         Whether the kept attempt stopped by ``tol`` before ``max_iter`` steps. Always False
-        with ``tol=0``, the paper's protocol of a fixed number of steps.
+        with ``tol=0``, the paper's schedule of a fixed number of steps.
     ell_history_ : (n_iter_,) ndarray
         Training expected log-likelihood after each M-step (base measure as for
         :meth:`score_samples`).
@@ -319,7 +322,7 @@ class AffordanceMixture:
             best (lowest) ICL on it is kept, otherwise the one with the best training ELL.
         race : optional ``(steps, keep)``, an approximate shortcut, off by default: after
             ``steps`` EM steps only the ``keep`` attempts with the highest training
-            log-likelihood go on; the others are dropped. Not the paper's protocol (see
+            log-likelihood go on; the others are dropped. Not the paper's schedule (see
             docs/mixture.md for how often it changes the selected model).
 
         Returns
@@ -641,7 +644,7 @@ class AffordanceMixture:
         return -2.0 * self.cll(obj_p_hand, obj_q_hand) + self.zeta * self.n_parameters() * np.log(n)
 
     def n_parameters(self) -> int:
-        """Free parameters (SPEC §3): weights M-1; per component mean 3 + covariance 6,
+        """Free parameters (docs/spec.md §3): weights M-1; per component mean 3 + covariance 6,
         learned offset 3, Watson 4 / girdle 5."""
         per = 9 + (3 if self.offset == "learned" else 0)
         return (

@@ -1,4 +1,4 @@
-"""The strongest fixed offset (issue 11 §5, SPEC §4 ``fixed-best``): one hand-frame offset per
+"""The strongest fixed offset (docs/spec.md §4 ``fixed-best``): one hand-frame offset per
 object that puts every grasp type's reference points as close together as one offset can.
 
 For postures ``(x_i, R_i)`` of grasp type ``k(i)`` and one offset ``s`` the reference points are

@@ -1,7 +1,7 @@
-"""Antipodally symmetric orientation densities on unit quaternions (SPEC §3).
+"""Antipodally symmetric orientation densities on unit quaternions (docs/spec.md §3).
 
-Two families, both densities with respect to the *uniform probability measure* on S^3 (so a
-uniform orientation has log-density 0 everywhere):
+Two kinds (:data:`KINDS`), both densities with respect to the *uniform probability measure*
+on S^3 (so a uniform orientation has log-density 0 everywhere):
 
 * Dimroth-Watson ``f(q) = exp(k (u·q)^2) / c_W(k)``, ``c_W(k) = M(1/2, 2, k)``;
 * girdle ``f(q) = exp(k ((u1·q)^2 + (u2·q)^2)) / c_G(k)``, ``c_G(k) = (e^k - 1) / k``.
@@ -38,6 +38,7 @@ from graspaff.rotations import as_unit_quaternions, canonicalize, quat_conjugate
 __all__ = [
     "GIRDLE_UNIFORM_DISPERSION",
     "KAPPA_MAX",
+    "KINDS",
     "WATSON_UNIFORM_DISPERSION",
     "DimrothWatson",
     "Girdle",
@@ -60,6 +61,10 @@ __all__ = [
     "watson_mean_dispersion",
     "weighted_scatter",
 ]
+
+KINDS: tuple[str, ...] = ("watson", "girdle")
+"""The orientation kinds of a mixture component, Watson first (the order in which the mixture
+stacks its components): the one list of them, which every other module imports."""
 
 KAPPA_MAX = 1e7
 """Largest concentration supported (and the value a zero dispersion maps to)."""
@@ -747,7 +752,7 @@ class DimrothWatson(OrientationDensity):
 
     @classmethod
     def fit(cls, q: ArrayLike, weights: ArrayLike | None = None) -> DimrothWatson:
-        """Weighted maximum-likelihood fit (SPEC §3) of unit quaternions ``q`` ``(N, 4)``.
+        """Weighted maximum-likelihood fit (docs/spec.md §3) of unit quaternions ``q`` ``(N, 4)``.
 
         ``weights`` (``(N,)``, non-negative, not all zero) default to equal weights.
         """
@@ -852,7 +857,7 @@ class Girdle(OrientationDensity):
 
     @classmethod
     def fit(cls, q: ArrayLike, weights: ArrayLike | None = None) -> Girdle:
-        """Weighted maximum-likelihood fit (SPEC §3) of unit quaternions ``q`` ``(N, 4)``."""
+        """Weighted maximum-likelihood fit (docs/spec.md §3) of unit quaternions ``q`` ``(N, 4)``."""
         x = as_unit_quaternions(q, name="q")
         plane, kappa = girdle_fit_from_scatter(weighted_scatter(x, _weights(weights, x.shape[0])))
         return cls(plane, float(kappa))
@@ -904,12 +909,16 @@ def _check_kind(d: Mapping[str, Any], kind: str) -> None:
         raise ValueError(f"d must be a mapping with kind {kind!r}, got {got!r}")
 
 
-_KINDS: dict[str, type[OrientationDensity]] = {"watson": DimrothWatson, "girdle": Girdle}
+#: The density class of each of :data:`KINDS`.
+_DENSITY_OF_KIND: dict[str, type[OrientationDensity]] = {
+    density.kind: density for density in (DimrothWatson, Girdle)
+}
+assert tuple(_DENSITY_OF_KIND) == KINDS
 
 
 def orientation_from_dict(d: Mapping[str, Any]) -> DimrothWatson | Girdle:
     """Rebuild a density from :meth:`DimrothWatson.to_dict` / :meth:`Girdle.to_dict` output."""
     kind = d.get("kind") if isinstance(d, Mapping) else None
-    if kind not in _KINDS:
-        raise ValueError(f"d['kind'] must be one of {sorted(_KINDS)}, got {kind!r}")
-    return _KINDS[kind].from_dict(d)
+    if kind not in _DENSITY_OF_KIND:
+        raise ValueError(f"d['kind'] must be one of {sorted(_DENSITY_OF_KIND)}, got {kind!r}")
+    return _DENSITY_OF_KIND[kind].from_dict(d)

@@ -1,6 +1,6 @@
 """The position part of an affordance component: a Gaussian over the grasp reference point.
 
-SPEC §3: for a posture ``(x_i, R_i)`` and component ``j`` with hand-frame offset ``s_j``,
+docs/spec.md §3: for a posture ``(x_i, R_i)`` and component ``j`` with hand-frame offset ``s_j``,
 the reference point is ``y_ij = R_i s_j + x_i`` and
 ``p_j(x_i, R_i) = N(R_i s_j + x_i - mu_j; 0, V_j)``.
 

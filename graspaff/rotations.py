@@ -4,7 +4,9 @@ Everything that SciPy's :class:`scipy.spatial.transform.Rotation` already does (
 inverses, matrix conversion, rotation angle) goes through it, with ``scalar_first=True`` at
 every call. Inputs are validated here once so that the densities and the EM can trust their
 arrays: wrong shapes, NaN/inf and far-from-unit quaternions raise a ``ValueError`` that names
-the argument and the offending rows.
+the argument and the offending rows. The exceptions are :func:`hamilton_product` and
+:func:`quat_rotate`, the formulas themselves on unvalidated arrays, for the simulator's states
+(which may hold NaN); see :func:`hamilton_product` for why they are not SciPy's.
 """
 
 from __future__ import annotations
@@ -23,9 +25,11 @@ __all__ = [
     "canonicalize",
     "check_finite_array",
     "geodesic_angle",
+    "hamilton_product",
     "matrix_to_quat",
     "quat_conjugate",
     "quat_multiply",
+    "quat_rotate",
     "quat_to_matrix",
     "random_quaternions",
 ]
@@ -204,6 +208,38 @@ def quat_conjugate(q: ArrayLike) -> np.ndarray:
         raise ValueError(f"q must have a trailing axis of length 4, got shape {arr.shape}")
     arr[..., 1:] *= -1.0
     return arr
+
+
+def hamilton_product(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product ``a ⊗ b`` by its defining formula, broadcasting over leading axes.
+
+    For raw arrays that are not validated: nothing is normalised and NaN propagates (a
+    simulator's diverged state gives NaN, not an error). :func:`quat_multiply` is the product
+    of validated quaternions; the two agree to about 1e-16 but not bitwise, because SciPy
+    divides its inputs by their norms (which changes the last bit of a third of unit
+    quaternions), sums the terms in another order and refuses NaN rows. The grasp test's
+    verdicts are pinned to this expression's rounding.
+    """
+    aw, ax, ay, az = np.moveaxis(a, -1, 0)
+    bw, bx, by, bz = np.moveaxis(b, -1, 0)
+    return np.stack(
+        [
+            aw * bw - ax * bx - ay * by - az * bz,
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+        ],
+        axis=-1,
+    )
+
+
+def quat_rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``v`` rotated by unit quaternions ``q`` (``q v q*``), broadcasting; like
+    :func:`hamilton_product`, unvalidated and NaN-propagating."""
+    w = q[..., :1]
+    u = q[..., 1:]
+    t = 2.0 * np.cross(u, v)
+    return v + w * t + np.cross(u, t)
 
 
 def canonicalize(q: ArrayLike) -> np.ndarray:

@@ -1,4 +1,4 @@
-"""Model selection over the number and kinds of components (SPEC §3, "Model selection").
+"""Model selection over the number and kinds of components (docs/spec.md §3, "Model selection").
 
 For every ``(n_watson, n_girdle)`` with ``1 <= n_watson + n_girdle <= max_components``:
 fit :class:`~graspaff.mixture.AffordanceMixture` on the training set, keeping the attempt
@@ -107,7 +107,7 @@ def select_model(
         in-process, one after another.
     race : optional ``(steps, keep)``: the approximate, opt-in shortcut of
         :meth:`AffordanceMixture.fit` (after ``steps`` EM steps only the ``keep`` best
-        attempts by training log-likelihood go on). Off by default, the paper's protocol.
+        attempts by training log-likelihood go on). Off by default, the paper's schedule.
     **mixture_params : passed to every :class:`AffordanceMixture` (offset, fixed_offset,
         n_init, max_iter, zeta, ...); not ``n_watson``/``n_girdle``/``random_state``.
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Known-good fixtures from the teacher's families (issue 9): one posture per grasp type.
+"""Known-good fixtures from the teacher's families: one posture per grasp type.
 
 For every grasp type, the family's nominal posture (approach angle 0, the band's middle,
 resting on the object) and then, if it does not qualify, the family's noise-free postures of
@@ -13,7 +13,7 @@ type's ``"family"`` posture in ``tests/sim/fixtures/known_good/<object>.json``; 
 other provenance stay. It is also tested under the former protocol, and ``protocols`` lists
 both where it passes both.
 
-    .venv/bin/python scripts/family_fixtures.py [--objects hammer spoon] [--draws 24]
+    .venv/bin/python scripts/family_fixtures.py [--objects hammer,spoon] [--draws 24]
 """
 
 from __future__ import annotations
@@ -26,8 +26,10 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from graspaff.results import atomic_write_text
-from sim.grasp_test import PROTOCOLS, evaluate_postures
+from graspaff.files import atomic_write_text
+from graspaff.pipeline.arguments import object_list
+from sim.grasp_protocol import PROTOCOLS
+from sim.grasp_test import evaluate_postures
 from sim.objects import OBJECTS
 from sim.results import TYPE_CLASS
 from sim.teacher.grasps import grasp_families, rest_on_object
@@ -57,9 +59,10 @@ def qualifying(family, draws: int, seed: int) -> dict | None:
     into = np.maximum(INTO, s[:, 2] + 0.005)
     n = len(labels)
     checks = {}
-    for name, protocol in PROTOCOLS.items():
+    for name, grasp_protocol in PROTOCOLS.items():
         res = evaluate_postures(family.object_name, np.concatenate([p, p - AWAY * hand_z, p + into[:, None] * hand_z]),
-                                np.concatenate([q, q, q]), synergy=family.synergy, protocol=protocol)  # fmt: skip
+                                np.concatenate([q, q, q]), synergy=family.synergy,
+                                grasp_protocol=grasp_protocol)  # fmt: skip
         checks[name] = (res, res.reason[n : 2 * n] == "no_contact", res.reason[2 * n :] == "penetration")
     res, away, pushed_in = checks["reference"]
     good = res.type_true(np.full(3 * n, expected))[:n] & away & pushed_in
@@ -75,7 +78,7 @@ def qualifying(family, draws: int, seed: int) -> dict | None:
         "obj_p_hand": p[k].tolist(),
         "obj_q_hand": q[k].tolist(),
         "note": (
-            f"family posture ({labels[k]}) of sim.teacher.grasps, issue 9: reference protocol "
+            f"family posture ({labels[k]}) of sim.teacher.grasps: reference protocol "
             f"{1e3 * res.displacement[k]:.1f} mm / {np.degrees(res.rotation[k]):.1f} deg from placement, closes as "
             f"{res.contact_class[k]}, grip {res.grip_force[k]:.1f} N"
         ),
@@ -87,7 +90,8 @@ def qualifying(family, draws: int, seed: int) -> dict | None:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--objects", nargs="+", default=list(OBJECTS), choices=list(OBJECTS))
+    ap.add_argument("--objects", type=object_list, default=tuple(OBJECTS), metavar="A,B,...",
+                    help="objects, comma separated (default: all)")
     ap.add_argument("--draws", type=int, default=24)
     ap.add_argument("--seed", type=int, default=5)
     args = ap.parse_args(argv)

@@ -1,5 +1,5 @@
-"""Mutation check of the grasp test's judgement (issue 9): weaken one part at a time and show
-that the tests pinning it fail.
+"""Mutation check of the grasp test's judgement: weaken one part at a time and show that the
+tests pinning it fail (a judgement no test pins could drift without anyone noticing).
 
 Each mutation is a textual edit of one line of ``sim/`` in a scratch copy of the checkout
 (``sim``, ``graspaff``, ``models``, ``tests``); the named test subset then runs there in a
@@ -23,31 +23,32 @@ ROOT = Path(__file__).resolve().parent.parent
 COPIED = ("sim", "graspaff", "models", "tests", "pyproject.toml")
 
 MUTATIONS: tuple[tuple[str, str, str, str], ...] = (
-    ("displacement limit 2 cm -> 1 km", "sim/grasp_test.py", "MAX_DISPLACEMENT = 0.02", "MAX_DISPLACEMENT = 1000.0"),
-    ("rotation limit 15 deg -> 1e9 deg", "sim/grasp_test.py", "MAX_ROTATION = float(np.deg2rad(15.0))",
+    ("displacement limit 2 cm -> 1 km", "sim/grasp_protocol.py", "MAX_DISPLACEMENT = 0.02", "MAX_DISPLACEMENT = 1000.0"),
+    ("rotation limit 15 deg -> 1e9 deg", "sim/grasp_protocol.py", "MAX_ROTATION = float(np.deg2rad(15.0))",
      "MAX_ROTATION = float(np.deg2rad(1e9))"),
-    ("penetration limit 2 mm -> 1 m", "sim/grasp_test.py", "PENETRATION_LIMIT = 0.002", "PENETRATION_LIMIT = 1.0"),
-    ("push load 1 m g -> 0.01 m g", "sim/grasp_test.py", "PUSH_LOAD = 1.0  #", "PUSH_LOAD = 0.01  #"),
-    ("push force applied at 1 % of its magnitude", "sim/grasp_test.py",
+    ("penetration limit 2 mm -> 1 m", "sim/grasp_protocol.py", "PENETRATION_LIMIT = 0.002", "PENETRATION_LIMIT = 1.0"),
+    ("push load 1 m g -> 0.01 m g", "sim/grasp_protocol.py", "PUSH_LOAD = 1.0  #", "PUSH_LOAD = 0.01  #"),
+    ("push force applied at 1 % of its magnitude", "sim/controls.py",
      "= load * scene.obj_mass * GRAVITY * PUSH_DIRECTIONS", "= 0.01 * load * scene.obj_mass * GRAVITY * PUSH_DIRECTIONS"),
-    ("contacts at the end of a push: 2 -> 1 body", "sim/grasp_test.py", "MIN_CONTACT_BODIES = 2", "MIN_CONTACT_BODIES = 1"),
-    ("release and settle motion not counted from placement", "sim/grasp_test.py",
+    ("contacts at the end of a push: 2 -> 1 body", "sim/grasp_protocol.py", "MIN_CONTACT_BODIES = 2", "MIN_CONTACT_BODIES = 1"),
+    ("release and settle motion not counted from placement", "sim/grading.py",
      '        worst = np.fmax(np.asarray(settle_motion, dtype=np.float64), worst)', "        pass"),
-    ("pinch may touch the palm", "sim/grasp_test.py", "    if thumb and tips and not palm:", "    if thumb and tips:"),
-    ("wrap without the thumb", "sim/grasp_test.py", "    if palm and fingers and thumb:", "    if palm and fingers:"),
+    ("pinch may touch the palm", "sim/contacts.py", "    if thumb and tips and not palm:", "    if thumb and tips:"),
+    ("wrap without the thumb", "sim/contacts.py", "    if palm and fingers and thumb:", "    if palm and fingers:"),
     ("auto pinches whatever is off the palm (clearance 20 mm -> 0)", "sim/hand.py", "AUTO_PINCH_CLEARANCE = 0.02",
      "AUTO_PINCH_CLEARANCE = 0.0"),
     ("auto never pinches (clearance 20 mm -> 1 m)", "sim/hand.py", "AUTO_PINCH_CLEARANCE = 0.02",
      "AUTO_PINCH_CLEARANCE = 1.0"),
-    ("palm rays reach the palm's sides (inset 15 mm -> 5 mm)", "sim/grasp_test.py",
+    ("palm rays reach the palm's sides (inset 15 mm -> 5 mm)", "sim/placement.py",
      "PALM_RAY_INSET = (0.005, 0.015)", "PALM_RAY_INSET = (0.005, 0.005)"),
-    ("trials stopped at half the displacement limit", "sim/grasp_test.py",
-     "return bool(motion[0] > protocol.max_displacement or", "return bool(motion[0] > 0.5 * protocol.max_displacement or"),
+    ("trials stopped at half the displacement limit", "sim/grading.py",
+     "return bool(motion[0] > grasp_protocol.max_displacement or",
+     "return bool(motion[0] > 0.5 * grasp_protocol.max_displacement or"),
     ("a release that broke a limit does not stop the trial", "sim/grasp_test.py",
-     'elif protocol.stop_failed and protocol.reference == "placement" and _beyond_limits(',
-     'elif protocol.stop_failed and protocol.reference == "placement" and False and _beyond_limits('),
+     'elif grasp_protocol.stop_failed and grasp_protocol.reference == "placement" and beyond_limits(',
+     'elif grasp_protocol.stop_failed and grasp_protocol.reference == "placement" and False and beyond_limits('),
     ("a push that broke a limit does not stop the trial", "sim/grasp_test.py",
-     "        if protocol.stop_failed:\n", "        if False:\n"),
+     "        if grasp_protocol.stop_failed:\n", "        if False:\n"),
 )  # fmt: skip
 """(name, file, original line fragment, weakened fragment)."""
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Robustness of the teacher's grasps to load and friction (issue 9): the table in docs/sim.md.
+"""Robustness of the teacher's grasps to load and friction: the table in docs/sim.md.
 
 For every object and grasp type, ``--n`` noise-free teacher postures (``demonstrate(...,
 noise=False, seed=--seed)``, drawn per type with ``default_rng(--seed + 1)``) are closed with
@@ -24,21 +24,24 @@ from pathlib import Path
 
 import numpy as np
 
-from graspaff.results import atomic_write_json, atomic_write_text, code_version
+from graspaff.files import atomic_write_json, atomic_write_text
+from graspaff.pipeline.arguments import object_list
+from graspaff.provenance import code_version
 from sim.objects import OBJECTS
 
 LOADS = (1.0, 2.0, 3.0)
 FRICTION_SCALES = (0.6, 0.3)
 
 
-def sweep_object(name: str, n: int, seed: int, protocol_name: str, n_threads: int | None) -> dict:
+def sweep_object(name: str, n: int, seed: int, grasp_protocol: str, n_threads: int | None) -> dict:
     """Per grasp type: successes (type-true) at each load and friction scale, and the median
     grip force of the successes at load 1, friction 1."""
-    from sim.grasp_test import PROTOCOLS, evaluate_postures
+    from sim.grasp_protocol import PROTOCOLS
+    from sim.grasp_test import evaluate_postures
     from sim.results import TYPE_CLASS
     from sim.teacher.generate import demonstrate
 
-    base = PROTOCOLS[protocol_name]
+    base = PROTOCOLS[grasp_protocol]
     demo = demonstrate(name, n_per_type=max(200, n), noise=False, seed=seed)
     rng = np.random.default_rng(seed + 1)
     picks = [rng.choice(np.flatnonzero(demo.labels == k), n, replace=False) for k in range(len(demo.grasp_names))]
@@ -49,7 +52,7 @@ def sweep_object(name: str, n: int, seed: int, protocol_name: str, n_threads: in
     conditions |= {f"friction x {s:g}": dataclasses.replace(base, friction_scale=s) for s in FRICTION_SCALES}
     results = {
         key: evaluate_postures(name, demo.obj_p_hand_true[pick], demo.obj_q_hand_true[pick], synergy=synergy,
-                               protocol=proto, n_threads=n_threads)
+                               grasp_protocol=proto, n_threads=n_threads)
         for key, proto in conditions.items()
     }  # fmt: skip
     labels = demo.labels[pick]
@@ -71,9 +74,9 @@ def sweep_object(name: str, n: int, seed: int, protocol_name: str, n_threads: in
 def markdown(out: dict) -> str:
     keys = [f"load {load:g}" for load in LOADS] + [f"friction x {s:g}" for s in FRICTION_SCALES]
     lines = [
-        f"Teacher postures (noise off, seed {out['seed']}), {out['n']} per type, own synergy, protocol "
-        f"`{out['protocol']}`, code {out['code_version']}: successes (type-true in brackets) at push load "
-        "1-3 x m g and friction x 0.6 / 0.3 (load 1), grip set for 1 x m g and the documented friction; "
+        f"Teacher postures (noise off, seed {out['seed']}), {out['n']} per type, own synergy, grasp "
+        f"protocol `{out['grasp_protocol']}`, code {out['code_version']}: successes (type-true in brackets) at "
+        "push load 1-3 x m g and friction x 0.6 / 0.3 (load 1), grip set for 1 x m g and the documented friction; "
         "median grip force over the successes at load 1 (N).",
         "",
         "| object | type | synergy | " + " | ".join(keys) + " | grip N |",
@@ -87,22 +90,25 @@ def markdown(out: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from sim.grasp_test import PROTOCOLS
+    from sim.grasp_protocol import PROTOCOLS
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--objects", nargs="+", default=list(OBJECTS), choices=list(OBJECTS))
+    ap.add_argument("--objects", type=object_list, default=tuple(OBJECTS), metavar="A,B,...",
+                    help="objects, comma separated (default: all)")
     ap.add_argument("--n", type=int, default=12, help="postures per grasp type (default 12)")
     ap.add_argument("--seed", type=int, default=3)
-    ap.add_argument("--protocol", choices=list(PROTOCOLS), default="default")
+    ap.add_argument("--grasp-protocol", choices=list(PROTOCOLS), default="default",
+                    help="the grasp test's protocol by name (sim.grasp_protocol.PROTOCOLS)")
     ap.add_argument("--threads", type=int, default=None)
     ap.add_argument("--out", type=Path, default=Path("runs/robustness"))
     args = ap.parse_args(argv)
     if args.n < 1:
         ap.error("--n must be >= 1")
-    out = {"n": args.n, "seed": args.seed, "protocol": args.protocol, "code_version": code_version(), "objects": {}}
+    out = {"n": args.n, "seed": args.seed, "grasp_protocol": args.grasp_protocol, "code_version": code_version(),
+           "objects": {}}
     for name in args.objects:
         t0 = time.time()
-        out["objects"][name] = sweep_object(name, args.n, args.seed, args.protocol, args.threads)
+        out["objects"][name] = sweep_object(name, args.n, args.seed, args.grasp_protocol, args.threads)
         atomic_write_json(args.out / "robustness.json", out)
         atomic_write_text(args.out / "robustness.md", markdown(out))
         print(f"{name}: {time.time() - t0:.0f} s", flush=True)

@@ -1,287 +1,34 @@
 #!/usr/bin/env python
-"""Verdict agreement of a grasp-test protocol with the reference (issue 12 §2).
+"""Verdict agreement of a grasp protocol with the reference, on a kept mix of postures.
 
-For every object, ``--n`` postures (default 800) are mixed from six sources, in the shares of
-:data:`SHARES`:
-
-``teacher``
-    noise-free teacher postures (``demonstrate(noise=False)``), closed with their type's
-    synergy, as the calibration and the own-synergy ceiling close them;
-``teacher_noisy``
-    tracked teacher postures (tracker noise on), ``auto``;
-``learned``, ``fixed``
-    postures sampled back from a learned-offset and a fixed-offset mixture fitted to the
-    object's default demonstrations (the true number of Watson and girdle components,
-    :data:`FIT_ATTEMPTS` attempts of 20 steps), ``auto``;
-``perturbed``
-    noise-free teacher postures moved by 5–40 mm along a random direction (half of them) or
-    turned by 5–30° about a random axis of the hand frame (the other half), ``auto``;
-``random``
-    the random floor's postures (``sim.baseline.sample_postures``), ``auto``.
-
-Both protocols test the same postures; the harness reports the agreement of the verdicts
-(success or not) overall, per object and per source, each protocol's success fraction per
-object and source, and the confusion of the failure reasons per object, and checks
-:data:`CRITERIA`: ≥ 98.5 % agreement overall, ≥ 97 % per object, success fractions within 2
-percentage points per object and source. It exits 1 when a criterion fails.
+The measure, its posture mix and its criteria are :mod:`graspaff.pipeline.verdict_agreement`'s.
+This prints the tables and exits 1 when a criterion fails.
 
     .venv/bin/python scripts/verdict_agreement.py --out runs/verdict_agreement
     .venv/bin/python scripts/verdict_agreement.py --candidate "reference:push_load=0" --n 40 --out /tmp/v
 
-``--candidate`` and ``--reference`` are names of ``sim.grasp_test.PROTOCOLS`` or
-``NAME:field=value,...`` (that protocol with some fields replaced). Every stage is one file in
-``--out``, written atomically: the posture mix per object (``mix-OBJECT.npz``), each
-protocol's results per object (``results-OBJECT-PROTOCOLHASH.json``, ``sim.GraspResults``
-JSON with the CPU and wall time of the run) and the summary (``agreement.json``,
-``agreement.md``). A rerun reuses every file whose inputs (postures, protocol, simulator code
-and library versions) are unchanged, so an interrupted run resumes where it stopped. The mix
-is drawn once per ``--n`` and ``--seed`` and then kept as the harness's input: delete
-``mix-OBJECT.npz`` to draw it again from a changed teacher.
+``--candidate`` and ``--reference`` are names of ``sim.grasp_protocol.PROTOCOLS`` or
+``NAME:field=value,...`` (that grasp protocol with some fields replaced). Every stage is one
+file in ``--out`` (the mix ``mix-OBJECT.npz``, each grasp protocol's results
+``results-OBJECT-KEY.json``, the summary ``agreement.json`` and ``agreement.md``); a rerun
+reuses every file whose inputs are unchanged, so an interrupted run resumes where it stopped.
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
-import hashlib
-import io
-import json
-import sys
-import time
-from collections import Counter
 from pathlib import Path
 
-import numpy as np
-
-from graspaff.results import atomic_write_bytes, atomic_write_json, atomic_write_text, library_versions, read_json
-
-SOURCES = ("teacher", "teacher_noisy", "learned", "fixed", "perturbed", "random")
-SHARES = {"teacher": 0.2, "teacher_noisy": 0.15, "learned": 0.2, "fixed": 0.2, "perturbed": 0.2, "random": 0.05}
-CRITERIA = {"overall": 0.985, "per_object": 0.97, "success_gap": 0.02}
-FIT_ATTEMPTS = 10
-SHIFT_RANGE = (0.005, 0.040)  # m
-TURN_RANGE = (5.0, 30.0)  # degrees
-
-
-def parse_protocol(text: str):
-    """``NAME`` or ``NAME:field=value,...`` -> (label, sim.GraspProtocol)."""
-    from sim.grasp_test import GraspProtocol, get_protocol
-
-    name, _, overrides = text.partition(":")
-    protocol = get_protocol(name)
-    if overrides:
-        fields = sorted(f.name for f in dataclasses.fields(GraspProtocol))
-        changes = {}
-        for item in overrides.split(","):
-            key, sep, value = item.partition("=")
-            if not sep or key not in fields:
-                raise SystemExit(f"--candidate/--reference: {item!r} is not field=value of sim.GraspProtocol "
-                                 f"(fields: {fields})")
-            current = getattr(protocol, key)
-            if isinstance(current, bool):
-                changes[key] = value.lower() in ("1", "true", "yes")
-            elif isinstance(current, str):
-                changes[key] = value
-            else:
-                changes[key] = type(current)(float(value)) if current is not None else float(value)
-        protocol = dataclasses.replace(protocol, **changes)
-    return text, protocol
-
-
-def _counts(n: int) -> dict[str, int]:
-    counts = {s: int(np.floor(SHARES[s] * n)) for s in SOURCES}
-    counts["teacher"] += n - sum(counts.values())
-    return counts
-
-
-def _teacher_picks(demo, n: int, rng: np.random.Generator) -> np.ndarray:
-    """``n`` rows of ``demo``, as evenly spread over its grasp types as ``n`` allows."""
-    types = len(demo.grasp_names)
-    per = [n // types + (k < n % types) for k in range(types)]
-    return np.concatenate([rng.choice(np.flatnonzero(demo.labels == k), per[k], replace=False) for k in range(types)])
-
-
-def _perturbed(p: np.ndarray, q: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Half shifted by 5–40 mm, half turned by 5–30° about a hand-frame axis; also the size of
-    each perturbation (m or degrees)."""
-    from scipy.spatial.transform import Rotation
-
-    n = p.shape[0]
-    shift = np.arange(n) < (n + 1) // 2
-    size = np.where(shift, rng.uniform(*SHIFT_RANGE, n), rng.uniform(*TURN_RANGE, n))
-    axis = rng.normal(size=(n, 3))
-    axis /= np.linalg.norm(axis, axis=1, keepdims=True)
-    p = p + np.where(shift[:, None], axis * size[:, None], 0.0)
-    turn = Rotation.from_rotvec(np.where(shift[:, None], 0.0, axis * np.deg2rad(size)[:, None]))
-    return p, (Rotation.from_quat(q, scalar_first=True) * turn).as_quat(scalar_first=True), size
-
-
-def _fitted_sample(demo, offset: str, n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
-    from graspaff.mixture import AffordanceMixture
-
-    model = AffordanceMixture(
-        n_watson=demo.kinds.count("watson"), n_girdle=demo.kinds.count("girdle"), offset=offset,
-        fixed_offset=demo.fixed_offset, n_init=FIT_ATTEMPTS, max_iter=20, random_state=seed,
-    ).fit(demo.obj_p_hand, demo.obj_q_hand)
-    p, q, _ = model.sample(n, random_state=seed + 1)
-    return p, q
-
-
-def posture_mix(object_name: str, n: int, seed: int) -> dict[str, np.ndarray]:
-    """The ``n`` postures of one object: ``obj_p_hand``, ``obj_q_hand``, ``synergy``,
-    ``source`` (a name of :data:`SOURCES`) and ``perturbation`` (m or degrees; 0 unperturbed)."""
-    from sim.baseline import sample_postures
-    from sim.teacher import demonstrate
-
-    counts = _counts(n)
-    rng = np.random.default_rng(seed)
-    clean = demonstrate(object_name, 200, noise=False, seed=seed)
-    noisy = demonstrate(object_name, None, noise=True, seed=seed + 1)
-    parts = {}
-    pick = _teacher_picks(clean, counts["teacher"], rng)
-    parts["teacher"] = (clean.obj_p_hand_true[pick], clean.obj_q_hand_true[pick],
-                        np.array([clean.synergies[k] for k in clean.labels[pick]]), np.zeros(pick.size))
-    pick = _teacher_picks(noisy, counts["teacher_noisy"], rng)
-    parts["teacher_noisy"] = (noisy.obj_p_hand[pick], noisy.obj_q_hand[pick], None, np.zeros(pick.size))
-    for source in ("learned", "fixed"):
-        p, q = _fitted_sample(noisy, source, counts[source], seed + 2 + (source == "fixed"))
-        parts[source] = (p, q, None, np.zeros(counts[source]))
-    pick = _teacher_picks(clean, counts["perturbed"], rng)
-    p, q, size = _perturbed(clean.obj_p_hand_true[pick], clean.obj_q_hand_true[pick], rng)
-    parts["perturbed"] = (p, q, None, size)
-    p, q = sample_postures(object_name, max(counts["random"], 1), rng)
-    parts["random"] = (p[: counts["random"]], q[: counts["random"]], None, np.zeros(counts["random"]))
-    out = {key: [] for key in ("obj_p_hand", "obj_q_hand", "synergy", "source", "perturbation")}
-    for source in SOURCES:
-        p, q, synergy, size = parts[source]
-        out["obj_p_hand"].append(p)
-        out["obj_q_hand"].append(q)
-        out["synergy"].append(np.full(p.shape[0], "auto") if synergy is None else synergy)
-        out["source"].append(np.full(p.shape[0], source))
-        out["perturbation"].append(size)
-    mix = {key: np.concatenate(v) for key, v in out.items()}
-    mix["obj_q_hand"] /= np.linalg.norm(mix["obj_q_hand"], axis=1, keepdims=True)
-    mix["synergy"] = mix["synergy"].astype(str)
-    mix["source"] = mix["source"].astype(str)
-    return mix
-
-
-def _mix_hash(mix: dict[str, np.ndarray]) -> str:
-    h = hashlib.sha256()
-    for key in sorted(mix):
-        a = np.ascontiguousarray(mix[key])
-        h.update(key.encode() + f"{a.dtype.str}{a.shape}".encode() + a.tobytes())
-    return h.hexdigest()
-
-
-def load_or_make_mix(out: Path, object_name: str, n: int, seed: int) -> dict[str, np.ndarray]:
-    path = out / f"mix-{object_name}.npz"
-    if path.exists():
-        with np.load(path, allow_pickle=False) as z:
-            mix = {k: z[k] for k in z.files if k != "meta"}
-            meta = json.loads(str(z["meta"]))
-        if meta == {"n": n, "seed": seed}:
-            return mix
-    mix = posture_mix(object_name, n, seed)
-    buf = io.BytesIO()
-    np.savez(buf, meta=json.dumps({"n": n, "seed": seed}), **mix)
-    atomic_write_bytes(path, buf.getvalue())
-    return mix
-
-
-def run_protocol(out: Path, object_name: str, mix: dict[str, np.ndarray], protocol, n_threads: int | None):
-    """The protocol's results on the mix (``sim.GraspResults``), from ``out`` if they were
-    computed from the same inputs."""
-    from graspaff.pipeline.cache import code_hash
-    from sim.grasp_test import evaluate_postures
-    from sim.results import GraspResults
-
-    inputs = {"postures": _mix_hash(mix), "protocol": dataclasses.asdict(protocol), "code": code_hash(),
-              "versions": library_versions()}
-    key = hashlib.sha256(json.dumps(inputs, sort_keys=True).encode()).hexdigest()[:16]
-    path = out / f"results-{object_name}-{key}.json"
-    if path.exists():
-        stored = read_json(path)
-        if stored["inputs"] == json.loads(json.dumps(inputs)):
-            return GraspResults.from_dict(stored["results"]), stored["cpu_s"], stored["wall_s"]
-    wall, cpu = time.perf_counter(), time.process_time()
-    res = evaluate_postures(object_name, mix["obj_p_hand"], mix["obj_q_hand"], synergy=list(mix["synergy"]),
-                            protocol=protocol, n_threads=n_threads)
-    cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
-    atomic_write_json(path, {"inputs": inputs, "cpu_s": cpu, "wall_s": wall, "results": json.loads(res.to_json())})
-    return res, cpu, wall
-
-
-def agreement(sources: dict[str, np.ndarray], reference: dict, candidate: dict) -> dict:
-    """Agreement of two protocols' verdicts and the criteria.
-
-    Parameters
-    ----------
-    sources : dict object -> (N,) str
-        The source of each posture.
-    reference, candidate : dict object -> sim.GraspResults
-        Each protocol's results on the same postures.
-    """
-    per_object, agree_all, n_all = {}, 0, 0
-    failures = []
-    for name, src in sources.items():
-        ref, cand = reference[name], candidate[name]
-        same = ref.success == cand.success
-        agree_all += int(same.sum())
-        n_all += same.size
-        rows = {}
-        for s in SOURCES:
-            m = src == s
-            if not m.any():
-                continue
-            gap = float(cand.success[m].mean() - ref.success[m].mean())
-            rows[s] = {"n": int(m.sum()), "agreement": float(same[m].mean()),
-                       "reference_success": float(ref.success[m].mean()),
-                       "candidate_success": float(cand.success[m].mean()), "success_gap": gap}
-            if abs(gap) > CRITERIA["success_gap"] + 1e-12:
-                failures.append(f"{name}/{s}: success differs by {100 * gap:+.1f} points")
-        confusion = Counter(zip(ref.reason.tolist(), cand.reason.tolist()))
-        per_object[name] = {
-            "n": int(same.size), "agreement": float(same.mean()), "sources": rows,
-            "reasons": {f"{a} -> {b}": c for (a, b), c in sorted(confusion.items())},
-        }
-        if same.mean() < CRITERIA["per_object"]:
-            failures.append(f"{name}: agreement {100 * same.mean():.2f} % < {100 * CRITERIA['per_object']:g} %")
-    overall = agree_all / max(n_all, 1)
-    if overall < CRITERIA["overall"]:
-        failures.append(f"overall agreement {100 * overall:.2f} % < {100 * CRITERIA['overall']:g} %")
-    return {"n": n_all, "agreement": overall, "objects": per_object, "criteria": CRITERIA,
-            "failures": failures, "passed": not failures}
-
-
-def markdown(summary: dict) -> str:
-    lines = [f"Candidate `{summary['candidate']}` against `{summary['reference']}`: "
-             f"{summary['n']} postures, agreement {100 * summary['agreement']:.2f} %; "
-             f"CPU {summary['cpu_s']['candidate']:.0f} s against {summary['cpu_s']['reference']:.0f} s "
-             f"({summary['cpu_s']['reference'] / max(summary['cpu_s']['candidate'], 1e-9):.2f} x).", "",
-             "| object | source | n | agreement | reference success | candidate success |",
-             "| --- | --- | --- | --- | --- | --- |"]
-    for name, o in summary["objects"].items():
-        for s, r in o["sources"].items():
-            lines.append(f"| {name} | {s} | {r['n']} | {100 * r['agreement']:.1f} % | {r['reference_success']:.3f} "
-                         f"| {r['candidate_success']:.3f} |")
-        lines.append(f"| {name} | **all** | {o['n']} | **{100 * o['agreement']:.2f} %** | | |")
-    lines += ["", "Verdicts and failure reasons, reference (rows) against candidate (columns):", ""]
-    for name, o in summary["objects"].items():
-        pairs = {tuple(k.split(" -> ")): c for k, c in o["reasons"].items()}
-        names = sorted({r for pair in pairs for r in pair}, key=lambda r: (r != "ok", r))
-        lines += [f"| {name} | " + " | ".join(names) + " |", "| --- |" + " --- |" * len(names)]
-        lines += [f"| {a} | " + " | ".join(str(pairs.get((a, b), 0)) for b in names) + " |" for a in names]
-        lines.append("")
-    lines += ["Criteria: " + ("all met." if summary["passed"] else "NOT met: " + "; ".join(summary["failures"]))]
-    return "\n".join(lines) + "\n"
+from graspaff.pipeline.arguments import object_list
+from graspaff.pipeline.verdict_agreement import SOURCES, markdown, measure
+from sim.grasp_protocol import parse_protocol
+from sim.objects import OBJECTS
 
 
 def main(argv: list[str] | None = None) -> int:
-    from sim.objects import OBJECTS
-
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--objects", default=",".join(OBJECTS), help="comma-separated (default: all)")
+    ap.add_argument("--objects", type=object_list, default=tuple(OBJECTS), metavar="A,B,...",
+                    help="objects, comma separated (default: all)")
     ap.add_argument("--n", type=int, default=800, help="postures per object (default 800)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--candidate", default="default")
@@ -289,33 +36,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--threads", type=int, default=None)
     ap.add_argument("--out", type=Path, required=True)
     args = ap.parse_args(argv)
-    objects = [o.strip() for o in args.objects.split(",") if o.strip()]
-    unknown = [o for o in objects if o not in OBJECTS]
-    if unknown:
-        raise SystemExit(f"--objects: unknown {unknown}; choose from {list(OBJECTS)}")
     if args.n < len(SOURCES):
-        raise SystemExit(f"--n: at least {len(SOURCES)} postures per object, got {args.n}")
-    protocols = {"reference": parse_protocol(args.reference), "candidate": parse_protocol(args.candidate)}
-    args.out.mkdir(parents=True, exist_ok=True)
-    sources, results = {}, {"reference": {}, "candidate": {}}
-    cpu = {"reference": 0.0, "candidate": 0.0}
-    for name in objects:
-        mix = load_or_make_mix(args.out, name, args.n, args.seed)
-        sources[name] = mix["source"]
-        for role, (label, protocol) in protocols.items():
-            res, cpu_s, wall_s = run_protocol(args.out, name, mix, protocol, args.threads)
-            results[role][name] = res
-            cpu[role] += cpu_s
-            print(f"{name}: {label}: {int(res.success.sum())}/{res.success.size} ok, {cpu_s:.0f} s CPU, "
-                  f"{wall_s:.0f} s wall", file=sys.stderr, flush=True)
-    summary = agreement(sources, results["reference"], results["candidate"])
-    summary.update(candidate=protocols["candidate"][0], reference=protocols["reference"][0], cpu_s=cpu,
-                   protocols={role: dataclasses.asdict(p) for role, (_, p) in protocols.items()},
-                   versions=library_versions())
-    atomic_write_json(args.out / "agreement.json", summary)
-    text = markdown(summary)
-    atomic_write_text(args.out / "agreement.md", text)
-    print(text)
+        ap.error(f"--n: at least {len(SOURCES)} postures per object, got {args.n}")
+    protocols = {}
+    for role in ("reference", "candidate"):
+        text = getattr(args, role)
+        try:
+            protocols[role] = (text, parse_protocol(text))
+        except ValueError as exc:
+            ap.error(f"--{role}: {exc}")
+    summary = measure(args.out, args.objects, args.n, args.seed, protocols["reference"], protocols["candidate"],
+                      args.threads)
+    print(markdown(summary))
     return 0 if summary["passed"] else 1
 
 

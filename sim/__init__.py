@@ -6,14 +6,17 @@ does not pay for dm_control.
 Public API
 ----------
 evaluate_postures(object_name, obj_p_hand, obj_q_hand, *, synergy="auto", seed=0, n_threads=None,
-                  protocol=DEFAULT_PROTOCOL, record=False)
-    The SPEC §7 grasp test (``sim.grasp_test``).
-GraspProtocol, DEFAULT_PROTOCOL, REFERENCE_PROTOCOL, FORMER_PROTOCOL, PROTOCOLS, contact_class
+                  grasp_protocol=DEFAULT_PROTOCOL, record=False)
+    The grasp test of docs/spec.md §7 (``sim.grasp_test``).
+GraspProtocol, DEFAULT_PROTOCOL, REFERENCE_PROTOCOL, FORMER_PROTOCOL, PROTOCOLS
     Its durations, limits and loads as a value (the default that stops failed trials, the
-    corrected test of issue 9 run to its end, the former one, all by name); the grasp class of a
-    contact set.
+    reference that runs every step to its end, the former test, all by name;
+    ``sim.grasp_protocol``, which imports no MuJoCo).
+contact_class
+    The grasp class of a contact set (``sim.contacts``).
 palm_clearance(object_name, obj_p_hand, obj_q_hand), auto_synergy(palm_clearance)
-    How far each placed object lies over the palm, and the synergy ``"auto"`` closes with.
+    How far each placed object lies over the palm (``sim.placement``), and the synergy
+    ``"auto"`` closes with (``sim.hand``).
 GraspResults, TrialRecord
     Its per-posture results and summary, and the recorded motion (``sim.results``).
 KNOWN_OBJECTS
@@ -22,6 +25,11 @@ load_scene, MODELS_DIR
     The compiled hand + object scene (``sim.scene``).
 SYNERGIES, CLOSING_STRATEGIES
     Hand synergies and the accepted ``synergy`` values (``sim.hand``).
+
+The grasp test's parts: ``sim.placement`` (step 1: penetration, palm clearance, back-off),
+``sim.controls`` (states and control rows of the rollouts), ``sim.contacts``,
+``sim.kinematics`` (the object's pose in the hand and its motion), ``sim.grading`` (verdicts);
+``sim.floor`` draws the random postures of the floor.
 """
 
 from __future__ import annotations
@@ -35,13 +43,13 @@ KNOWN_OBJECTS: tuple[str, ...] = tuple(OBJECTS)
 
 _LAZY = {
     "evaluate_postures": "sim.grasp_test",
-    "GraspProtocol": "sim.grasp_test",
-    "DEFAULT_PROTOCOL": "sim.grasp_test",
-    "REFERENCE_PROTOCOL": "sim.grasp_test",
-    "FORMER_PROTOCOL": "sim.grasp_test",
-    "PROTOCOLS": "sim.grasp_test",
-    "contact_class": "sim.grasp_test",
-    "palm_clearance": "sim.grasp_test",
+    "GraspProtocol": "sim.grasp_protocol",
+    "DEFAULT_PROTOCOL": "sim.grasp_protocol",
+    "REFERENCE_PROTOCOL": "sim.grasp_protocol",
+    "FORMER_PROTOCOL": "sim.grasp_protocol",
+    "PROTOCOLS": "sim.grasp_protocol",
+    "contact_class": "sim.contacts",
+    "palm_clearance": "sim.placement",
     "auto_synergy": "sim.hand",
     "GraspResults": "sim.results",
     "TrialRecord": "sim.results",

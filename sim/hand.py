@@ -27,18 +27,18 @@ Synergies (joint targets in radians; joints not listed are 0):
 ``auto`` — the grasp test's default — is ONE strategy for every object and grasp type, told
 neither: it chooses between the two synergies from where the object lies in the open hand at
 placement, as a person chooses a pinch or a wrap from what they see before the fingers move.
-The grasp test measures the object's *palm clearance* (``sim.grasp_test.palm_clearance``: the
+The grasp test measures the object's *palm clearance* (``sim.placement.palm_clearance``: the
 shortest ray from a grid over the palm's skin, along the palm normal, to the object; infinite
 when nothing lies over the palm) and :func:`auto_synergy` picks ``"precision"`` when it exceeds
 :data:`AUTO_PINCH_CLEARANCE` (the object lies out between the fingertips and the thumb, where
 a pinch holds it) and ``"power"`` otherwise (the object lies on or just above the palm, where a
 wrap closes round it). The whole close then runs with that synergy's targets.
 
-The touch-probe ``auto`` this replaced (issue 9) closed with the wrap for 0.15 s and switched to
-the pinch only if, by then, the thumb's tip and finger pads alone touched: on the retuned
-teacher the thumb had not arrived yet on the hammer pinch (0/16 held, own synergy 12/16), and
-the wrap's curl carried the fingertips past a plate's rim (1/16, own 13/16). Measured per
-family in ``docs/sim.md``.
+The touch-probe ``auto`` this replaced (when the grasp test came to judge the grasp that was
+placed) closed with the wrap for 0.15 s and switched to the pinch only if, by then, the thumb's
+tip and finger pads alone touched: on the retuned teacher the thumb had not arrived yet on the
+hammer pinch (0/16 held, own synergy 12/16), and the wrap's curl carried the fingertips past a
+plate's rim (1/16, own 13/16). Measured per family in ``docs/sim.md``.
 """
 
 from __future__ import annotations
@@ -132,7 +132,7 @@ def auto_synergy(palm_clearance: float) -> str:
     ----------
     palm_clearance : float
         Shortest distance (m) along the palm normal from the palm's skin to the object, ``inf``
-        when nothing lies over the palm (``sim.grasp_test.palm_clearance``).
+        when nothing lies over the palm (``sim.placement.palm_clearance``).
 
     Returns
     -------

@@ -22,7 +22,7 @@ Kind = Literal["watson", "girdle"]
 
 @dataclass(frozen=True)
 class GraspType:
-    """One ground-truth grasp affordance of an object (SPEC §5)."""
+    """One ground-truth grasp affordance of an object (docs/spec.md §5)."""
 
     name: str
     kind: Kind
@@ -76,7 +76,7 @@ HAMMER = ObjectSpec(
             # Bands along the handle (z) where each grasp type is demonstrated: a fingertip
             # pinch holds the hammer's weight only near its centre of mass (z ~ 0.27), and not
             # where its fingertips, spread 2 cm along the handle, reach the head (z > 0.288):
-            # under the grasp test of issue 9 pinches at z < 0.235 turn > 15 deg, at z > 0.255
+            # under the grasp test that judges motion from placement, pinches at z < 0.235 turn > 15 deg, at z > 0.255
             # they roll out on a push (docs/teacher.md).
             "precision_band_min": 0.235,
             "precision_band_max": 0.255,
@@ -97,7 +97,7 @@ HAMMER_HANDLE = ObjectSpec(
         "origin on the handle axis at its butt end; +z along the handle toward the end where a "
         "head would sit; x, y across it (the handle is round)"
     ),
-    # The hammer's handle alone (SPEC §5, the original study's case): a 30 cm turned hickory
+    # The hammer's handle alone (docs/spec.md §5, the original study's case): a 30 cm turned hickory
     # handle of 30 mm round section, 0.15 kg (models/mjcf/hammer_handle/README.md: sources)
     mass=HAMMER.dims["handle_mass"],
     dims=_frozen(

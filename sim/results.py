@@ -1,4 +1,4 @@
-"""Per-posture outcomes of the physical grasp test and their summary (SPEC §7)."""
+"""Per-posture outcomes of the physical grasp test and their summary (docs/spec.md §7)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from graspaff.metrics import wilson_interval
+from graspaff.statistics import wilson_interval
 
 REASONS = ("ok", "penetration", "unstable", "no_contact", "slip", "lost_contact")
 """Every value ``GraspResults.reason`` can take (see ``docs/sim.md``)."""
@@ -26,11 +26,12 @@ CONTACT_PARTS = (
 """Hand parts a contact set is made of: the palm, each finger's segments, the thumb's."""
 
 CONTACT_CLASSES = ("pinch", "wrap", "other")
-"""Values of ``GraspResults.contact_class`` (``sim.grasp_test.contact_class``)."""
+"""Values of ``GraspResults.contact_class`` (``sim.contacts.contact_class``)."""
 
 TYPE_CLASS = MappingProxyType({"precision": "pinch", "power": "wrap"})
-"""The contact class a grasp type of each synergy must close as to succeed as its own type
-(issue 9): a precision type as a ``pinch``, a power type as a ``wrap``."""
+"""The contact class a grasp type of each synergy must close as to succeed as its own type (a
+held object is not yet the demonstrated grasp: a pinch that ends as a wrap is another type): a
+precision type as a ``pinch``, a power type as a ``wrap``."""
 
 
 @dataclass(frozen=True)
@@ -48,7 +49,7 @@ class TrialRecord:
     time : numpy.ndarray, shape (T,)
         Seconds since placement.
     phase : numpy.ndarray of str, shape (T,)
-        Protocol phase of each sample (``sim.grasp_test.PHASES``).
+        Protocol phase of each sample (``sim.grasp_protocol.PHASES``).
     hand_p_obj : numpy.ndarray, shape (T, 3)
         Object origin in the hand frame (m).
     hand_q_obj : numpy.ndarray, shape (T, 4)
@@ -166,6 +167,9 @@ class GraspResults:
     ) -> dict[str, Any]:
         """Success count and fraction, its Wilson interval and the count of each reason.
 
+        ``trials`` counts the postures judged, ``successes`` those that passed, ``success`` is
+        ``successes / trials`` (NaN without trials); ``wilson_low`` and ``wilson_high`` bound it.
+
         Penetration is geometry, not grasping, so it is also counted apart: ``n_tested`` is
         the number of postures that were simulated and ``holding_fraction`` the successes
         among them. ``contact_classes`` counts the classes of the successes and
@@ -186,9 +190,9 @@ class GraspResults:
         classes = Counter(str(c) for c in self.contact_class[ok])
         out = {
             "object": self.object_name,
-            "n": n,
-            "n_success": k,
-            "success_fraction": k / n if n else float("nan"),
+            "trials": n,
+            "successes": k,
+            "success": k / n if n else float("nan"),
             "confidence": confidence,
             "wilson_low": low,
             "wilson_high": high,

@@ -27,7 +27,7 @@ import pytest
 
 from graspaff.pipeline.cli import main
 from graspaff.exceptions import InputError
-from graspaff.results import code_version, format_versions, library_versions
+from graspaff.provenance import code_version, format_versions, library_versions
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "bad_inputs.md"
 #: Sizes of the artefacts every case starts from (no physics anywhere).
@@ -267,16 +267,16 @@ def _(c):
     return msg
 
 
-@case("experiment-edited-cache-entry", "a number of a baseline cache entry edited, then a new experiment",
-      r"cache/baselines/hammer-<key>.json: sha256: the baseline does not match its checksum")
+@case("experiment-edited-cache-entry", "a number of a bounds cache entry edited, then a new experiment",
+      r"cache/bounds/hammer-<key>.json: sha256: the value does not match its checksum")
 def _(c):
     cache = c.case / "cache"
     with redirect_stdout(io.StringIO()):
         assert main(["experiment", *TINY_EXPERIMENT, "--samples-back", "3", "--cache-dir", str(cache),
                      "--out", str(c.case / "a")]) == 0
-    (entry,) = (cache / "baselines").glob("hammer-*.json")
+    (entry,) = (cache / "bounds").glob("hammer-*.json")
     e = json.loads(entry.read_text())
-    e["baseline"]["floor"]["successes"] += 1
+    e["value"]["floor"]["successes"] += 1
     entry.write_text(json.dumps(e))
     return cli_error(["experiment", *TINY_EXPERIMENT, "--samples-back", "3", "--cache-dir", cache, "--out", c.case / "b"])
 
@@ -735,7 +735,7 @@ def _(c):
 
 @case("api-jsonl-not-object", "`read_jsonl` of a line `[1, 2]`", r"x.jsonl: line 1: must be a JSON object, got list")
 def _(c):
-    from graspaff.results import read_jsonl
+    from graspaff.files import read_jsonl
 
     (c.case / "x.jsonl").write_text("[1, 2]\n{}\n")
     return api_error(lambda: read_jsonl(c.case / "x.jsonl"))
@@ -768,7 +768,7 @@ def table(ctx: Ctx) -> str:
         "`graspaff <command>: error: ...`, exit status 2, nothing written). The rows below are the "
         "output of `tests/test_bad_inputs.py`, which checks each message (`<tmp>`: the test's "
         "folder; `<installed versions>`: mujoco, numpy and scipy as installed; `<code version>`: "
-        "`git describe` of the checkout; `<key>`: a baseline cache key, which hashes the code). Regenerate with "
+        "`git describe` of the checkout; `<key>`: a bounds cache key, which hashes the code). Regenerate with "
         "`.venv/bin/python tests/test_bad_inputs.py > docs/bad_inputs.md`.",
         "",
         f"{len(rows)} bad inputs.",

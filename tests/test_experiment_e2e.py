@@ -11,10 +11,11 @@ import numpy as np
 import pytest
 
 from graspaff.algorithms import ALGORITHMS
+from graspaff.files import read_jsonl
 from graspaff.pipeline.cli import main as cli
-from graspaff.pipeline.layout import demonstrations_path, machine
+from graspaff.pipeline.layout import demonstrations_path, machine, read_bounds, type_ceilings
+from graspaff.pipeline.records import ResultsRecord
 from graspaff.pipeline.registry import load_demonstrations
-from graspaff.results import read_jsonl
 
 #: Two objects, two runs, tiny sizes (hidden test flags --n-per-type / --draw).
 TINY = ["--objects", "hammer,spoon", "--runs", "2", "--attempts", "2", "--steps", "3",
@@ -44,17 +45,17 @@ def test_results_lines(full_run):
     keys = {(r["object"], r["run"], r["algorithm"]) for r in records}
     assert keys == {(o, r, a) for o in ("hammer", "spoon") for r in (0, 1) for a in ALGORITHMS}
     for r in records:
-        for field in ("tpr", "prc", "test_cll", "n_watson", "n_girdle", "sim_success", "sim_success_ci",
+        for field in ("tpr", "prc", "test_cll", "n_watson", "n_girdle", "success", "success_ci",
                       "model_path", "seed", "code_version", "params"):
             assert field in r
         assert 0 <= r["tpr"] <= 1 and 0 <= r["prc"] <= 1 and np.isfinite(r["test_cll"])
         assert 1 <= r["n_watson"] + r["n_girdle"] <= 2
-        assert r["sim_n"] == 6 and sum(c["n"] for c in r["sim_per_component"]) == 6
+        assert r["trials"] == 6 and sum(c["trials"] for c in r["per_component"]) == 6
         assert r["params"]["attempts"] == 2 and r["params"]["draw"] == [24, 8, 8, 12] and r["seed"] == 7
         assert (full_run / r["model_path"]).is_file()
         assert len(r["selection_table"]) == 5  # (1,0) (0,1) (2,0) (1,1) (0,2)
-        lo, hi = r["sim_success_ci"]
-        assert lo <= r["sim_success"] <= hi
+        lo, hi = r["success_ci"]
+        assert lo <= r["success"] <= hi
         assert len(r["offset_error"]) == len(r["grasp_names"]) and len(r["offsets"]) == r["n_components"]
         calibrated = load_demonstrations(demonstrations_path(full_run, r["object"])).fixed_offset
         if r["algorithm"] == "fixed-best":  # its own offset, fitted on the run's training draw
@@ -63,8 +64,25 @@ def test_results_lines(full_run):
         else:
             np.testing.assert_allclose(r["fixed_offset"], calibrated)
     for obj in ("hammer", "spoon"):
-        b = json.loads((full_run / "baselines" / f"{obj}.json").read_text())
-        assert b["ceiling_auto"]["n"] == b["ceiling_own"]["n"] == b["floor"]["n"] == 6
+        b = json.loads((full_run / "bounds" / f"{obj}.json").read_text())
+        assert b["ceiling_auto"]["trials"] == b["ceiling_own"]["trials"] == b["floor"]["trials"] == 6
+
+
+def test_every_results_line_carries_the_success_count_and_the_physical_judgement(full_run):
+    """A reader of results.jsonl sees physical TPR/PRC without running the report: the run task
+    judged against the object's per-type ceilings, which the runner computed first."""
+    bounds = read_bounds(full_run)
+    for r in read_jsonl(full_run / "results.jsonl"):
+        assert r["successes"] == sum(c["successes"] for c in r["per_component"]) and r["success"] == r["successes"] / 6
+        assert r["physical_tpr"] is not None and r["physical_prc"] is not None and r["match"]["rule"] == "purity"
+        assert all(c["physical_status"] for c in r["match"]["components"])
+        # the judgement the line carries is the one its counts and the bounds' ceilings give
+        rec = ResultsRecord.from_dict(r)
+        fresh = ResultsRecord.from_dict({**r, "match": {**r["match"], "components": [
+            {**c, "physical_status": ""} for c in r["match"]["components"]]}})
+        judged = fresh.judged(type_ceilings(bounds[r["object"]]))
+        assert (judged.physical_tpr, judged.physical_prc) == (rec.physical_tpr, rec.physical_prc)
+        assert judged.match.to_dict() == rec.match.to_dict()
 
 
 def test_report_holds_the_results(full_run, tmp_path):
@@ -77,14 +95,14 @@ def test_report_holds_the_results(full_run, tmp_path):
             assert (tmp_path / "rep" / f"model_{obj}_{alg}.png").stat().st_size > 5000
     records = read_jsonl(full_run / "results.jsonl")
     for obj in ("hammer", "spoon"):
-        for field, spec in (("tpr", ".3f"), ("prc", ".3f"), ("test_cll", ".1f"), ("sim_success", ".3f")):
+        for field, spec in (("tpr", ".3f"), ("prc", ".3f"), ("test_cll", ".1f"), ("success", ".3f")):
             cells = []
             for alg in ALGORITHMS:
                 v = [r[field] for r in records if r["object"] == obj and r["algorithm"] == alg]
                 cells.append(f"{np.mean(v):{spec}} ± {np.std(v, ddof=1):{spec}}")
             assert any(ln.startswith(f"| {obj} |") and all(c in ln for c in cells) for ln in text.splitlines()), \
                 (obj, field, cells)
-        b = json.loads((full_run / "baselines" / f"{obj}.json").read_text())
+        b = json.loads((full_run / "bounds" / f"{obj}.json").read_text())
         assert re.search(rf"\| {obj} \| learned \| {b['ceiling_auto']['success']:.3f} ", text)
 
 
@@ -203,7 +221,7 @@ def test_fit_and_evaluate_commands(full_run, tmp_path, capsys):
     assert cli(["evaluate", str(model), "--object", "hammer", "--samples", "5", "--threads", "1",
                 "--out", str(out)]) == 0
     res = json.loads(out.read_text())
-    assert res["n"] == 5 and sum(c["n"] for c in res["per_group"]) == 5
+    assert res["trials"] == 5 and sum(c["trials"] for c in res["per_group"]) == 5
     assert f"{res['successes']}/5 succeed" in capsys.readouterr().out
     with pytest.raises(SystemExit):
         cli(["evaluate", str(model), "--object", "teapot"])
@@ -214,7 +232,7 @@ def test_fit_and_evaluate_commands(full_run, tmp_path, capsys):
 
 
 def test_every_file_records_the_library_versions(full_run, tmp_path, capsys):
-    from graspaff.results import format_versions, library_versions
+    from graspaff.provenance import format_versions, library_versions
 
     installed = library_versions()
     assert set(installed) == {"mujoco", "numpy", "scipy"} and installed["numpy"] == np.__version__
@@ -224,7 +242,7 @@ def test_every_file_records_the_library_versions(full_run, tmp_path, capsys):
         model = json.loads((full_run / r["model_path"]).read_text())
         assert model["versions"] == installed and model["object"] == r["object"] and model["version"] == 3
     for obj in ("hammer", "spoon"):
-        assert json.loads((full_run / "baselines" / f"{obj}.json").read_text())["versions"] == installed
+        assert json.loads((full_run / "bounds" / f"{obj}.json").read_text())["versions"] == installed
         from sim.teacher import Demonstrations
 
         assert Demonstrations.load(full_run / "demonstrations" / f"{obj}.npz").params["versions"] == installed
@@ -238,7 +256,7 @@ def _tampered_copy(full_run, tmp_path, edit):
 
     out = tmp_path / "copy"
     shutil.copytree(full_run, out)
-    path = out / "baselines" / "hammer.json"
+    path = out / "bounds" / "hammer.json"
     b = json.loads(path.read_text())
     edit(b)
     path.write_text(json.dumps(b))
@@ -246,12 +264,12 @@ def _tampered_copy(full_run, tmp_path, edit):
 
 
 @pytest.mark.parametrize("edit, match", [
-    (lambda b: b.__setitem__("samples", 7), r"hammer.json: baseline: samples is 7, this run has 6"),
-    (lambda b: b.__setitem__("object", "spoon"), r"hammer.json: baseline: object is 'spoon', this run has 'hammer'"),
-    (lambda b: b["versions"].__setitem__("scipy", "0.1"), r"hammer.json: baseline: versions: made with .*scipy 0.1"),
-    (lambda b: b["floor"].__setitem__("n", 3), r"hammer.json: floor: must be the summary of 6 postures"),
+    (lambda b: b.__setitem__("samples", 7), r"hammer.json: bounds: samples is 7, this run has 6"),
+    (lambda b: b.__setitem__("object", "spoon"), r"hammer.json: bounds: object is 'spoon', this run has 'hammer'"),
+    (lambda b: b["versions"].__setitem__("scipy", "0.1"), r"hammer.json: bounds: versions: made with .*scipy 0.1"),
+    (lambda b: b["floor"].__setitem__("trials", 3), r"hammer.json: floor: must be the summary of 6 postures"),
 ])
-def test_resume_refuses_a_tampered_baseline(full_run, tmp_path, capsys, edit, match):
+def test_resume_refuses_tampered_bounds(full_run, tmp_path, capsys, edit, match):
     out = _tampered_copy(full_run, tmp_path, edit)
     before = (out / "results.jsonl").read_bytes()
     with pytest.raises(SystemExit) as exc:

@@ -5,8 +5,8 @@ import json
 import pytest
 
 from graspaff.pipeline.cli import main as cli
-from graspaff.metrics import match_components
-from graspaff.results import read_jsonl
+from graspaff.files import read_jsonl
+from graspaff.matching import match_components
 from sim.objects import get_object
 
 #: One object, one run, no physics: only the matching changes between the two rules.

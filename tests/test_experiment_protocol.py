@@ -1,5 +1,5 @@
 """The grasp test's protocol is a recorded experiment setting: flag -> config -> tasks -> the
-simulator, the records and the baselines; the default gives the reference's verdicts."""
+simulator, the records and the bounds; the default gives the reference's verdicts."""
 
 import json
 
@@ -8,7 +8,7 @@ import pytest
 from graspaff.exceptions import InputError
 from graspaff.pipeline.cli import main as cli
 from graspaff.pipeline.config import ExperimentConfig
-from graspaff.results import read_json, read_jsonl
+from graspaff.files import read_json, read_jsonl
 
 #: One object, one run, a few postures sampled back: the physics is what changes.
 TINY = ["--objects", "hammer", "--runs", "1", "--attempts", "2", "--steps", "3", "--max-components", "2",
@@ -29,15 +29,15 @@ def runs(tmp_path_factory):
 def test_the_protocol_is_recorded_and_reaches_the_simulator(runs, monkeypatch):
     for name, folder in runs.items():
         assert json.loads((folder / "config.json").read_text())["fingerprint"]["grasp_protocol"] == name
-        assert read_json(folder / "baselines" / "hammer.json")["grasp_protocol"] == name
+        assert read_json(folder / "bounds" / "hammer.json")["grasp_protocol"] == name
         for r in read_jsonl(folder / "results.jsonl"):
             assert r["params"]["grasp_protocol"] == name
     default, reference = (sorted(read_jsonl(runs[k] / "results.jsonl"), key=lambda r: r["algorithm"])
                           for k in ("default", "reference"))
     # the same models and postures; the default stops failed trials but gives the same verdicts
     for d, r in zip(default, reference):
-        assert (d["sim_n"], d["sim_success"], d["sim_reasons"]) == (r["sim_n"], r["sim_success"], r["sim_reasons"])
-    base = {k: read_json(runs[k] / "baselines" / "hammer.json") for k in runs}
+        assert (d["trials"], d["success"], d["failure_reasons"]) == (r["trials"], r["success"], r["failure_reasons"])
+    base = {k: read_json(runs[k] / "bounds" / "hammer.json") for k in runs}
     assert base["default"]["ceiling_own"] == base["reference"]["ceiling_own"]
     assert base["default"]["floor"] == base["reference"]["floor"]
 

@@ -13,8 +13,7 @@ CONFIG = ExperimentConfig(objects=("plate",), runs=2, attempts=2, steps=3, sampl
 
 
 def _strip(records):
-    return {(r["object"], r["run"], r["algorithm"]): {k: v for k, v in r.items() if k != "timing"}
-            for r in records}
+    return {r.key: {k: v for k, v in r.to_dict().items() if k != "timing"} for r in records}
 
 
 @pytest.fixture(scope="module")
@@ -34,4 +33,4 @@ def test_ray_matches_serial(local_ray, tmp_path):
     diff = {k: sorted(f for f in a[k] if a[k][f] != b[k].get(f)) for k in a if a[k] != b[k]}
     assert not diff, f"fields differing between Ray and serial: {diff}"
     for r in via_ray:
-        assert (tmp_path / "ray" / r["model_path"]).read_bytes() == (tmp_path / "serial" / r["model_path"]).read_bytes()
+        assert (tmp_path / "ray" / r.model_path).read_bytes() == (tmp_path / "serial" / r.model_path).read_bytes()

@@ -1,20 +1,25 @@
-"""The baseline cache: ceilings and floors kept outside the results folder, by content.
+"""Content-addressed caches: a computation's result stored under the hash of its inputs.
 
-A baseline (ceiling and floor of one object, :func:`graspaff.pipeline.tasks.baseline_task`)
-depends only on the object, the postures it is given (the demonstrations' arrays and the sample
-size and seed), the grasp test's protocol, the code that computes it and the library versions.
-All of these are the entry's *inputs*; its key is the SHA-256 of their canonical JSON, so a
-second experiment with the same settings, in any folder, finds the entry instead of simulating.
+A :class:`ContentCache` keeps one JSON file per entry, ``<folder>/<name>-<key>.json``, holding
+``format``, ``key``, ``inputs``, ``value`` and ``sha256`` (of the value's canonical JSON). The
+key is the SHA-256 of the inputs' canonical JSON, so the inputs must name everything the value
+depends on (the code included: :func:`code_hash`); two computations with the same inputs, in any
+folder, then find one entry instead of computing twice. Every entry is checked when it is read;
+an entry that does not verify is refused, never recomputed over, because it means the cache was
+edited or damaged and the user should know (the error names the file: delete it to recompute).
+Entries are written with :func:`graspaff.files.atomic_write_json`, so two writers of one key at
+once leave one whole file either way.
 
-Layout: ``<cache dir>/baselines/<object>-<key>.json`` holding ``format``, ``key``, ``inputs``,
-``baseline`` and ``sha256`` (of the baseline's canonical JSON). Every entry is checked when it
-is read; an entry that does not verify is refused, never recomputed over, because it means the
-cache was edited or damaged and the user should know (the error names the file: delete it to
-recompute). Entries are written with :func:`graspaff.results.atomic_write_json`, so two
-experiments that compute the same key at once leave one whole file either way.
+Two caches use it:
 
-Where the cache lives: ``$GRASPAFF_CACHE``, else ``$XDG_CACHE_HOME/graspaff``, else
-``~/.cache/graspaff`` (``graspaff experiment --cache-dir`` / ``--no-cache`` override it).
+- the bounds cache (:func:`bounds_cache`): the ceiling and floor of one object
+  (:func:`graspaff.pipeline.tasks.bounds_task`), kept outside the experiment's folder, in
+  ``<cache dir>/bounds/``, so a second experiment with the same settings simulates nothing;
+  its inputs are :func:`bounds_inputs`. The cache dir is ``$GRASPAFF_CACHE``, else
+  ``$XDG_CACHE_HOME/graspaff``, else ``~/.cache/graspaff`` (``graspaff experiment --cache-dir``
+  / ``--no-cache`` override it);
+- the grasp-test results of the verdict agreement (:mod:`graspaff.pipeline.verdict_agreement`),
+  kept in its output folder so that an interrupted run resumes.
 """
 
 from __future__ import annotations
@@ -23,17 +28,23 @@ import dataclasses
 import hashlib
 import json
 import os
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from graspaff.exceptions import InputError
-from graspaff.results import atomic_write_json, library_versions, read_json, to_jsonable
+from graspaff.files import atomic_write_json, read_json, to_jsonable
+from graspaff.provenance import library_versions
 
-FORMAT = "graspaff-baseline-cache/1"
-#: Pipeline modules that compute a baseline (the rest of the pipeline never changes its numbers).
-BASELINE_PIPELINE_MODULES = ("tasks.py", "seeds.py", "registry.py")
+if TYPE_CHECKING:  # the grasp protocol is sim's; the cache only hashes it
+    from graspaff.demonstrations import Demonstrations
+    from sim.grasp_protocol import GraspProtocol
+
+BOUNDS_FORMAT = "graspaff-bounds-cache/1"
+#: Pipeline modules that compute the bounds (the rest of the pipeline never changes their numbers).
+BOUNDS_PIPELINE_MODULES = ("tasks.py", "seeds.py", "registry.py")
 
 
 def default_cache_dir() -> Path:
@@ -46,8 +57,8 @@ def default_cache_dir() -> Path:
 
 
 def _code_files() -> list[tuple[str, Path]]:
-    """The files a baseline's numbers come from: the ``sim`` package (sources and models), the
-    learning library and the pipeline modules that compute a baseline."""
+    """The files whose bytes decide a simulated number: the ``sim`` package (sources and
+    models), the learning library and the pipeline modules that compute the bounds."""
     from importlib import resources
 
     import sim.objects
@@ -63,53 +74,60 @@ def _code_files() -> list[tuple[str, Path]]:
                   if p.is_file() and "__pycache__" not in p.parts]
     files += [(f"graspaff/{p.relative_to(lib_dir)}", p) for p in lib_dir.rglob("*.py")
               if "pipeline" not in p.relative_to(lib_dir).parts]
-    files += [(f"graspaff/pipeline/{m}", lib_dir / "pipeline" / m) for m in BASELINE_PIPELINE_MODULES]
+    files += [(f"graspaff/pipeline/{m}", lib_dir / "pipeline" / m) for m in BOUNDS_PIPELINE_MODULES]
     return sorted(files)
 
 
 def code_hash() -> str:
-    """SHA-256 over the names and bytes of every file a baseline's numbers come from."""
+    """SHA-256 over the names and bytes of every file a simulated number comes from."""
     h = hashlib.sha256()
     for name, path in _code_files():
         h.update(name.encode("utf-8") + b"\0" + path.read_bytes() + b"\0")
     return h.hexdigest()
 
 
-def demonstrations_hash(demos) -> str:
-    """SHA-256 of the demonstration arrays a baseline draws its teacher postures from.
+def arrays_hash(arrays: Mapping[str, np.ndarray]) -> str:
+    """SHA-256 of named arrays: each name, dtype, shape and bytes, in the order of the names.
 
-    The ``.npz`` file's bytes would not do: its zip members carry the time they were written.
+    A saved ``.npz`` file's bytes would not do: its zip members carry the time they were written.
     """
     h = hashlib.sha256()
-    for arr in (demos.obj_p_hand, demos.obj_q_hand, demos.labels, np.asarray(demos.synergies)):
-        a = np.ascontiguousarray(arr)
-        h.update(f"{a.dtype.str}{a.shape}".encode() + a.tobytes())
-    h.update(json.dumps(list(demos.grasp_names)).encode())
+    for key in sorted(arrays):
+        a = np.ascontiguousarray(arrays[key])
+        h.update(key.encode() + f"{a.dtype.str}{a.shape}".encode() + a.tobytes())
     return h.hexdigest()
 
 
-def baseline_inputs(object_name: str, samples: int, seed: int, demos, *, protocol=None,
-                    code: str | None = None, versions: dict | None = None) -> dict[str, Any]:
-    """Everything one object's baseline depends on (what its cache key hashes).
+def demonstrations_hash(demos: Demonstrations) -> str:
+    """SHA-256 of the demonstration arrays the ceiling draws its teacher postures from."""
+    return arrays_hash({"obj_p_hand": demos.obj_p_hand, "obj_q_hand": demos.obj_q_hand, "labels": demos.labels,
+                        "synergies": np.asarray(demos.synergies), "grasp_names": np.asarray(demos.grasp_names)})
+
+
+def bounds_inputs(object_name: str, samples: int, seed: int, demos: Demonstrations, *,
+                  grasp_protocol: GraspProtocol | None = None, code: str | None = None,
+                  versions: dict | None = None) -> dict[str, Any]:
+    """Everything one object's bounds depend on (what their cache key hashes).
 
     Parameters
     ----------
     object_name, samples, seed
-        The baseline task's object, sample size and master seed.
+        The bounds task's object, sample size and master seed.
     demos : graspaff.demonstrations.Demonstrations
         The object's demonstrations (the ceiling's postures are drawn from them).
-    protocol : sim.grasp_test.GraspProtocol, optional
-        The grasp test's protocol (default ``sim.DEFAULT_PROTOCOL``, the one the task runs).
+    grasp_protocol : sim.grasp_protocol.GraspProtocol, optional
+        The grasp test's settings (default ``sim.grasp_protocol.DEFAULT_PROTOCOL``, the one the
+        task runs).
     code, versions : optional
-        :func:`code_hash` and :func:`graspaff.results.library_versions` (default: this install).
+        :func:`code_hash` and :func:`graspaff.provenance.library_versions` (default: this install).
     """
-    from sim.baseline import MARGIN
-    from sim.grasp_test import DEFAULT_PROTOCOL
+    from sim.floor import MARGIN
+    from sim.grasp_protocol import DEFAULT_PROTOCOL
 
-    protocol = DEFAULT_PROTOCOL if protocol is None else protocol
+    grasp_protocol = DEFAULT_PROTOCOL if grasp_protocol is None else grasp_protocol
     return to_jsonable({
         "object": object_name, "samples": int(samples), "seed": int(seed), "floor_margin": MARGIN,
-        "demonstrations": demonstrations_hash(demos), "protocol": dataclasses.asdict(protocol),
+        "demonstrations": demonstrations_hash(demos), "grasp_protocol": dataclasses.asdict(grasp_protocol),
         "code": code_hash() if code is None else code,
         "versions": library_versions() if versions is None else versions,
     })
@@ -119,46 +137,71 @@ def _digest(obj: Any) -> str:
     return hashlib.sha256(json.dumps(to_jsonable(obj), sort_keys=True, allow_nan=False).encode()).hexdigest()
 
 
-def cache_key(inputs: dict[str, Any]) -> str:
+def cache_key(inputs: Mapping[str, Any]) -> str:
     """The entry key of ``inputs``: SHA-256 of their canonical JSON."""
     return _digest(inputs)
 
 
-def entry_path(cache_dir: str | os.PathLike, object_name: str, key: str) -> Path:
-    """Where the entry of ``key`` lives."""
-    return Path(cache_dir) / "baselines" / f"{object_name}-{key}.json"
+@dataclasses.dataclass(frozen=True)
+class ContentCache:
+    """The entries of one kind of computation, in one folder.
 
-
-def store(path: str | os.PathLike, inputs: dict[str, Any], baseline: dict[str, Any]) -> None:
-    """Write the entry of ``inputs`` holding ``baseline``, atomically."""
-    atomic_write_json(path, {"format": FORMAT, "key": cache_key(inputs), "inputs": inputs,
-                             "baseline": baseline, "sha256": _digest(baseline)})
-
-
-def load(path: str | os.PathLike, inputs: dict[str, Any]) -> dict[str, Any]:
-    """The baseline of a verified entry made from exactly ``inputs``.
-
-    Raises
-    ------
-    InputError
-        When the entry is not valid JSON, not this format, holds another key or other inputs
-        (other library versions included), or its baseline does not match its checksum; the
-        message names the file and field.
+    Parameters
+    ----------
+    folder : pathlib.Path
+        Where the entries live (created on the first write).
+    format : str
+        The entries' format tag: an entry of another format is refused, so two kinds of entries
+        never pass for each other.
     """
-    e = read_json(path)
-    hint = "; delete the file to recompute it"
-    if not isinstance(e, dict) or e.get("format") != FORMAT:
-        got = e.get("format") if isinstance(e, dict) else type(e).__name__
-        raise InputError(f"is {got!r}, not a {FORMAT} entry{hint}", path=path, field="format")
-    key = cache_key(inputs)
-    if e.get("key") != key:
-        raise InputError(f"is {e.get('key')!r}, this run looks up {key!r}{hint}", path=path, field="key")
-    got = e.get("inputs") if isinstance(e.get("inputs"), dict) else {}
-    diff = sorted(k for k in set(got) | set(inputs) if got.get(k) != inputs.get(k))
-    if diff:
-        raise InputError(f"differ in {diff}: {[got.get(k) for k in diff]} here, this run has "
-                         f"{[inputs.get(k) for k in diff]}{hint}", path=path, field="inputs")
-    if not isinstance(e.get("baseline"), dict) or e.get("sha256") != _digest(e["baseline"]):
-        raise InputError(f"the baseline does not match its checksum (edited or damaged){hint}",
-                         path=path, field="sha256")
-    return e["baseline"]
+
+    folder: Path
+    format: str
+
+    def entry_path(self, name: str, inputs: Mapping[str, Any]) -> Path:
+        """Where the entry of ``inputs`` lives: ``<folder>/<name>-<key>.json``."""
+        return Path(self.folder) / f"{name}-{cache_key(inputs)}.json"
+
+    def get(self, name: str, inputs: Mapping[str, Any]) -> Any | None:
+        """The value stored for exactly ``inputs``, or ``None`` when there is no entry.
+
+        Raises
+        ------
+        InputError
+            When the entry is not valid JSON, not of this format, holds another key or other
+            inputs (other library versions included), or its value does not match its
+            checksum; the message names the file and field.
+        """
+        path = self.entry_path(name, inputs)
+        if not path.exists():
+            return None
+        e = read_json(path)
+        hint = "; delete the file to recompute it"
+        if not isinstance(e, dict) or e.get("format") != self.format:
+            got = e.get("format") if isinstance(e, dict) else type(e).__name__
+            raise InputError(f"is {got!r}, not a {self.format} entry{hint}", path=path, field="format")
+        key = cache_key(inputs)
+        if e.get("key") != key:
+            raise InputError(f"is {e.get('key')!r}, this run looks up {key!r}{hint}", path=path, field="key")
+        got = e.get("inputs") if isinstance(e.get("inputs"), dict) else {}
+        want = to_jsonable(dict(inputs))
+        diff = sorted(k for k in set(got) | set(want) if got.get(k) != want.get(k))
+        if diff:
+            raise InputError(f"differ in {diff}: {[got.get(k) for k in diff]} here, this run has "
+                             f"{[want.get(k) for k in diff]}{hint}", path=path, field="inputs")
+        if "value" not in e or e.get("sha256") != _digest(e["value"]):
+            raise InputError(f"the value does not match its checksum (edited or damaged){hint}",
+                             path=path, field="sha256")
+        return e["value"]
+
+    def put(self, name: str, inputs: Mapping[str, Any], value: Any) -> Path:
+        """Store ``value`` as the entry of ``inputs``, atomically; returns the entry's path."""
+        path = self.entry_path(name, inputs)
+        atomic_write_json(path, {"format": self.format, "key": cache_key(inputs), "inputs": to_jsonable(dict(inputs)),
+                                 "value": value, "sha256": _digest(value)})
+        return path
+
+
+def bounds_cache(cache_dir: str | os.PathLike) -> ContentCache:
+    """The bounds entries under ``cache_dir``: ``<cache_dir>/bounds/<object>-<key>.json``."""
+    return ContentCache(Path(cache_dir) / "bounds", BOUNDS_FORMAT)

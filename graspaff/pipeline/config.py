@@ -9,10 +9,10 @@ from typing import Any
 import numpy as np
 
 from graspaff.exceptions import InputError
-from graspaff.metrics import MATCHING_RULES
+from graspaff.matching import MATCHING_RULES
 from graspaff.algorithms import ALGORITHMS
+from graspaff.files import to_jsonable
 from graspaff.pipeline.defaults import estimator_default
-from graspaff.results import to_jsonable
 from sim.objects import OBJECTS, get_object
 
 DEFAULT_DRAW = (1000, 250, 250, 250)
@@ -46,10 +46,10 @@ class ExperimentConfig:
     n_per_type : int or None
         Demonstrations per grasp type; ``None``: the SPEC §5 counts.
     matching : str
-        Matching rule of TPR and PRC (:data:`graspaff.metrics.MATCHING_RULES`): ``"purity"``
+        Matching rule of TPR and PRC (:data:`graspaff.matching.MATCHING_RULES`): ``"purity"``
         (SPEC §4) or the literal ``"majority"`` rule.
     grasp_protocol : str
-        The grasp test's protocol by name (``sim.grasp_test.PROTOCOLS``): ``"default"`` (the
+        The grasp test's protocol by name (``sim.grasp_protocol.PROTOCOLS``): ``"default"`` (the
         reference's verdicts, trials that failed stopped), ``"reference"`` (every step run).
     """
 
@@ -98,7 +98,7 @@ class ExperimentConfig:
             raise InputError(f"n_per_type: must be >= 1, got {self.n_per_type!r}")
         if self.matching not in MATCHING_RULES:
             raise InputError(f"matching: unknown rule {self.matching!r}; expected one of {MATCHING_RULES}")
-        from sim.grasp_test import PROTOCOLS
+        from sim.grasp_protocol import PROTOCOLS
 
         if self.grasp_protocol not in PROTOCOLS:
             raise InputError(f"grasp_protocol: unknown {self.grasp_protocol!r}; choose from {list(PROTOCOLS)}")

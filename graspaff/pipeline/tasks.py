@@ -1,6 +1,10 @@
-"""The tasks of an experiment, run in the executor's workers: demonstrations, baselines, runs.
+"""The tasks of an experiment, run in the executor's workers: demonstrations, bounds, runs.
 
-Each task is a dictionary that carries its seeds; each returns what the runner stores.
+Each task is a dictionary that carries its seeds (and says which task it is: ``"task"`` is
+``"run"`` or ``"bounds"``); each returns what the runner stores. A run task gets its object's
+per-type ceilings from the runner, which computes the object's bounds first, so the run task
+makes the physical judgement itself and builds its results record complete
+(:class:`~graspaff.pipeline.records.ResultsRecord`).
 """
 
 from __future__ import annotations
@@ -11,20 +15,22 @@ from typing import Any
 
 import numpy as np
 
-from graspaff.algorithms import algorithm_offset, offset_errors, offset_mode, type_offsets
+from graspaff.algorithms import offset_errors, type_offsets
 from graspaff.exceptions import InputError
-from graspaff.metrics import match_components, physical_judgement
+from graspaff.files import atomic_write_json, to_jsonable
+from graspaff.matching import count_sampled_back, judge_physically, match_components
 from graspaff.pipeline.layout import model_relpath
 from graspaff.pipeline.progress import Progress
+from graspaff.pipeline.records import ResultsRecord
 from graspaff.pipeline.registry import load_demonstrations
-from graspaff.pipeline.seeds import draw_indices, stage_seed
-from graspaff.results import atomic_write_json, library_versions, to_jsonable
+from graspaff.pipeline.seeds import run_draw, stage_seed
+from graspaff.provenance import library_versions
 
 
 def _fields(s: dict[str, Any]) -> dict[str, Any]:
     """The results-file form of a ``GraspResults.summary()``."""
-    n = s["n"]
-    return {"n": n, "successes": s["n_success"], "success": s["success_fraction"] if n else None,
+    n = s["trials"]
+    return {"trials": n, "successes": s["successes"], "success": s["success"] if n else None,
             "ci": (s["wilson_low"], s["wilson_high"]), "contact_classes": s["contact_classes"]}
 
 
@@ -51,10 +57,11 @@ def demonstrations_task(task: dict) -> str:
 
 
 def _evaluate(object_name: str, p: np.ndarray, q: np.ndarray, synergy, seed: int, n_threads: int = 1,
-              protocol: str = "default"):
+              grasp_protocol: str = "default"):
     from sim.grasp_test import evaluate_postures
 
-    return evaluate_postures(object_name, p, q, synergy=synergy, seed=seed, n_threads=n_threads, protocol=protocol)
+    return evaluate_postures(object_name, p, q, synergy=synergy, seed=seed, n_threads=n_threads,
+                             grasp_protocol=grasp_protocol)
 
 
 #: Postures simulated per call of the grasp test in :func:`sample_back`: bounds the memory of
@@ -65,20 +72,20 @@ SIM_CHUNK = 256
 
 def sample_back(model, object_name: str, n: int, sample_seed: int, sim_seed: int, *,
                 synergy: str = "auto", n_threads: int | None = 1, chunk: int = SIM_CHUNK,
-                progress: bool = False, protocol: str = "default") -> tuple[dict[str, Any], np.ndarray, np.ndarray]:
+                progress: bool = False, grasp_protocol: str = "default") -> tuple[dict[str, Any], np.ndarray, np.ndarray]:
     """Sample ``n`` postures from ``model`` and run the physical grasp test on them.
 
     The postures are drawn at once (7 doubles each) and simulated ``chunk`` at a time; the
     outcome of a posture does not depend on which others share its call, so the numbers are
     those of one call with all of them. With ``progress`` every chunk reports a line on stderr.
-    ``protocol`` names the grasp test's protocol (``sim.grasp_test.PROTOCOLS``).
+    ``grasp_protocol`` names the grasp test's protocol (``sim.grasp_protocol.PROTOCOLS``).
 
     Returns
     -------
     summary : dict
-        ``n``, ``successes``, ``success``, Wilson ``ci``, ``contact_classes`` (how the
+        ``trials``, ``successes``, ``success``, Wilson ``ci``, ``contact_classes`` (how the
         successes closed: pinch / wrap / other), failure ``reasons`` and ``per_group`` (per
-        component: ``n``, ``successes``, ``success``, ``ci``, ``contact_classes``).
+        component: ``trials``, ``successes``, ``success``, ``ci``, ``contact_classes``).
     labels : ndarray of int
         Component each posture was drawn from.
     success : ndarray of bool
@@ -95,17 +102,17 @@ def sample_back(model, object_name: str, n: int, sample_seed: int, sim_seed: int
     parts = []
     for start in starts:
         stop = min(start + int(chunk), int(n))
-        parts.append(_evaluate(object_name, p[start:stop], q[start:stop], synergy, sim_seed, n_threads, protocol))
+        parts.append(_evaluate(object_name, p[start:stop], q[start:stop], synergy, sim_seed, n_threads, grasp_protocol))
         bar.advance(f"postures {stop}/{n}")
     res = GraspResults.concatenate(parts)
     return _sim_summary(res, labels, len(model.kinds_)), labels, np.asarray(res.success, dtype=bool)
 
 
-def baseline_task(task: dict) -> dict:
+def bounds_task(task: dict) -> dict:
     """Ceiling (teacher postures, "auto" and own synergy) and floor (random postures) of one object."""
     from sim.grasp_test import as_auto
 
-    name, n, seed, protocol = task["object"], task["samples"], task["seed"], task["grasp_protocol"]
+    name, n, seed, grasp_protocol = task["object"], task["samples"], task["seed"], task["grasp_protocol"]
     t0 = time.perf_counter()
     demos = load_demonstrations(task["demos"])
     idx = np.random.default_rng(stage_seed(seed, name, "ceiling")).choice(
@@ -115,19 +122,20 @@ def baseline_task(task: dict) -> dict:
     k = len(demos.grasp_names)
     sim_seed = stage_seed(seed, name, "ceiling", 1)
     own_synergies = np.asarray(demos.synergies)[lab]
-    own_res = _evaluate(name, p, q, own_synergies, sim_seed, protocol=protocol)
+    own_res = _evaluate(name, p, q, own_synergies, sim_seed, grasp_protocol=grasp_protocol)
     # only the postures "auto" closes with another synergy are simulated again
     auto = _sim_summary(as_auto(own_res, p, q, n_threads=1), lab, k)
     own = _sim_summary(own_res, lab, k)
-    from sim.baseline import sample_postures
+    from sim.floor import sample_postures
 
     fp, fq = sample_postures(name, n, np.random.default_rng(stage_seed(seed, name, "floor")))
-    floor = _sim_summary(_evaluate(name, fp, fq, "auto", stage_seed(seed, name, "floor", 1), protocol=protocol))
+    floor = _sim_summary(_evaluate(name, fp, fq, "auto", stage_seed(seed, name, "floor", 1),
+                                   grasp_protocol=grasp_protocol))
     out = {
         "object": name,
         "samples": n,
         "seed": seed,
-        "grasp_protocol": protocol,
+        "grasp_protocol": grasp_protocol,
         "grasp_names": list(demos.grasp_names),
         "ceiling_auto": auto,
         "ceiling_own": own,
@@ -141,25 +149,26 @@ def baseline_task(task: dict) -> dict:
     return out
 
 
-def run_task(task: dict) -> dict:
-    """One (object, run, algorithm): select, save, score, sample back, simulate."""
+def run_task(task: dict) -> ResultsRecord:
+    """One (object, run, algorithm): select, save, score, sample back, simulate, judge.
+
+    ``task["type_ceilings"]`` is the object's ceiling per grasp type (``None`` without
+    sampled-back physics): the physical judgement of the sampled-back postures is made against
+    it here, once, and the record carries it.
+    """
     from graspaff.selection import select_model
 
     name, run, alg, seed = task["object"], task["run"], task["algorithm"], task["seed"]
     cfg = task["config"]
     t0 = time.perf_counter()
     demos = load_demonstrations(task["demos"])
-    idx = draw_indices(demos.labels.shape[0], cfg["draw"], stage_seed(seed, name, "draw", run))
-    sets = {k: (demos.obj_p_hand[v], demos.obj_q_hand[v]) for k, v in idx.items()}
+    draw = run_draw(demos, name, run, alg, seed, cfg["draw"])
+    idx, offset = draw.indices, draw.offset
+    sets = draw.sets(demos)
     train_labels = demos.labels[idx["train"]]
-    # The calibrated offset is the fixed variant's offset and the learned variant's start.
-    offset = algorithm_offset(alg, demos.fixed_offset, *sets["train"], train_labels)
-    params: dict[str, Any] = {"n_init": cfg["attempts"], "max_iter": cfg["steps"], "zeta": cfg["zeta"],
-                              "offset": offset_mode(alg), "fixed_offset": offset}
-    select_seed = stage_seed(seed, name, f"select_{alg}", run)
     model, table = select_model(
         sets["train"], sets["val_a"], sets["val_b"], task["max_components"],
-        random_state=select_seed, **params,
+        **draw.select_params(cfg["attempts"], cfg["steps"], cfg["zeta"]),
     )
     t_select = time.perf_counter() - t0
     out_dir = Path(task["out_dir"])
@@ -174,12 +183,12 @@ def run_task(task: dict) -> dict:
                              rule=cfg["matching"])
     test_cll = float(model.cll(p_test, q_test))
 
-    record: dict[str, Any] = {
+    fields: dict[str, Any] = {
         "object": name,
         "run": run,
         "algorithm": alg,
         "seed": seed,
-        "stage_seeds": {"draw": stage_seed(seed, name, "draw", run), "select": select_seed},
+        "stage_seeds": {"draw": draw.seeds["draw"], "select": draw.seeds["select"]},
         "code_version": task["code_version"],
         "versions": library_versions(),
         "params": {**cfg, "max_components": task["max_components"], "n_demonstrations": int(demos.labels.shape[0])},
@@ -206,33 +215,23 @@ def run_task(task: dict) -> dict:
     }
     t1 = time.perf_counter()
     if cfg["samples_back"] > 0:
-        sample_seed = stage_seed(seed, name, f"sample_{alg}", run)
-        sim_seed = stage_seed(seed, name, f"sim_{alg}", run)
+        sample_seed, sim_seed = draw.seeds["sample"], draw.seeds["sim"]
         summary, slab, success = sample_back(model, name, cfg["samples_back"], sample_seed, sim_seed,
-                                             protocol=cfg["grasp_protocol"])
-        # The "purity" rule judges against the object's ceiling, which is computed in parallel
-        # with the runs: this record keeps the per-component counts, the report judges.
-        physical_judgement(match, slab, success)
-        record["stage_seeds"].update(sample=sample_seed, sim=sim_seed)
-        record.update(
-            sim_success=summary["success"],
-            sim_success_ci=summary["ci"],
-            sim_n=summary["n"],
-            sim_reasons=summary["reasons"],
-            sim_per_component=summary["per_group"],
-            physical_tpr=match.physical_tpr,
-            physical_prc=match.physical_prc,
-        )
+                                             grasp_protocol=cfg["grasp_protocol"])
+        judge_physically(count_sampled_back(match, slab, success), task["type_ceilings"])
+        fields["stage_seeds"].update(sample=sample_seed, sim=sim_seed)
+        fields.update(trials=summary["trials"], successes=summary["successes"], success=summary["success"],
+                      success_ci=summary["ci"], failure_reasons=summary["reasons"],
+                      per_component=summary["per_group"])
     else:
-        record.update(sim_success=None, sim_success_ci=None, sim_n=0, sim_reasons={},
-                      sim_per_component=[], physical_tpr=None, physical_prc=None)
-    record["match"] = match.to_dict()
+        fields.update(trials=0, successes=0, success=None, success_ci=None, failure_reasons={}, per_component=[])
     t_end = time.perf_counter()
-    record["timing"] = {"select_s": t_select, "score_s": t1 - t0 - t_select, "sim_s": t_end - t1,
+    fields["timing"] = {"select_s": t_select, "score_s": t1 - t0 - t_select, "sim_s": t_end - t1,
                         "total_s": t_end - t0}
-    return to_jsonable(record)
+    return ResultsRecord(**to_jsonable(fields), physical_tpr=match.physical_tpr, physical_prc=match.physical_prc,
+                         match=match)
 
 
-def dispatch(task: dict) -> dict:
-    """Run a ``"run"`` or ``"baseline"`` task (the runner sends both through one pool)."""
-    return run_task(task) if task["kind"] == "run" else baseline_task(task)
+def dispatch(task: dict) -> ResultsRecord | dict:
+    """Run a ``"run"`` or ``"bounds"`` task (the runner sends both through one pool)."""
+    return run_task(task) if task["task"] == "run" else bounds_task(task)

@@ -10,17 +10,14 @@ holds the object, and :func:`tune_family` searches posture corrections that make
 from __future__ import annotations
 
 import dataclasses
-from typing import TYPE_CHECKING
 
 import numpy as np
 
+from sim.grasp_protocol import GraspProtocol
 from sim.objects import get_object
 from sim.results import TYPE_CLASS
 from sim.teacher.grasps import GraspFamily, rest_on_object
 from sim.teacher.variability import Variability, sample_sweep
-
-if TYPE_CHECKING:  # the grasp test imports MuJoCo; the teacher does not need it to load
-    from sim.grasp_test import GraspProtocol
 
 __all__ = ["heldout_rate", "physics_calibration", "retune_family", "settle_family", "tune_family"]
 
@@ -33,11 +30,11 @@ def physics_calibration(
     seed: int = 0,
     n_threads: int | None = None,
     variability: Variability | None = None,
-    protocol: GraspProtocol | str = "default",
+    grasp_protocol: GraspProtocol | str = "default",
 ) -> dict:
     """Success of the teacher's postures in the physical grasp test, per grasp type.
 
-    ``protocol`` is the grasp test's ``sim.GraspProtocol`` or its name (default
+    ``grasp_protocol`` is the grasp test's ``sim.GraspProtocol`` or its name (default
     ``sim.DEFAULT_PROTOCOL``, the corrected test stopping trials that failed).
 
     A full-size data set is generated (``demonstrate`` with the SPEC counts, so the frames
@@ -48,8 +45,8 @@ def physics_calibration(
     -------
     dict
         ``object``, ``noise``, ``seed``, ``n_per_type`` and ``types``: per type a dict with
-        ``synergy`` and the ``GraspResults.summary`` fields (``n``, ``n_success``,
-        ``success_fraction``, ``wilson_low``, ``wilson_high``, ``reasons``, ...), among them
+        ``synergy`` and the ``GraspResults.summary`` fields (``trials``, ``successes``,
+        ``success``, ``wilson_low``, ``wilson_high``, ``reasons``, ...), among them
         ``n_type_true``: the successes whose contact class is the type's (``"pinch"`` for
         the precision synergy, ``"wrap"`` for power); plus ``overall`` in the same form.
         Each also has ``auto``: ``n_own_synergy``, how many of its postures the grasp test's
@@ -79,7 +76,7 @@ def physics_calibration(
         synergy=synergy,
         seed=seed,
         n_threads=n_threads,
-        protocol=protocol,
+        grasp_protocol=grasp_protocol,
     )
     expected = [TYPE_CLASS[s] for s in synergy]
     auto = as_auto(res, demo.obj_p_hand[pick], demo.obj_q_hand[pick], n_threads=n_threads)
@@ -119,11 +116,11 @@ def tune_family(
     seed: int = 0,
     variability: Variability = Variability(),
     n_threads: int | None = None,
-    protocol: GraspProtocol | str = "default",
+    grasp_protocol: GraspProtocol | str = "default",
 ) -> dict:
     """Search a correction of a family's nominal pose that holds under the teacher's variability.
 
-    ``protocol``: the grasp test's ``sim.GraspProtocol`` (or its name) the candidates are judged
+    ``grasp_protocol``: the grasp test's ``sim.GraspProtocol`` (or its name) the candidates are judged
     by. A candidate's posture counts only when it holds with the type's contact class
     (``sim.results.TYPE_CLASS``: ``"pinch"`` for the precision synergy, ``"wrap"`` for power).
 
@@ -161,7 +158,7 @@ def tune_family(
             np.concatenate([p.obj_q_hand for p in poses]),
             synergy=family.synergy,
             n_threads=n_threads,
-            protocol=protocol,
+            grasp_protocol=grasp_protocol,
         )
         held = res.type_true(TYPE_CLASS[family.synergy])
         ok = held.reshape(len(cands), k)
@@ -200,7 +197,7 @@ def settle_family(
     clearance: float = 0.001,
     backoff_step: float = 0.0005,
     n_threads: int | None = None,
-    protocol: GraspProtocol | str = "default",
+    grasp_protocol: GraspProtocol | str = "default",
 ) -> tuple[GraspFamily, list[dict]]:
     """Move a family's nominal pose to the pose its own grasp holds the object in.
 
@@ -210,7 +207,7 @@ def settle_family(
     is released (issue 9). Fixed-point iteration: the nominal postures (``n_theta`` approach
     angles of a girdle family, the mode of a Watson one; the band's middle), resting on the
     object as the teacher's frames do (:func:`~sim.teacher.grasps.rest_on_object`), are closed in the
-    grasp test (``protocol``, a ``sim.GraspProtocol`` or its name); the object's pose in the hand at
+    grasp test (``grasp_protocol``, a ``sim.GraspProtocol`` or its name); the object's pose in the hand at
     the end of the settle, rotated back to ``theta = 0`` and averaged over the angles, becomes the
     new nominal; the hand is then backed off along its −z in ``backoff_step`` steps until the
     open hand clears the object at every nominal posture, plus ``clearance`` (the squeeze
@@ -227,7 +224,8 @@ def settle_family(
     """
     from scipy.spatial.transform import Rotation
 
-    from sim.grasp_test import evaluate_postures, placement_penetration
+    from sim.grasp_test import evaluate_postures
+    from sim.placement import placement_penetration
 
     # the approach angles of GraspFamily.nominal(n_theta)
     theta = np.linspace(0.0, 2.0 * np.pi, n_theta, endpoint=False) if family.girdle else np.zeros(1)
@@ -237,7 +235,7 @@ def settle_family(
         nominal = rest_on_object(family.object_name, family.nominal(n_theta))
         res = evaluate_postures(
             family.object_name, nominal.obj_p_hand, nominal.obj_q_hand, synergy=family.synergy,
-            n_threads=n_threads, record=True, protocol=protocol,
+            n_threads=n_threads, record=True, grasp_protocol=grasp_protocol,
         )
         rotations, offsets = [], []
         for k, rec in enumerate(res.records):
@@ -299,7 +297,7 @@ def heldout_rate(
     seed: int = 99,
     variability: Variability = INDEPENDENT_DRAWS,
     n_threads: int | None = None,
-    protocol: GraspProtocol | str = "default",
+    grasp_protocol: GraspProtocol | str = "default",
 ) -> dict:
     """Type-true success of ``n`` postures drawn with the teacher's variability from draws
     that :func:`tune_family` does not score on (sweep seed ``seed``), resting on the object.
@@ -319,7 +317,7 @@ def heldout_rate(
     poses = family.sweep_poses(sweep.frames(pick))
     res = evaluate_postures(
         family.object_name, poses.obj_p_hand, poses.obj_q_hand, synergy=family.synergy, n_threads=n_threads,
-        protocol=protocol,
+        grasp_protocol=grasp_protocol,
     )
     held = res.type_true(TYPE_CLASS[family.synergy])
     return {
@@ -339,7 +337,7 @@ def retune_family(
     passes: tuple = RETUNE_PASSES,
     variability: Variability = INDEPENDENT_DRAWS,
     n_threads: int | None = None,
-    protocol: GraspProtocol | str = "default",
+    grasp_protocol: GraspProtocol | str = "default",
 ) -> tuple[GraspFamily, list[dict]]:
     """The procedure that produced the families of :mod:`sim.teacher.grasps`, each from the start
     its comment names (run by ``scripts/calibrate_teacher.py --tune``; a start other than the
@@ -355,7 +353,7 @@ def retune_family(
     """
     from scipy.spatial.transform import Rotation
 
-    kw = {"n_threads": n_threads, "protocol": protocol}
+    kw = {"n_threads": n_threads, "grasp_protocol": grasp_protocol}
     log = [{"stage": "start", **heldout_rate(family, variability=variability, **kw)}]
     best = (log[0]["true"], family)
     if settle:

@@ -22,7 +22,7 @@ import numpy as np
 
 from graspaff.demonstrations import FORMAT, Demonstrations
 from graspaff.exceptions import InputError
-from graspaff.results import code_version, library_versions
+from graspaff.provenance import code_version, library_versions
 from sim.objects import get_object
 from sim.teacher.fixed_offset import calibrate_fixed_offset
 from sim.teacher.grasps import grasp_families

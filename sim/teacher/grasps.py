@@ -256,14 +256,14 @@ class GraspFamily:
 
 def rest_on_object(object_name: str, poses: FamilyPoses) -> FamilyPoses:
     """The poses with every hand that would start inside the object moved back along its palm
-    normal (−z) until the open hand clears it (``sim.grasp_test.back_off``, 1 mm steps).
+    normal (−z) until the open hand clears it (``sim.placement.back_off``, 1 mm steps).
 
     The wobbles are kinematic and would put some frames' palms or fingertips into the object
     (a wrist tilt of 2 deg swings a palm resting on a handle 2 mm into it); a person's hand rests
     on the object instead, and a tracker never records it inside. The reference point stays
     where it is, so the true offset grows by the back-off: ``hand_s += d e_z``.
     """
-    from sim.grasp_test import back_off
+    from sim.placement import back_off
 
     placed, offsets = back_off(object_name, poses.obj_p_hand, poses.obj_q_hand)
     if not offsets.any():

@@ -30,7 +30,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from graspaff.exceptions import InputError
-from graspaff.results import atomic_write_text
+from graspaff.files import atomic_write_text
 from graspaff.rotations import canonicalize
 from sim.teacher.tracker import (
     HAND_STATION,

@@ -1,5 +1,5 @@
-"""The optimised EM and model selection reproduce the numbers of the implementation before
-issue 12 §4's optimisations (``fixtures/em_golden.npz``, see ``make_em_golden.py``).
+"""The optimised EM and model selection reproduce the numbers of the implementation before it
+was optimised for speed (``fixtures/em_golden.npz``, see ``make_em_golden.py``).
 
 Where the floating-point order of a computation changed, values agree to ~1e-10 relative;
 the selected model and the ICL ranking of the combinations are identical.

@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from graspaff.exceptions import InputError
+from graspaff.files import check_output_dir, check_output_file
 from graspaff.mixture import AffordanceMixture
-from graspaff.results import check_output_dir, check_output_file, check_versions, library_versions
+from graspaff.provenance import check_versions, library_versions
 from graspaff.synthetic import two_rings
 
 
@@ -68,7 +69,7 @@ def test_versions_check_names_both_sets():
 
 
 def test_library_versions_do_not_import_mujoco():
-    code = ("import sys, graspaff.results as r; v = r.library_versions(); "
+    code = ("import sys, graspaff.provenance as r; v = r.library_versions(); "
             "assert 'mujoco' not in sys.modules, 'mujoco imported'; print(sorted(v))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "['mujoco', 'numpy', 'scipy']"

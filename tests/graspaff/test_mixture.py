@@ -96,7 +96,7 @@ def test_equal_orientations_reduce_to_sklearn_gaussian_mixture(offset):
 
 
 def _mixed_data(seed=0):
-    """Two rings plus a Watson cluster: every family and a spread of overlaps."""
+    """Two rings plus a Watson cluster: every kind and a spread of overlaps."""
     r = two_rings(300, random_state=seed, position_noise=0.003, orientation_noise_deg=3.0)
     rng = np.random.default_rng(seed)
     axis = random_quaternions(1, rng)[0]

@@ -55,7 +55,7 @@ def test_fitted_frame_attributes(rings):
     model = AffordanceMixture(0, 2, n_init=2, max_iter=3, random_state=0).fit(p, rings.obj_q_hand)
     np.testing.assert_allclose(model.center_, p.mean(axis=0))
     assert model.scale_ == pytest.approx(np.sqrt(p.var(axis=0).mean()))
-    assert model.converged_ is False  # tol = 0: the protocol's fixed number of steps
+    assert model.converged_ is False  # tol = 0: the schedule's fixed number of steps
 
 
 def test_converged_reports_a_stop_by_tol(rings):

@@ -1,4 +1,4 @@
-"""The fixed-best offset (issue 11 §5) on synthetic girdles with known offsets."""
+"""The fixed-best offset (docs/spec.md §4) on synthetic girdles with known offsets."""
 
 import numpy as np
 import pytest

@@ -15,6 +15,7 @@ from scipy import integrate, stats
 from graspaff import orientation as orient
 from graspaff.orientation import (
     KAPPA_MAX,
+    KINDS,
     DimrothWatson,
     Girdle,
     girdle_fit_from_scatter,
@@ -275,7 +276,7 @@ def test_watson_acceptance_rate(kappa):
     p = float(watson_acceptance_probability(kappa))
     n_prop = 20000 / acc
     assert abs(acc - p) <= 3 * math.sqrt(p * (1 - p) / n_prop) + 1e-3
-    # Infimum over k: 2^{3/2} e^{3/2} / (16 sqrt(pi)) = 0.4470 (documented; the SPEC's "about 0.45").
+    # Infimum over k: 2^{3/2} e^{3/2} / (16 sqrt(pi)) = 0.4470 (documented; docs/spec.md's "about 0.45").
     assert acc >= 0.44
     assert p >= 2**1.5 * math.exp(1.5) / (16 * math.sqrt(math.pi)) - 1e-6
 
@@ -301,7 +302,7 @@ def test_samplers_seeded_and_edge_sizes():
 
 # With 5000 samples the Cramer-Rao standard error of kappa is 1/sqrt(N Var) (Var = Var(c^2) or
 # Var(t) = minus the slope of the mean dispersion): 2.5% at k = 2 and 1.3% at k >= 50. The
-# issue's 5% band is therefore a 2-sigma band at k = 2 (about 6% of seeds fall outside it, as
+# required 5% band (kappa recovered within 5% from 5000 samples) is therefore a 2-sigma band at k = 2 (about 6% of seeds fall outside it, as
 # measured over 200 seeds), so the efficiency test below checks the estimator's bias and spread
 # over replicates as well; the single-fit tests use one fixed seed.
 MLE_SEED = 2026
@@ -328,11 +329,11 @@ def test_girdle_mle_recovers_parameters(kappa):
     assert gap < 10 * math.sqrt(truth.mean_dispersion() / 5000)
 
 
-@pytest.mark.parametrize("family", ["watson", "girdle"])
-def test_mle_unbiased_and_efficient_at_small_kappa(family):
+@pytest.mark.parametrize("kind", KINDS)
+def test_mle_unbiased_and_efficient_at_small_kappa(kind):
     kappa, n, reps = 2.0, 5000, 40
     rng = np.random.default_rng(17)
-    if family == "watson":
+    if kind == "watson":
         truth = DimrothWatson(random_quaternions(1, rng)[0], kappa)
         slope = orient._watson_dispersion_and_slope(np.array([kappa]))[1][0]
     else:

@@ -175,7 +175,7 @@ def test_geodesic_angle():
     rotated = np.array([hamilton(q[0], axis_angle([1, 2, 3], t)) for t in angles])
     np.testing.assert_allclose(geodesic_angle(q[0], rotated), angles, atol=1e-12)
     np.testing.assert_allclose(geodesic_angle(rotated, q[0]), angles, atol=1e-12)
-    # The SPEC's formula, where arccos is well conditioned.
+    # docs/spec.md's formula, where arccos is well conditioned.
     other = random_quaternions(20, 6)
     np.testing.assert_allclose(
         geodesic_angle(q, other), 2 * np.arccos(np.minimum(1, np.abs(np.sum(q * other, axis=1)))), atol=1e-12

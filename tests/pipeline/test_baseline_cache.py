@@ -11,7 +11,7 @@ from graspaff.exceptions import InputError
 from graspaff.pipeline import cache
 from graspaff.pipeline.config import ExperimentConfig
 from graspaff.pipeline.runner import run_experiment
-from graspaff.results import library_versions
+from graspaff.provenance import library_versions
 
 TINY = ExperimentConfig(objects=("hammer",), runs=1, attempts=1, steps=2, max_components=1, samples_back=4,
                         n_per_type=12, draw=(10, 4, 4, 6), seed=3)
@@ -21,13 +21,13 @@ TINY = ExperimentConfig(objects=("hammer",), runs=1, attempts=1, steps=2, max_co
 def counted(monkeypatch):
     """Count the baseline simulations of the serial executor (it runs tasks in this process)."""
     calls = []
-    real = tasks.baseline_task
+    real = tasks.bounds_task
 
     def wrapper(task):
         calls.append(task["object"])
         return real(task)
 
-    monkeypatch.setattr(tasks, "baseline_task", wrapper)
+    monkeypatch.setattr(tasks, "bounds_task", wrapper)
     return calls
 
 
@@ -40,12 +40,12 @@ def first(tmp_path_factory):
 
 
 def _entry(cache_dir):
-    (path,) = (cache_dir / "baselines").glob("hammer-*.json")
+    (path,) = (cache_dir / "bounds").glob("hammer-*.json")
     return path
 
 
 def _strip(records):
-    return [{k: v for k, v in r.items() if k != "timing"} for r in records]
+    return [{k: v for k, v in r.to_dict().items() if k != "timing"} for r in records]
 
 
 def test_a_second_experiment_simulates_no_baseline_and_gets_the_same_numbers(first, tmp_path, counted):
@@ -56,8 +56,8 @@ def test_a_second_experiment_simulates_no_baseline_and_gets_the_same_numbers(fir
     assert counted == []
     assert entry.stat().st_mtime_ns == mtime
     assert _strip(again) == _strip(records)
-    one = json.loads((out / "baselines" / "hammer.json").read_text())
-    two = json.loads((tmp_path / "two" / "baselines" / "hammer.json").read_text())
+    one = json.loads((out / "bounds" / "hammer.json").read_text())
+    two = json.loads((tmp_path / "two" / "bounds" / "hammer.json").read_text())
     assert one["source"] == {"origin": "computed", "cache_entry": str(entry)}
     assert two["source"] == {"origin": "cache", "cache_entry": str(entry)}
     for part in ("ceiling_auto", "ceiling_own", "floor"):
@@ -71,7 +71,7 @@ def test_no_cache_simulates_and_writes_nothing_to_the_cache(first, tmp_path, cou
                            use_cache=False)
     assert counted == ["hammer"] and sorted(cache_dir.rglob("*")) == before
     assert _strip(again) == _strip(records)
-    b = json.loads((tmp_path / "two" / "baselines" / "hammer.json").read_text())
+    b = json.loads((tmp_path / "two" / "bounds" / "hammer.json").read_text())
     assert b["source"] == {"origin": "computed", "cache_entry": None}
 
 
@@ -82,7 +82,7 @@ def test_the_cli_flags_choose_the_cache(tmp_path, capsys):
             "--max-components", "1", "--samples-back", "3", "--n-per-type", "12", "--draw", "10,4,4,6",
             "--quiet", "--executor", "serial"]
     assert cli([*args, "--out", str(tmp_path / "a"), "--cache-dir", str(tmp_path / "c")]) == 0
-    assert len(list((tmp_path / "c" / "baselines").glob("hammer-*.json"))) == 1
+    assert len(list((tmp_path / "c" / "bounds").glob("hammer-*.json"))) == 1
     with pytest.raises(SystemExit):
         cli([*args, "--out", str(tmp_path / "b"), "--cache-dir", str(tmp_path / "c"), "--no-cache"])
     assert "not allowed with" in capsys.readouterr().err
@@ -109,21 +109,22 @@ def demos(first):
 def test_every_input_changes_the_key(demos):
     import dataclasses
 
-    from sim.grasp_test import DEFAULT_PROTOCOL
+    from sim.grasp_protocol import DEFAULT_PROTOCOL
 
-    base = cache.cache_key(cache.baseline_inputs("hammer", 4, 3, demos))
-    assert cache.cache_key(cache.baseline_inputs("hammer", 4, 3, demos)) == base
+    base = cache.cache_key(cache.bounds_inputs("hammer", 4, 3, demos))
+    assert cache.cache_key(cache.bounds_inputs("hammer", 4, 3, demos)) == base
     changed = [
-        cache.baseline_inputs("hammer", 5, 3, demos),
-        cache.baseline_inputs("hammer", 4, 4, demos),
-        cache.baseline_inputs("spoon", 4, 3, demos),
-        cache.baseline_inputs("hammer", 4, 3, demos, protocol=dataclasses.replace(DEFAULT_PROTOCOL, push_load=1.5)),
-        cache.baseline_inputs("hammer", 4, 3, demos, code="0" * 64),
-        cache.baseline_inputs("hammer", 4, 3, demos, versions={**library_versions(), "mujoco": "0.0"}),
+        cache.bounds_inputs("hammer", 5, 3, demos),
+        cache.bounds_inputs("hammer", 4, 4, demos),
+        cache.bounds_inputs("spoon", 4, 3, demos),
+        cache.bounds_inputs("hammer", 4, 3, demos,
+                            grasp_protocol=dataclasses.replace(DEFAULT_PROTOCOL, push_load=1.5)),
+        cache.bounds_inputs("hammer", 4, 3, demos, code="0" * 64),
+        cache.bounds_inputs("hammer", 4, 3, demos, versions={**library_versions(), "mujoco": "0.0"}),
     ]
     demos.obj_p_hand[0, 0] += 1e-9
     try:
-        changed.append(cache.baseline_inputs("hammer", 4, 3, demos))
+        changed.append(cache.bounds_inputs("hammer", 4, 3, demos))
     finally:
         demos.obj_p_hand[0, 0] -= 1e-9
     keys = [cache.cache_key(i) for i in changed]
@@ -138,7 +139,7 @@ def test_the_code_hash_covers_the_models_and_the_grasp_test():
 
 
 def _edit_number(e):
-    e["baseline"]["floor"]["success"] = 0.5 if e["baseline"]["floor"]["success"] != 0.5 else 0.25
+    e["value"]["floor"]["success"] = 0.5 if e["value"]["floor"]["success"] != 0.5 else 0.25
     return e
 
 
@@ -149,7 +150,7 @@ def _json(edit):
 
 @pytest.mark.parametrize("edit, field", [
     (lambda t: t[: len(t) // 2], r"not valid JSON"),
-    (_json(_edit_number), r": sha256: the baseline does not match its checksum"),
+    (_json(_edit_number), r": sha256: the value does not match its checksum"),
     (_json(lambda e: {**e, "key": "0" * 64}), r": key: is '0{64}'"),
     (_json(lambda e: {**e, "inputs": {**e["inputs"], "versions": {**e["inputs"]["versions"], "scipy": "0.1"}}}),
      r": inputs: differ in \['versions'\]"),
@@ -168,29 +169,29 @@ def test_a_bad_entry_is_refused_naming_file_and_field(first, tmp_path, counted, 
     assert counted == []
 
 
-def _write_many(path, inputs, baseline, n):
+def _write_many(cache_dir, inputs, bounds, n):
     for _ in range(n):
-        cache.store(path, inputs, baseline)
+        cache.bounds_cache(cache_dir).put("hammer", inputs, bounds)
 
 
 def test_two_writers_of_one_key_leave_one_valid_file(first, tmp_path, demos):
     _, cache_dir, _ = first
-    inputs = cache.baseline_inputs("hammer", 4, 3, demos)
-    baseline = json.loads(_entry(cache_dir).read_text())["baseline"]
-    path = cache.entry_path(tmp_path, "hammer", cache.cache_key(inputs))
+    inputs = cache.bounds_inputs("hammer", 4, 3, demos)
+    bounds = json.loads(_entry(cache_dir).read_text())["value"]
+    path = cache.bounds_cache(tmp_path).entry_path("hammer", inputs)
     ctx = multiprocessing.get_context("spawn")
-    writers = [ctx.Process(target=_write_many, args=(path, inputs, baseline, 40)) for _ in range(2)]
+    writers = [ctx.Process(target=_write_many, args=(tmp_path, inputs, bounds, 40)) for _ in range(2)]
     for w in writers:
         w.start()
     for w in writers:
         w.join(timeout=120)
         assert w.exitcode == 0
-    assert cache.load(path, inputs)["floor"] == baseline["floor"]
+    assert cache.bounds_cache(tmp_path).get("hammer", inputs)["floor"] == bounds["floor"]
     assert [p.name for p in path.parent.iterdir()] == [path.name]
 
 
 def test_the_auto_ceiling_reuses_the_own_synergy_trials_and_equals_a_full_auto_run(tmp_path, monkeypatch):
-    """baseline_task simulates the teacher's postures once with their own synergies and then
+    """bounds_task simulates the teacher's postures once with their own synergies and then
     only those that "auto" closes otherwise; its auto ceiling is the full auto run's."""
     import numpy as np
 
@@ -211,7 +212,7 @@ def test_the_auto_ceiling_reuses_the_own_synergy_trials_and_equals_a_full_auto_r
     task = {"object": "spray_bottle", "samples": 24, "seed": 5, "grasp_protocol": "default", "demos": str(path),
             "path": str(tmp_path / "b.json"),
             "code_version": "test", "source": {}}
-    out = tasks.baseline_task(task)
+    out = tasks.bounds_task(task)
     auto_calls = [n for s, n in calls if s == "auto" and n != 24]
     assert calls[0] == ("own", 24) and auto_calls and sum(auto_calls) < 24  # the neck pinches, mostly
     idx = np.random.default_rng(tasks.stage_seed(5, "spray_bottle", "ceiling")).choice(len(demos.labels), 24, replace=False)

@@ -1,4 +1,9 @@
-"""The Markdown/PNG report on a synthetic results folder (no physics needed)."""
+"""The Markdown/PNG report on a synthetic results folder (no physics needed).
+
+The folder is written as folders were before the success count was stored and the run task
+judged (``sim_success``, ``sim_n``, no judgement, ``baselines/``), as the published study is;
+:func:`test_a_folder_in_the_present_format_gives_the_same_report` rewrites it in the present
+format."""
 
 import json
 import re
@@ -7,12 +12,16 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from graspaff.metrics import match_components, physical_judgement, wilson_interval
 from graspaff.algorithms import ALGORITHMS, offset_errors, offset_mode
-from graspaff.metrics import MatchResult
+from graspaff.files import atomic_write_json, atomic_write_text, read_jsonl, to_jsonable
+from graspaff.matching import count_sampled_back, judge_physically, match_components
 from graspaff.mixture import AffordanceMixture
-from graspaff.pipeline.report import aggregate, girdle_ring, judge_record, plot_model, representative, write_report
-from graspaff.results import ResultsStore, atomic_write_json
+from graspaff.pipeline.layout import bounds_path, read_bounds, read_results, type_ceilings
+from graspaff.pipeline.records import ResultsRecord
+from graspaff.pipeline.report import write_report
+from graspaff.pipeline.report.analysis import aggregate, representative
+from graspaff.pipeline.report.figures import girdle_ring, plot_model
+from graspaff.statistics import wilson_interval
 from graspaff.synthetic import two_rings
 
 
@@ -27,7 +36,7 @@ def _record(obj, run, alg, rng, data):
     sp, sq, slab = model.sample(40, random_state=run)
     # the learned models' component 0 mostly fails: a true positive the physical judgement demotes
     ok = rng.random(40) < (np.where(slab == 0, 0.3, 0.9) if alg == "learned" else 0.4)
-    physical_judgement(match, slab, ok)
+    judge_physically(count_sampled_back(match, slab, ok))
     k = int(ok.sum())
     return {
         "object": obj, "run": run, "algorithm": alg, "seed": 0, "code_version": "test",
@@ -56,21 +65,18 @@ def results_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("exp")
     data = two_rings(n_per_ring=60, random_state=0)
     rng = np.random.default_rng(1)
-    store = ResultsStore(out / "results.jsonl")
-    for obj in ("hammer", "plate"):
-        for run in range(3):
-            for alg in ALGORITHMS:
-                store.append(_record(obj, run, alg, rng, data))
+    lines = [_record(obj, run, alg, rng, data) for obj in ("hammer", "plate") for run in range(3) for alg in ALGORITHMS]
+    atomic_write_text(out / "results.jsonl", "".join(json.dumps(to_jsonable(r), sort_keys=True) + "\n" for r in lines))
     atomic_write_json(out / "baselines" / "hammer.json", {
         "object": "hammer", "samples": 40,
-        "ceiling_auto": {"success": 0.875, "ci": [0.7, 0.95], "reasons": {"slip": 5},
+        "ceiling_auto": {"n": 40, "success": 0.875, "ci": [0.7, 0.95], "reasons": {"slip": 5},
                          "per_group": [{"component": 0, "n": 20, "successes": 19, "success": 0.95, "ci": [0.76, 0.99]},
                                        {"component": 1, "n": 20, "successes": 16, "success": 0.8, "ci": [0.58, 0.92]}]},
-        "ceiling_own": {"success": 0.925, "ci": [0.8, 0.97], "reasons": {},
+        "ceiling_own": {"n": 40, "success": 0.925, "ci": [0.8, 0.97], "reasons": {},
                         "per_group": [{"component": 0, "n": 20, "successes": 19, "success": 0.95, "ci": [0.76, 0.99]},
                                       {"component": 1, "n": 20, "successes": 18, "success": 0.9, "ci": [0.7, 0.97]}]},
         "grasp_names": ["power", "precision"],
-        "floor": {"success": 0.025, "ci": [0.0, 0.1], "reasons": {"no_contact": 39}},
+        "floor": {"n": 40, "success": 0.025, "ci": [0.0, 0.1], "reasons": {"no_contact": 39}},
     })
     (out / "invocations.jsonl").write_text(json.dumps({"wall_s": 12.5, "tasks": 12}) + "\n"
                                            + json.dumps({"wall_s": 2.0, "machine": "Test CPU, 2 CPUs",
@@ -85,7 +91,7 @@ def test_report_tables_hold_the_numbers(results_dir, tmp_path):
     text = path.read_text()
     assert (tmp_path / "rep" / "metrics.png").stat().st_size > 1000
     assert (tmp_path / "rep" / "physics.png").stat().st_size > 1000
-    records = ResultsStore(results_dir / "results.jsonl").records()
+    records = read_jsonl(results_dir / "results.jsonl")
     for obj in ("hammer", "plate"):
         for field in ("tpr", "prc", "ari", "test_cll", "sim_success"):
             vals = {alg: [r[field] for r in records if r["object"] == obj and r["algorithm"] == alg] for alg in ALGORITHMS}
@@ -127,33 +133,37 @@ def _judged_by_hand(rec, ceiling):
 
 @pytest.mark.filterwarnings("ignore:Precision loss occurred")
 def test_physical_judgement_uses_the_type_ceilings(results_dir, tmp_path):
-    records = ResultsStore(results_dir / "results.jsonl").records()
-    baseline = json.loads((results_dir / "baselines" / "hammer.json").read_text())
+    records = read_jsonl(results_dir / "results.jsonl")
+    bounds = json.loads((results_dir / "baselines" / "hammer.json").read_text())
     hammer = [r for r in records if r["object"] == "hammer"]
-    # the records cannot judge under the purity rule: the runs have no ceiling
+    # lines written before the run task judged: under the purity rule they hold no judgement
     assert all(r["physical_tpr"] is None for r in hammer)
-    judged = [judge_record(r, baseline) for r in hammer]
+    judged = [ResultsRecord.from_dict(r).judged(type_ceilings(bounds)) for r in hammer]
     expected = [_judged_by_hand(r, [0.95, 0.8]) for r in hammer]
-    assert [j["physical_tpr"] for j in judged] == pytest.approx(expected)
-    assert 0 < sum(c["physical_status"] == "sim_fail" for j in judged for c in j["match"]["components"]) < 6
-    assert MatchResult.from_dict(judged[0]["match"]).rule == "purity"
-    # without a ceiling split by type (the plate has no baseline) nothing is judged
+    assert [j.physical_tpr for j in judged] == pytest.approx(expected)
+    assert 0 < sum(c.physical_status == "sim_fail" for j in judged for c in j.match.components) < 6
+    assert judged[0].match.rule == "purity"
+    # reading the folder judges them, against its bounds
+    read = {r.key: r for r in read_results(results_dir, read_bounds(results_dir))}
+    assert [read[j.key] for j in judged] == judged
+    # without a ceiling split by type (the plate has no bounds) nothing is judged
     plate = next(r for r in records if r["object"] == "plate")
-    assert judge_record(plate, None)["physical_tpr"] is None
+    assert ResultsRecord.from_dict(plate).judged(None).physical_tpr is None
+    assert read[("plate", 0, "learned")].physical_tpr is None
     text = write_report(results_dir, tmp_path / "rep").read_text()
-    learned = [j["physical_tpr"] for j in judged if j["algorithm"] == "learned"]
+    learned = [j.physical_tpr for j in judged if j.algorithm == "learned"]
     cell = f"{np.mean(learned):.3f} ± {np.std(learned, ddof=1):.3f}"
     assert any(ln.startswith("| hammer | TPR (physical) |") and cell in ln for ln in text.splitlines()), cell
 
 
 def test_aggregate_and_representative(results_dir):
-    records = ResultsStore(results_dir / "results.jsonl").records()
+    records = read_results(results_dir, read_bounds(results_dir))
     s = aggregate(records)
-    vals = [r["tpr"] for r in records if r["object"] == "plate" and r["algorithm"] == "fixed"]
+    vals = [r.tpr for r in records if r.object == "plate" and r.algorithm == "fixed"]
     assert s["plate"]["tpr"]["fixed"]["mean"] == pytest.approx(np.mean(vals))
     rep = representative(records, "hammer", "learned")
-    cll = sorted(r["test_cll"] for r in records if r["object"] == "hammer" and r["algorithm"] == "learned")
-    assert rep["test_cll"] == cll[1]  # the median of three
+    cll = sorted(r.test_cll for r in records if r.object == "hammer" and r.algorithm == "learned")
+    assert rep.test_cll == cll[1]  # the median of three
 
 
 def test_empty_results_dir_is_an_error(tmp_path):
@@ -185,7 +195,7 @@ def test_girdle_ring_is_the_circle_of_hand_positions_about_the_axis():
 @pytest.mark.filterwarnings("ignore:Precision loss occurred")
 def test_each_types_true_positives_are_pooled_beside_its_ceiling(results_dir, tmp_path):
     text = write_report(results_dir, tmp_path / "rep").read_text()
-    records = ResultsStore(results_dir / "results.jsonl").records()
+    records = read_jsonl(results_dir / "results.jsonl")
     ceiling = [0.95, 0.8]
     for k, name in enumerate(["power", "precision"]):
         cells = []
@@ -201,3 +211,28 @@ def test_each_types_true_positives_are_pooled_beside_its_ceiling(results_dir, tm
             cells.append(f"{s / n:.3f} ({failed}/{runs} failed)" if n else "—")
         assert f"| hammer | {name} | {ceiling[k]:.3f} | " + " | ".join(cells) + " |" in text
     assert "| plate | power |" not in text.split("### Sampled-back success per grasp type")[1].split("###")[0]
+
+
+@pytest.mark.filterwarnings("ignore:Precision loss occurred")
+def test_a_folder_in_the_present_format_gives_the_same_report(results_dir, tmp_path):
+    """The same folder rewritten as the run task and the bounds task write it now: every line
+    holds its success count and its judgement, the bounds are in ``bounds/``."""
+    new = tmp_path / "new"
+    bounds = read_bounds(results_dir)
+    records = read_results(results_dir, bounds)
+    atomic_write_text(new / "results.jsonl", "".join(json.dumps(r.to_dict(), sort_keys=True) + "\n" for r in records))
+    atomic_write_json(bounds_path(new, "hammer"), bounds["hammer"])
+    (new / "invocations.jsonl").write_text((results_dir / "invocations.jsonl").read_text())
+    lines = read_jsonl(new / "results.jsonl")
+    old = {(r["object"], r["run"], r["algorithm"]): r for r in read_jsonl(results_dir / "results.jsonl")}
+    for line in lines:
+        was = old[(line["object"], line["run"], line["algorithm"])]
+        assert not {"sim_success", "sim_n", "sim_success_ci"} & set(line)
+        assert (line["trials"], line["success"]) == (was["sim_n"], was["sim_success"])
+        assert line["successes"] == sum(c["successes"] for c in was["sim_per_component"])
+        assert (line["physical_tpr"] is None) == (line["object"] == "plate")  # the plate has no bounds
+    assert json.loads(bounds_path(new, "hammer").read_text())["floor"]["trials"] == 40
+    assert read_results(new, read_bounds(new)) == records
+    texts = [write_report(d, tmp_path / f"rep_{d.name}").read_text().splitlines() for d in (results_dir, new)]
+    same = [[ln for ln in t if not ln.startswith(("Results folder:", "Report written in"))] for t in texts]
+    assert same[0] == same[1]

@@ -6,7 +6,7 @@ import shlex
 from graspaff.pipeline.cli import build_parser
 from graspaff.pipeline.commands.experiment import config_from_args
 from graspaff.pipeline.config import ExperimentConfig
-from graspaff.pipeline.report import reproduce_command
+from graspaff.pipeline.report.sections import reproduce_command
 
 
 def _command(config: ExperimentConfig) -> list[str]:

@@ -1,7 +1,8 @@
-"""The SPEC §7 grasp test on the hammer: auto closing, determinism, instability, inputs.
+"""The grasp test of docs/spec.md §7 on the hammer: auto closing, determinism, instability, inputs.
 
 The known-good / known-bad checks of every object's fixtures (``fixtures/known_good``) are in
-``test_sim_known_good.py``. These tests pin the harness's mechanics (issue 3) on the hand-placed
+``test_sim_known_good.py``. These tests pin the harness's mechanics (reproducible, batched,
+failures reported rather than raised) on the hand-placed
 hammer fixtures under the protocol they were written for, ``sim.FORMER_PROTOCOL``; the default
 protocol's judgement is pinned in ``test_sim_protocol.py``.
 """
@@ -22,14 +23,18 @@ import functools
 
 import sim
 import sim.grasp_test as grasp_test
-from sim.grasp_test import MAX_SPEED, dof_lever_arms, run_trials
+from sim.controls import initial_states
+from sim.grading import unstable_trajectories
+from sim.grasp_protocol import FORMER_PROTOCOL, MAX_DISPLACEMENT, MAX_SPEED, PhaseSteps
+from sim.grasp_test import run_trials
+from sim.kinematics import dof_lever_arms
 from sim.hand import auto_synergy
 from sim.objects import SPOON, get_object
 from sim.results import REASONS, GraspResults, wilson_interval
 from sim.scene import load_scene
 
 FIXTURES = Path(__file__).parent / "fixtures" / "known_good"
-evaluate_postures = functools.partial(sim.evaluate_postures, protocol=grasp_test.FORMER_PROTOCOL)
+evaluate_postures = functools.partial(sim.evaluate_postures, grasp_protocol=FORMER_PROTOCOL)
 
 
 def _load(path: Path) -> tuple[str, list[dict]]:
@@ -81,7 +86,8 @@ def test_results_do_not_depend_on_threads_batch_position_seed_or_quaternion_sign
     b = evaluate_postures("hammer", pp, qq, synergy=ss, seed=0, n_threads=1)
     c = evaluate_postures("hammer", pp, -qq, synergy=ss, seed=7, n_threads=2)
     rev = evaluate_postures("hammer", pp[::-1], qq[::-1], synergy=ss[::-1], seed=3, n_threads=2)
-    one_by_one = run_trials(load_scene("hammer"), pp, qq, np.array(ss), n_threads=2, chunk_postures=1, protocol=grasp_test.FORMER_PROTOCOL)
+    one_by_one = run_trials(load_scene("hammer"), pp, qq, np.array(ss), n_threads=2, chunk_postures=1,
+                            grasp_protocol=FORMER_PROTOCOL)
     for other in (b, c, one_by_one):
         for field in ("success", "reason", "displacement", "rotation", "n_contact_bodies", "penetration",
                       "grip_force", "push_displacement", "settle_rotation", "contact_class"):  # fmt: skip
@@ -99,7 +105,8 @@ def test_unstable_trial_is_reported_and_the_batch_goes_on(hammer):
     model.geom_solref[scene.obj_geom_mask] = (-1e12, 0.0)  # direct stiffness, damping 0
     broken = dataclasses.replace(scene, model=model)
     far = p[1] + [0.5, 0.5, 0.5]
-    res = run_trials(broken, np.stack([p[1], far]), q[[1, 1]], np.array(["power", "power"]), protocol=grasp_test.FORMER_PROTOCOL)
+    res = run_trials(broken, np.stack([p[1], far]), q[[1, 1]], np.array(["power", "power"]),
+                     grasp_protocol=FORMER_PROTOCOL)
     assert list(res.reason) == ["unstable", "no_contact"]
     assert not res.success.any() and np.isnan(res.displacement).all()
 
@@ -113,7 +120,8 @@ def test_a_flung_featherweight_is_lost_not_unstable(hammer):
     body = model.body("hammer/hammer").id
     model.body_mass[body] = 1e-6
     model.body_inertia[body] *= 1e-6 / 0.6
-    res = run_trials(dataclasses.replace(scene, model=model), p[1:2], q[1:2], np.array(["power"]), protocol=grasp_test.FORMER_PROTOCOL)
+    res = run_trials(dataclasses.replace(scene, model=model), p[1:2], q[1:2], np.array(["power"]),
+                     grasp_protocol=FORMER_PROTOCOL)
     assert list(res.reason) == ["no_contact"]
 
 
@@ -124,7 +132,7 @@ def test_instability_during_the_perturbations_is_reported(hammer):
     model = copy.deepcopy(scene.model)
     model.actuator_gear[scene.perturb_act] *= 1e9
     broken = dataclasses.replace(scene, model=model)
-    res = run_trials(broken, p, q, np.array(syn), protocol=grasp_test.FORMER_PROTOCOL)
+    res = run_trials(broken, p, q, np.array(syn), grasp_protocol=FORMER_PROTOCOL)
     assert list(res.reason) == ["unstable", "unstable"]
     assert np.isnan(res.displacement).all()
 
@@ -170,7 +178,7 @@ def test_speed_criterion_is_a_point_speed():
         (a, 0.99 * MAX_SPEED, False),
     ]:
         states, t0 = _spoon_states(dof, rate)
-        assert bool(grasp_test._unstable(scene, states, t0)[0]) is expect, (dof, rate)
+        assert bool(unstable_trajectories(scene, states, t0)[0]) is expect, (dof, rate)
 
 
 # A teacher "side" pinch (sim.teacher, seed 0, noise off) that the former per-dof rule
@@ -187,15 +195,13 @@ def test_spoon_snapping_round_its_handle_is_graded_not_unstable():
     scene = load_scene("spoon")
     p = np.array([SPOON_SIDE_SNAP[0]])
     q = np.array([SPOON_SIDE_SNAP[1]])
-    data = [grasp_test.mujoco.MjData(scene.model)]
-    init = grasp_test._initial_states(scene, p, q, data[0])
-    protocol = grasp_test.FORMER_PROTOCOL
-    steps = grasp_test._Steps.of(protocol, scene.model.opt.timestep)
+    data = grasp_test.mujoco.MjData(scene.model)
+    init = initial_states(scene, p, q, data)
+    steps = PhaseSteps.of(FORMER_PROTOCOL, scene.model.opt.timestep)
     runner = grasp_test.rollout.Rollout(nthread=0)
     try:
-        _, trajectories, _ = grasp_test._close(
-            scene, runner, data, init, p, q, np.array(["precision"]), steps, protocol, through_settle=True
-        )
+        batch = grasp_test._BatchContext(scene, runner, (data,), FORMER_PROTOCOL, steps)
+        _, trajectories, _ = grasp_test._close(batch, init, p, q, np.array(["precision"]), through_settle=True)
     finally:
         runner.close()
     states = trajectories[0]
@@ -204,9 +210,9 @@ def test_spoon_snapping_round_its_handle_is_graded_not_unstable():
     qvel = states[:, 1 + model.nq :][:, : model.nv]
     assert np.abs(qvel[:, scene.obj_dof_adr + 5]).max() > 50.0  # the old rule fires here
     assert np.isfinite(states).all()
-    res = run_trials(scene, p, q, np.array(["precision"]), protocol=grasp_test.FORMER_PROTOCOL)
+    res = run_trials(scene, p, q, np.array(["precision"]), grasp_protocol=FORMER_PROTOCOL)
     assert res.reason[0] == "ok"
-    assert res.displacement[0] < grasp_test.MAX_DISPLACEMENT
+    assert res.displacement[0] < MAX_DISPLACEMENT
 
 def test_bad_inputs_name_the_argument_and_indices(hammer):
     p, q, _ = hammer
@@ -267,7 +273,7 @@ def test_results_summary_and_json_round_trip():
         approach_offset=np.array([0.0, 0.0, 0.0]),
     )
     s = res.summary()
-    assert s["n"] == 3 and s["n_success"] == 1 and s["success_fraction"] == pytest.approx(1 / 3)
+    assert s["trials"] == 3 and s["successes"] == 1 and s["success"] == pytest.approx(1 / 3)
     assert s["reasons"] == {r: int(r in ("ok", "slip", "penetration")) for r in REASONS}
     assert s["wilson_low"] < 1 / 3 < s["wilson_high"]
     # penetration is counted apart from holding
@@ -276,7 +282,7 @@ def test_results_summary_and_json_round_trip():
     assert res.summary(expected_class="wrap")["n_type_true"] == 0
     assert res.summary(expected_class=["pinch", "wrap", "wrap"])["n_type_true"] == 1
     part = res.summary(mask=np.array([True, True, False]))
-    assert part["n"] == 2 and part["n_success"] == 1 and part["success_fraction"] == 0.5
+    assert part["trials"] == 2 and part["successes"] == 1 and part["success"] == 0.5
     assert part["reasons"] == {r: int(r in ("ok", "slip")) for r in REASONS}
     assert (part["wilson_low"], part["wilson_high"]) == wilson_interval(1, 2)
     with pytest.raises(ValueError, match="mask"):

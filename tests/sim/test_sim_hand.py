@@ -144,7 +144,7 @@ def test_hammer_handle_model_matches_objects_spec_and_is_a_hickory_handle():
     assert 600 < HAMMER_HANDLE.mass / volume < 830  # kg/m^3: ash to hickory
     bands = [(dims[f"{t}_band_min"], dims[f"{t}_band_max"]) for t in ("precision", "power")]
     overlap = min(bands[0][1], bands[1][1]) - max(bands[0][0], bands[1][0])
-    assert overlap >= 0.7 * min(hi - lo for lo, hi in bands)  # one shared region (issue 11)
+    assert overlap >= 0.7 * min(hi - lo for lo, hi in bands)  # one shared region: only the offset tells the types apart
 
 
 def test_composed_scene_has_the_shared_contact_settings():

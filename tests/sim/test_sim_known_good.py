@@ -1,11 +1,12 @@
 """Known-good grasps of all four objects pass the physical test; moved away or into the object
-they fail for the right reason (issue 3, "Known-good, known-bad").
+they fail for the right reason: a shifted copy away from the object loses contact, one pushed
+into it penetrates.
 
 Fixtures: ``tests/sim/fixtures/known_good/<object>.json`` (format in
 ``docs/mjcf_conventions.md``), at least one hand-placed posture per grasp type of
-``sim/objects.py`` known good under the default protocol (``"reference"``, the corrected test of
-issue 9); each posture lists the protocols of ``sim.PROTOCOLS`` it is known good under
-(``"former"``: the test before issue 9).
+``sim/objects.py`` known good under the default protocol (``"reference"``, the test that judges
+the grasp that was placed); each posture lists the protocols of ``sim.PROTOCOLS`` it is known
+good under (``"former"``: the test before the reference).
 Each object's postures and their two shifted copies run in one batch per protocol.
 The spray bottle's trigger grasp must also put the index finger on the trigger.
 """
@@ -20,7 +21,8 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from sim.grasp_test import PROTOCOLS, close_hand, evaluate_postures
+from sim.grasp_protocol import PROTOCOLS
+from sim.grasp_test import close_hand, evaluate_postures
 from sim.objects import OBJECTS
 
 FIXTURES = Path(__file__).resolve().parent / "fixtures" / "known_good"
@@ -37,7 +39,7 @@ def _load(name: str) -> list[dict]:
     return data["postures"]
 
 
-#: Grasp types with no posture known to hold under the default protocol (issue 9, open): the
+#: Grasp types with no posture known to hold under the default protocol (none found yet): the
 #: test of their coverage is a strict xfail, so it fails the day one is added without this
 #: entry being removed.
 NO_REFERENCE_POSTURE = {("spray_bottle", "neck_precision")}
@@ -82,7 +84,7 @@ def test_known_good_pass_and_shifted_copies_fail(name: str, protocol: str) -> No
         np.concatenate([p, p - AWAY * hand_z, p + into * hand_z]),
         np.concatenate([q, q, q]),
         synergy=synergy * 3,
-        protocol=PROTOCOLS[protocol],
+        grasp_protocol=PROTOCOLS[protocol],
     )
     labels = [f"{x['grasp_type']} #{i}" for i, x in enumerate(postures)]
     good, away, into = results.reason[:n], results.reason[n : 2 * n], results.reason[2 * n :]

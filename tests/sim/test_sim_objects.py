@@ -3,34 +3,20 @@
 Geometry is checked on the compiled models (bounding boxes of the collision geoms, the parts
 the grasp types need: a finger fits under the plate's rim and between the bottle's neck and
 trigger, the spoon's bowl stays hollow), mass properties against an independent computation,
-and the committed meshes against a fresh run of ``scripts/make_meshes.py``.
+and the committed meshes against a fresh build of :mod:`sim.meshes`.
 """
 
 from __future__ import annotations
-
-import importlib.util
-from pathlib import Path
 
 import mujoco
 import numpy as np
 import pytest
 
-from sim import baseline
+from sim import floor, meshes
 from sim.objects import OBJECTS, PLATE, SPOON, SPRAY_BOTTLE
 from sim.scene import MODELS_DIR, load_scene, model_path
 
-REPO = Path(__file__).resolve().parents[2]
 MESH_OBJECTS = ("spray_bottle", "plate", "spoon")
-
-
-def _load_script(name: str):
-    spec = importlib.util.spec_from_file_location(name, REPO / "scripts" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-make_meshes = _load_script("make_meshes")
 
 
 def _object_model(name: str, inertia_from_geoms: bool = False) -> mujoco.MjModel:
@@ -105,7 +91,7 @@ def test_composed_scene_steps_stably(name: str) -> None:
 
 @pytest.mark.parametrize("name", sorted(OBJECTS))
 def test_collision_extent_matches_spec(name: str) -> None:
-    lo, hi = baseline.object_aabb(name)
+    lo, hi = floor.object_aabb(name)
     exp_lo, exp_hi = _expected_aabb(name)
     # 1 mm: the plate's rim is an inscribed 16-gon, exact on the axes the box is measured on.
     np.testing.assert_allclose(lo, exp_lo, atol=1e-3)
@@ -128,7 +114,7 @@ def _full_inertia(model: mujoco.MjModel, body: int) -> np.ndarray:
 @pytest.mark.parametrize("name", MESH_OBJECTS)
 def test_inertial_is_trimesh_result(name: str) -> None:
     model = _object_model(name)
-    props = make_meshes.mass_properties(name)
+    props = meshes.mass_properties(name)
     np.testing.assert_allclose(model.body_ipos[1], props["com"], atol=1e-7)
     scale = np.abs(props["inertia"]).max()
     np.testing.assert_allclose(_full_inertia(model, 1), props["inertia"], atol=1e-6 * scale)
@@ -148,7 +134,7 @@ _COMPOUND_TOLERANCE = {
 def test_collision_pieces_carry_the_same_mass_distribution(name: str) -> None:
     """MuJoCo's own mass properties of the collision compound agree with the exact solid's."""
     model = _object_model(name, inertia_from_geoms=True)
-    props = make_meshes.mass_properties(name)
+    props = meshes.mass_properties(name)
     com_tol, inertia_tol, volume_tol = _COMPOUND_TOLERANCE[name]
     # Uniform density: scale MuJoCo's (density 1000) result to the spec's mass.
     inertia = _full_inertia(model, 1) * OBJECTS[name].mass / model.body_mass[1]
@@ -223,17 +209,17 @@ def test_spoon_bowl_is_hollow() -> None:
 
 
 def test_meshes_regenerate_identically() -> None:
-    assert make_meshes.check() == []
+    assert meshes.check(MODELS_DIR) == []
 
 
-def test_random_baseline_postures_fill_the_grown_box_uniformly() -> None:
+def test_random_floor_postures_fill_the_grown_box_uniformly() -> None:
     n = 4000
-    p, q = baseline.sample_postures("plate", n, np.random.default_rng(3))
-    p2, q2 = baseline.sample_postures("plate", n, np.random.default_rng(3))
+    p, q = floor.sample_postures("plate", n, np.random.default_rng(3))
+    p2, q2 = floor.sample_postures("plate", n, np.random.default_rng(3))
     np.testing.assert_array_equal(p, p2)
     np.testing.assert_array_equal(q, q2)
-    lo, hi = baseline.object_aabb("plate")
-    lo, hi = lo - baseline.MARGIN, hi + baseline.MARGIN
+    lo, hi = floor.object_aabb("plate")
+    lo, hi = lo - floor.MARGIN, hi + floor.MARGIN
     assert np.all((p >= lo) & (p <= hi))
     # Uniform in the box: mean at its centre, variance (width^2 / 12), 5 standard errors.
     width = hi - lo

@@ -1,6 +1,6 @@
-"""The grasp test's judgement pinned (issue 9): the protocol value, the thresholds at their
-edges, the push as really applied, penetration and the approach mode, contact classes, the
-recorded motion.
+"""The grasp test's judgement pinned, so that it judges the grasp that was placed: the protocol
+value, the thresholds at their edges, the push as really applied, penetration and the approach
+mode, contact classes, the recorded motion.
 
 ``scripts/mutation_check.py`` weakens each threshold, the push and the contact rule in turn
 and checks that this file fails for each.
@@ -17,8 +17,12 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+import sim.grasp_protocol as gp
 import sim.grasp_test as gt
-from sim.grasp_test import (
+from sim.contacts import contact_class
+from sim.controls import closing_targets, push_control
+from sim.grading import grade
+from sim.grasp_protocol import (
     DEFAULT_PROTOCOL,
     FORMER_PROTOCOL,
     REFERENCE_PROTOCOL,
@@ -27,13 +31,11 @@ from sim.grasp_test import (
     PENETRATION_LIMIT,
     PUSH_DIRECTIONS,
     GraspProtocol,
-    contact_class,
-    evaluate_postures,
-    grade,
-    hand_pose_of_object,
-    motion_from,
-    push_control,
+    PhaseSteps,
 )
+from sim.grasp_test import evaluate_postures
+from sim.kinematics import hand_pose_of_object, motion_from
+from sim.placement import placement_report
 from sim.scene import load_scene
 
 FIXTURES = Path(__file__).parent / "fixtures" / "known_good"
@@ -50,16 +52,16 @@ def hammer():
 def test_thresholds_are_the_spec_values():
     assert (PENETRATION_LIMIT, MAX_DISPLACEMENT) == (0.002, 0.02)
     assert MAX_ROTATION == pytest.approx(np.deg2rad(15.0), abs=1e-15)
-    assert gt.PUSH_LOAD == 1.0 and gt.MIN_CONTACT_BODIES == 2
+    assert gp.PUSH_LOAD == 1.0 and gp.MIN_CONTACT_BODIES == 2
     for proto in (FORMER_PROTOCOL, REFERENCE_PROTOCOL, DEFAULT_PROTOCOL):
         assert proto.max_displacement == MAX_DISPLACEMENT and proto.max_rotation == MAX_ROTATION
-        assert proto.penetration_limit == PENETRATION_LIMIT and proto.push_load == gt.PUSH_LOAD
+        assert proto.penetration_limit == PENETRATION_LIMIT and proto.push_load == gp.PUSH_LOAD
         assert proto.push_time == 1.0
     assert DEFAULT_PROTOCOL.reference == "placement" and DEFAULT_PROTOCOL.release == "ramp"
-    assert gt.PROTOCOLS["reference"] is REFERENCE_PROTOCOL and gt.get_protocol("former") is FORMER_PROTOCOL
-    assert gt.get_protocol("default") is DEFAULT_PROTOCOL
+    assert gp.PROTOCOLS["reference"] is REFERENCE_PROTOCOL and gp.get_protocol("former") is FORMER_PROTOCOL
+    assert gp.get_protocol("default") is DEFAULT_PROTOCOL
     with pytest.raises(ValueError, match="protocol must be a sim.GraspProtocol or one of"):
-        gt.get_protocol("fast")
+        gp.get_protocol("fast")
 
 
 @pytest.mark.parametrize(
@@ -79,7 +81,7 @@ def test_bad_protocol_values_name_the_field(field, value):
 def test_the_time_step_and_the_segments_are_the_protocols(hammer):
     p, q, synergy = hammer
     res = evaluate_postures("hammer", p[:1], q[:1], synergy=synergy[:1],
-                            protocol=dataclasses.replace(REFERENCE_PROTOCOL, timestep=0.004, segment_time=0.1))
+                            grasp_protocol=dataclasses.replace(REFERENCE_PROTOCOL, timestep=0.004, segment_time=0.1))
     assert res.meta["timestep"] == 0.004
     steps = res.meta["steps"]
     assert (steps["close"], steps["push"], steps["segment"]) == (200, 250, 25)
@@ -87,7 +89,7 @@ def test_the_time_step_and_the_segments_are_the_protocols(hammer):
 
 
 def _steps_of(protocol: GraspProtocol) -> dict:
-    return dataclasses.asdict(gt._Steps.of(protocol, load_scene("hammer").model.opt.timestep))
+    return dataclasses.asdict(PhaseSteps.of(protocol, load_scene("hammer").model.opt.timestep))
 
 
 def test_bad_protocol_synergy_and_record_arguments(hammer):
@@ -95,7 +97,7 @@ def test_bad_protocol_synergy_and_record_arguments(hammer):
     with pytest.raises(ValueError, match="synergy: must be a closing strategy name.*None"):
         evaluate_postures("hammer", p, q, synergy=None)
     with pytest.raises(ValueError, match="protocol must be a sim.GraspProtocol"):
-        evaluate_postures("hammer", p, q, protocol={"push_load": 2})
+        evaluate_postures("hammer", p, q, grasp_protocol={"push_load": 2})
     with pytest.raises(ValueError, match="record must be a bool"):
         evaluate_postures("hammer", p, q, record="yes")
 
@@ -144,12 +146,30 @@ def test_motion_measures_the_centre_of_mass_and_the_angle_from_w():
     np.testing.assert_allclose(ang_neg, ang, atol=1e-12)
 
 
+def test_the_raw_quaternion_products_are_scipys_to_rounding_and_pass_nan():
+    """The kinematics' Hamilton product and rotation (``graspaff.rotations``) are the rotation
+    of ``quat_multiply`` / SciPy to rounding, and a diverged state's NaN passes through them (to
+    be graded ``unstable``) where SciPy refuses it."""
+    from graspaff.rotations import hamilton_product, quat_multiply, quat_rotate
+
+    a, b = Rotation.random(64, rng=1), Rotation.random(64, rng=2)
+    qa, qb = a.as_quat(scalar_first=True), b.as_quat(scalar_first=True)
+    np.testing.assert_allclose(hamilton_product(qa, qb), quat_multiply(qa, qb), atol=1e-15)
+    v = np.random.default_rng(3).normal(size=(64, 3))
+    np.testing.assert_allclose(quat_rotate(qa, v), a.apply(v), atol=1e-14)
+    qa[0] = np.nan
+    assert np.isnan(hamilton_product(qa, qb)[0]).all() and np.isfinite(hamilton_product(qa, qb)[1:]).all()
+    assert np.isnan(quat_rotate(qa, v)[0]).all()
+    with pytest.raises(ValueError):
+        quat_multiply(qa, qb)
+
+
 def test_push_is_the_weight_at_the_com_along_six_directions_for_the_push_time():
     for name in ("hammer", "spoon"):
         scene = load_scene(name)
         model = scene.model
         data = mujoco.MjData(model)
-        targets = gt._closing_targets(scene, "power")
+        targets = closing_targets(scene, "power")
         for load in (1.0, 2.5):
             control = push_control(scene, targets, np.zeros(3), np.array([1.0, 0, 0, 0]), load)
             assert control.shape[0] == 6
@@ -169,7 +189,7 @@ def test_push_is_the_weight_at_the_com_along_six_directions_for_the_push_time():
     assert sorted(map(tuple, PUSH_DIRECTIONS)) == sorted(
         [(s * (i == 0), s * (i == 1), s * (i == 2)) for i in range(3) for s in (1.0, -1.0)]
     )
-    steps = gt._Steps.of(FORMER_PROTOCOL, load_scene("hammer").model.opt.timestep)
+    steps = PhaseSteps.of(FORMER_PROTOCOL, load_scene("hammer").model.opt.timestep)
     assert steps.push * 0.002 == pytest.approx(1.0)
 
 
@@ -180,7 +200,7 @@ def _depth_shift(scene, p, q, depth):
     lo, hi = 0.0, 0.02
     for _ in range(40):
         mid = 0.5 * (lo + hi)
-        if gt._placement_report(scene, data, p + mid * z, q)[0] < depth:
+        if placement_report(scene, data, p + mid * z, q)[0] < depth:
             lo = mid
         else:
             hi = mid
@@ -204,7 +224,7 @@ def test_penetration_limit_edges_and_the_approach_mode(hammer):
     assert s["holding_fraction"] == int(res.success[0])
     # approach mode: the deep ones are backed off along -z until clear, then closed
     app = evaluate_postures(
-        "hammer", pp, qq, synergy="power", n_threads=2, protocol=GraspProtocol(approach=True)
+        "hammer", pp, qq, synergy="power", n_threads=2, grasp_protocol=GraspProtocol(approach=True)
     )
     assert app.approach_offset[0] == 0.0 and app.reason[0] == res.reason[0]
     assert 0.002 < app.approach_offset[1] <= 0.003 and 0.028 <= app.approach_offset[2] <= 0.03
@@ -230,11 +250,11 @@ def test_contact_sets_and_classes_of_the_hammer_fixtures(hammer):
     """The power fixture wraps (palm, fingers, thumb); the pinch fixture stays a pinch under
     the placement protocol, at under a third of the full squeeze's force."""
     p, q, syn = hammer
-    res = evaluate_postures("hammer", p, q, synergy=syn, n_threads=2, protocol=FORMER_PROTOCOL)
+    res = evaluate_postures("hammer", p, q, synergy=syn, n_threads=2, grasp_protocol=FORMER_PROTOCOL)
     assert res.contact_class[1] == "wrap"
     assert {"palm", "thumb_proximal"} <= set(res.contact_set[1])
     assert len(res.contact_set[1]) == res.n_contact_bodies[1]
-    placed = evaluate_postures("hammer", p[:1], q[:1], synergy=syn[:1], protocol=DEFAULT_PROTOCOL)
+    placed = evaluate_postures("hammer", p[:1], q[:1], synergy=syn[:1], grasp_protocol=DEFAULT_PROTOCOL)
     assert placed.contact_class[0] == "pinch"
     assert "palm" not in placed.contact_set[0]
     assert placed.grip_force[0] < res.grip_force[0] / 3
@@ -244,27 +264,27 @@ def test_record_starts_at_placement_and_follows_every_phase(hammer):
     p, q, syn = hammer
     scene = load_scene("hammer")
     for proto in (FORMER_PROTOCOL, DEFAULT_PROTOCOL):
-        res = evaluate_postures("hammer", p, q, synergy=syn, n_threads=2, protocol=proto, record=True)
-        steps = gt._Steps.of(proto, 0.002)
+        res = evaluate_postures("hammer", p, q, synergy=syn, n_threads=2, grasp_protocol=proto, record=True)
+        steps = PhaseSteps.of(proto, 0.002)
         for i, rec in enumerate(res.records):
             assert rec.time[0] == 0.0 and rec.phase[0] == "close"
             inv = Rotation.from_quat(q[i], scalar_first=True).inv()
             np.testing.assert_allclose(rec.hand_p_obj[0], inv.apply(-p[i]), atol=1e-12)
             order = [ph for k, ph in enumerate(rec.phase) if k == 0 or ph != rec.phase[k - 1]]
-            expected = [ph for ph in gt.PHASES if not (ph == "grip" and steps.grip == 0)
+            expected = [ph for ph in gp.PHASES if not (ph == "grip" and steps.grip == 0)
                         and not (ph == "release" and steps.release == 0)]  # fmt: skip
             assert order == expected
             t_settle = (steps.close + steps.grip + steps.release + steps.settle) * 0.002
-            for ph in gt.PUSH_PHASES:
+            for ph in gp.PUSH_PHASES:
                 t = rec.time[rec.phase == ph]
                 assert t.size == steps.push // steps.stride  # >= 50 Hz through the push
                 np.testing.assert_allclose(np.diff(t), 0.02)
                 assert t[0] == pytest.approx(t_settle + 0.02) and t[-1] == pytest.approx(t_settle + 1.0)
-            pre = rec.time[~np.isin(rec.phase, gt.PUSH_PHASES)]
+            pre = rec.time[~np.isin(rec.phase, gp.PUSH_PHASES)]
             assert np.diff(pre).max() <= 0.02 + 1e-12 and pre[-1] == pytest.approx(t_settle)
             # the verdict's motion, recomputed from the record (sampled: never above the exact)
             pose = np.concatenate([rec.hand_p_obj, rec.hand_q_obj], axis=1)
-            judged = (rec.time > (steps.close + steps.grip) * 0.002) & np.isin(rec.phase, gt.PUSH_PHASES)
+            judged = (rec.time > (steps.close + steps.grip) * 0.002) & np.isin(rec.phase, gp.PUSH_PHASES)
             if proto.reference == "placement":
                 disp, ang = motion_from(scene, pose[0], pose[judged])
                 assert disp.max() <= res.displacement[i] + 1e-12
@@ -285,9 +305,9 @@ def test_default_records_nothing_and_results_keep_the_protocol(hammer):
 def test_grip_target_is_the_push_through_friction_and_its_lever_with_a_margin():
     proto = GraspProtocol(grip_load=2.0, push_load=5.0)  # set for the expected load only
     weight = 0.6 * 9.81
-    assert proto.grip_force_target(0.6, 1.0) == pytest.approx(gt.GRIP_MARGIN * 2 * weight + gt.GRIP_FLOOR)
+    assert proto.grip_force_target(0.6, 1.0) == pytest.approx(gp.GRIP_MARGIN * 2 * weight + gp.GRIP_FLOOR)
     assert proto.grip_force_target(0.6, 0.5, lever_ratio=3.0) == pytest.approx(
-        gt.GRIP_MARGIN * 2 * weight / 0.5 * 4 + gt.GRIP_FLOOR
+        gp.GRIP_MARGIN * 2 * weight / 0.5 * 4 + gp.GRIP_FLOOR
     )
     assert DEFAULT_PROTOCOL.grip_force_target(0.045, 1.0) == pytest.approx(1.5 * 0.045 * 9.81 + 5.0)
 
@@ -298,18 +318,18 @@ def test_fixtures_slip_under_loads_their_grip_was_not_set_for(hammer):
     set for m g (a person gripping for the weight they expect)."""
     p, q, syn = hammer
     full = evaluate_postures(
-        "hammer", p[1:], q[1:], synergy=syn[1:], protocol=dataclasses.replace(FORMER_PROTOCOL, push_load=20.0)
+        "hammer", p[1:], q[1:], synergy=syn[1:], grasp_protocol=dataclasses.replace(FORMER_PROTOCOL, push_load=20.0)
     )
     assert full.reason[0] == "slip" and full.push_displacement[0].max() > MAX_DISPLACEMENT
     assert full.settle_displacement[0] < MAX_DISPLACEMENT
     human = evaluate_postures(
-        "hammer", p, q, synergy=syn, n_threads=2, protocol=dataclasses.replace(DEFAULT_PROTOCOL, push_load=2.0)
+        "hammer", p, q, synergy=syn, n_threads=2, grasp_protocol=dataclasses.replace(DEFAULT_PROTOCOL, push_load=2.0)
     )
     assert list(human.reason) == ["slip", "slip"]
     assert (human.push_displacement.max(axis=1) > MAX_DISPLACEMENT).all()
     assert (human.settle_displacement < MAX_DISPLACEMENT).all() and (human.settle_rotation < MAX_ROTATION).all()
     np.testing.assert_allclose(human.grip_force_target, evaluate_postures(
-        "hammer", p, q, synergy=syn, n_threads=2, protocol=DEFAULT_PROTOCOL).grip_force_target)  # fmt: skip
+        "hammer", p, q, synergy=syn, n_threads=2, grasp_protocol=DEFAULT_PROTOCOL).grip_force_target)  # fmt: skip
 
 
 def test_a_human_range_pinch_slips_at_low_friction(hammer):
@@ -318,7 +338,8 @@ def test_a_human_range_pinch_slips_at_low_friction(hammer):
     while the wrap still holds."""
     p, q, syn = hammer
     res = evaluate_postures(
-        "hammer", p, q, synergy=syn, n_threads=2, protocol=dataclasses.replace(DEFAULT_PROTOCOL, friction_scale=0.3)
+        "hammer", p, q, synergy=syn, n_threads=2,
+        grasp_protocol=dataclasses.replace(DEFAULT_PROTOCOL, friction_scale=0.3),
     )
     assert list(res.reason) == ["slip", "ok"]
 
@@ -331,9 +352,9 @@ def test_placement_protocol_results_do_not_depend_on_threads_chunking_or_order(h
     pp, qq, ss = np.concatenate([p, far, p[1:]]), np.concatenate([q, q[:1], q[1:]]), syn + ["power", "auto"]
     scene = load_scene("hammer")
     runs = [
-        gt.run_trials(scene, pp, qq, np.array(ss), n_threads=1, protocol=DEFAULT_PROTOCOL),
-        gt.run_trials(scene, pp, qq, np.array(ss), n_threads=2, chunk_postures=1, protocol=DEFAULT_PROTOCOL),
-        gt.run_trials(scene, pp, qq, np.array(ss), n_threads=2, seed=5, protocol=DEFAULT_PROTOCOL),
+        gt.run_trials(scene, pp, qq, np.array(ss), n_threads=1, grasp_protocol=DEFAULT_PROTOCOL),
+        gt.run_trials(scene, pp, qq, np.array(ss), n_threads=2, chunk_postures=1, grasp_protocol=DEFAULT_PROTOCOL),
+        gt.run_trials(scene, pp, qq, np.array(ss), n_threads=2, seed=5, grasp_protocol=DEFAULT_PROTOCOL),
     ]
     for other in runs[1:]:
         for field in ("reason", "displacement", "rotation", "settle_displacement", "push_rotation",
@@ -347,7 +368,7 @@ def test_placement_protocol_results_do_not_depend_on_threads_chunking_or_order(h
 
 def test_auto_does_not_pull_a_placed_pinch_into_the_palm_with_a_human_grip():
     """Teacher precision postures of the hammer closed with "auto" under the human-range grip
-    stay off the palm and close as pinches (issue 9; the former full squeeze pulled the former
+    stay off the palm and close as pinches (the former full squeeze pulled the former
     teacher's pinches onto the palm, 12 of 12)."""
     from sim.teacher import demonstrate
 
@@ -363,9 +384,9 @@ def test_auto_does_not_pull_a_placed_pinch_into_the_palm_with_a_human_grip():
 def test_concatenated_results_equal_one_call(hammer):
     """``GraspResults.concatenate`` (chunked evaluation in the experiments) keeps every field."""
     p, q, syn = hammer
-    whole = evaluate_postures("hammer", p, q, synergy=syn, n_threads=2, protocol=DEFAULT_PROTOCOL, record=True)
+    whole = evaluate_postures("hammer", p, q, synergy=syn, n_threads=2, grasp_protocol=DEFAULT_PROTOCOL, record=True)
     parts = [
-        evaluate_postures("hammer", p[i : i + 1], q[i : i + 1], synergy=syn[i : i + 1], protocol=DEFAULT_PROTOCOL,
+        evaluate_postures("hammer", p[i : i + 1], q[i : i + 1], synergy=syn[i : i + 1], grasp_protocol=DEFAULT_PROTOCOL,
                           record=True)
         for i in range(2)
     ]  # fmt: skip

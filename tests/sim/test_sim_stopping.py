@@ -1,5 +1,5 @@
-"""The default protocol stops trials that failed (issue 12 §2): same verdicts and reasons as
-the trials run to their end, fewer steps, and the reference left exactly as it was."""
+"""The default protocol stops trials that failed, to save their simulation: same verdicts and
+reasons as the trials run to their end, fewer steps, and the reference left exactly as it was."""
 
 from __future__ import annotations
 
@@ -10,12 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim.grasp_test import (
-    DEFAULT_PROTOCOL,
-    PROTOCOLS,
-    REFERENCE_PROTOCOL,
-    evaluate_postures,
-)
+from sim.grasp_protocol import DEFAULT_PROTOCOL, PROTOCOLS, REFERENCE_PROTOCOL
+from sim.grasp_test import evaluate_postures
 
 FIXTURE = Path(__file__).parent / "fixtures" / "stopping_hammer.json"
 RUN_TO_END = dataclasses.replace(DEFAULT_PROTOCOL, stop_failed=False)
@@ -32,7 +28,7 @@ def postures():
 @pytest.fixture(scope="module")
 def runs(postures):
     p, q, synergy, _, _ = postures
-    return {name: evaluate_postures("hammer", p, q, synergy=synergy, protocol=proto, n_threads=2, record=True)
+    return {name: evaluate_postures("hammer", p, q, synergy=synergy, grasp_protocol=proto, n_threads=2, record=True)
             for name, proto in (("stopped", DEFAULT_PROTOCOL), ("to_end", RUN_TO_END),
                                 ("reference", REFERENCE_PROTOCOL))}  # fmt: skip
 

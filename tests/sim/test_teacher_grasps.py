@@ -166,7 +166,7 @@ def test_wrist_roll_and_tilt_pivot_about_the_wrist():
 
 @pytest.mark.parametrize("name", list(OBJECTS))
 def test_teacher_frames_rest_on_the_object_never_inside_it(name):
-    from sim.grasp_test import placement_penetration
+    from sim.placement import placement_penetration
     from sim.teacher.grasps import rest_on_object
 
     for f in grasp_families(name).values():

@@ -24,7 +24,7 @@ def calibration():
 
 def test_every_grasp_type_holds_as_its_type_with_its_synergy(calibration):
     total = sum(c["overall"]["n_type_true"] for c in calibration.values())
-    n = sum(c["overall"]["n"] for c in calibration.values())
+    n = sum(c["overall"]["trials"] for c in calibration.values())
     assert n == N_PER_TYPE * sum(len(s.grasp_types) for s in OBJECTS.values())
     # the criterion is >= 90 % overall, >= 80 % per type, type-true, on 100 postures per type
     # (scripts/calibrate_teacher.py); on 5 per type the suite asks for >= 70 % overall and no
@@ -32,13 +32,13 @@ def test_every_grasp_type_holds_as_its_type_with_its_synergy(calibration):
     assert total / n >= 0.70, {k: c["overall"]["n_type_true"] for k, c in calibration.items()}
     for name, c in calibration.items():
         for t, r in c["types"].items():
-            assert r["n"] == N_PER_TYPE
+            assert r["trials"] == N_PER_TYPE
             if (name, t) in SHORT_OF_THE_CRITERION:  # pinned as they are: fails when one improves
                 assert r["n_type_true"] <= 2, (name, t, r)
             else:
                 assert r["n_type_true"] >= 3, (name, t, r)
-            assert 0 <= r["n_type_true"] <= r["n_success"]
-            assert sum(r["contact_classes"].values()) == r["n_success"]
+            assert 0 <= r["n_type_true"] <= r["successes"]
+            assert sum(r["contact_classes"].values()) == r["successes"]
             if (name, t) != ("spray_bottle", "neck_precision"):  # auto_synergy: the palm behind the neck
                 assert r["auto"]["n_own_synergy"] >= N_PER_TYPE - 1, (name, t, r["auto"])
                 assert r["auto"]["n_type_true"] >= r["n_type_true"] - (N_PER_TYPE - r["auto"]["n_own_synergy"])
@@ -61,10 +61,10 @@ def test_validate_in_sim_keeps_only_holding_postures():
 
 def test_calibration_takes_a_protocol():
     """The calibration (and the tuning) judge by the protocol they are given (issue 9)."""
-    from sim.grasp_test import FORMER_PROTOCOL
+    from sim.grasp_protocol import FORMER_PROTOCOL
 
     a = physics_calibration("hammer", 2, noise=False, seed=1, n_threads=2)
-    b = physics_calibration("hammer", 2, noise=False, seed=1, n_threads=2, protocol=FORMER_PROTOCOL)
+    b = physics_calibration("hammer", 2, noise=False, seed=1, n_threads=2, grasp_protocol=FORMER_PROTOCOL)
     assert a["index"] == b["index"]  # the same postures
     assert a["displacement"] != b["displacement"]
 
@@ -78,7 +78,7 @@ def test_settle_family_converges_to_a_clear_nominal_pose():
 
     from scipy.spatial.transform import Rotation
 
-    from sim.grasp_test import placement_penetration
+    from sim.placement import placement_penetration
     from sim.teacher import grasp_family
     from sim.teacher.calibration import settle_family
 

@@ -1,4 +1,5 @@
-"""The one argument-parsing helper of the subcommands: the subcommand parser, argument types, checks."""
+"""The subcommands' parser helpers: the subcommand parser and value checks (the argument types
+they share with the scripts are :mod:`graspaff.pipeline.arguments`)."""
 
 from __future__ import annotations
 
@@ -32,33 +33,6 @@ def add_command(subparsers: argparse._SubParsersAction, name: str, help: str,
     p = subparsers.add_parser(name, help=help, description=description, formatter_class=Formatter)
     p.set_defaults(func=run)
     return p
-
-
-def csv_list(text: str) -> tuple[str, ...]:
-    """``"a,b"`` -> ``("a", "b")``."""
-    items = tuple(s.strip() for s in text.split(",") if s.strip())
-    if not items:
-        raise argparse.ArgumentTypeError("expected a comma-separated list")
-    return items
-
-
-def csv_ints(text: str) -> tuple[int, ...]:
-    """``"1000,250"`` -> ``(1000, 250)``."""
-    try:
-        return tuple(int(s) for s in csv_list(text))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected comma-separated integers, got {text!r}") from None
-
-
-def csv_floats(text: str) -> tuple[float, ...]:
-    """``"0,0.01,0.05"`` -> ``(0.0, 0.01, 0.05)`` (finite numbers only)."""
-    try:
-        values = tuple(float(s) for s in csv_list(text))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
-    if not all(math.isfinite(v) for v in values):
-        raise argparse.ArgumentTypeError(f"expected finite numbers, got {text!r}")
-    return values
 
 
 def check_at_least(args: argparse.Namespace, low: float, *flags: str) -> None:

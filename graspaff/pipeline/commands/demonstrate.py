@@ -45,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
     """Run the sub-command; prints a JSON summary and returns the exit status (0 = success)."""
     from graspaff.demonstrations import npz_path
     from graspaff.exceptions import InputError
-    from graspaff.results import check_output_file
+    from graspaff.files import check_output_file
     from sim.teacher.generate import demonstrate_with_recording
     from sim.teacher.tracker import CableArtefact
     from sim.teacher.tracker_log import write_log

@@ -16,7 +16,7 @@ HELP = "sample postures from a saved model and run the physical grasp test"
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     from graspaff.pipeline.config import ExperimentConfig
-    from sim.grasp_test import PROTOCOLS
+    from sim.grasp_protocol import PROTOCOLS
     from sim.hand import CLOSING_STRATEGIES
     from sim.objects import OBJECTS
 
@@ -31,7 +31,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                    help=f"closing strategy: {', '.join(CLOSING_STRATEGIES)}")
     p.add_argument("--seed", type=int, default=0, help="seed of the samples")
     p.add_argument("--grasp-protocol", choices=list(PROTOCOLS), default=ExperimentConfig.grasp_protocol,
-                   help="the grasp test's protocol (sim.grasp_test.PROTOCOLS)")
+                   help="the grasp test's protocol (sim.grasp_protocol.PROTOCOLS)")
     p.add_argument("--threads", type=int, default=None, help="simulation threads (default: all cores)")
     p.add_argument("--out", type=Path, default=None, help="also write the summary as JSON here")
     p.add_argument("--quiet", action="store_true", help="no progress line per simulated chunk")
@@ -42,7 +42,8 @@ def run(args: argparse.Namespace) -> int:
     from graspaff.exceptions import InputError
     from graspaff.pipeline.tasks import sample_back
     from graspaff.mixture import AffordanceMixture
-    from graspaff.results import atomic_write_json, check_output_file, library_versions, to_jsonable
+    from graspaff.files import atomic_write_json, check_output_file, to_jsonable
+    from graspaff.provenance import library_versions
     from sim.hand import CLOSING_STRATEGIES
     from sim.objects import get_object
 
@@ -58,15 +59,15 @@ def run(args: argparse.Namespace) -> int:
     seeds = np.random.SeedSequence(args.seed).generate_state(2)
     summary, _, _ = sample_back(model, args.object, args.samples, int(seeds[0]), int(seeds[1]),
                                 synergy=args.synergy, n_threads=args.threads, progress=not args.quiet,
-                                protocol=args.grasp_protocol)
+                                grasp_protocol=args.grasp_protocol)
     lo, hi = summary["ci"]
-    print(f"{args.object}: {summary['successes']}/{summary['n']} succeed = {summary['success']:.3f} "
+    print(f"{args.object}: {summary['successes']}/{summary['trials']} succeed = {summary['success']:.3f} "
           f"[{lo:.3f}, {hi:.3f}] (Wilson 95%)")
     for c in summary["per_group"]:
         j = c["component"]
         rate = "—" if c["success"] is None else f"{c['success']:.3f}"
         print(f"  component {j} ({model.kinds_[j]}, weight {model.weights_[j]:.3f}): "
-              f"{c['successes']}/{c['n']} = {rate}")
+              f"{c['successes']}/{c['trials']} = {rate}")
     print("failure reasons: " + (", ".join(f"{k} {v}" for k, v in summary["reasons"].items()) or "none"))
     if args.out is not None:
         atomic_write_json(args.out, to_jsonable({"model": str(args.model), "object": args.object,

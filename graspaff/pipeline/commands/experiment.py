@@ -1,26 +1,28 @@
-"""``graspaff experiment``: the paper's protocol with sampled-back physics (SPEC §4)."""
+"""``graspaff experiment``: the paper's experiment with sampled-back physics (docs/spec.md §4)."""
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
 
-from graspaff.pipeline.commands._args import add_command, csv_ints, csv_list
+from graspaff.pipeline.arguments import csv_ints, csv_list
+from graspaff.pipeline.commands._args import add_command
 
 NAME = "experiment"
-HELP = "run (or resume) the protocol: draws, model selection, scores, physics"
+HELP = "run (or resume) the experiment: draws, model selection, scores, physics"
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    from graspaff.metrics import MATCHING_RULES
+    from graspaff.matching import MATCHING_RULES
     from graspaff.pipeline.config import ExperimentConfig
     from graspaff.pipeline.executors import EXECUTORS
-    from sim.grasp_test import PROTOCOLS
+    from sim.grasp_protocol import PROTOCOLS
 
     default = ExperimentConfig()
     p = add_command(subparsers, NAME, HELP, run, description="Per object and run: draw train/val A/val B/test "
                     "without replacement, select a model for each offset algorithm, score it on "
-                    "the test draw (TPR, PRC, CLL), sample postures from it into the physical grasp test. "
+                    "the test draw (TPR, PRC, CLL), sample postures from it into the physical grasp test and "
+                    "judge them against the object's bounds (ceiling and floor, computed first). "
                     "Results go to OUT/results.jsonl, one line per (object, run, algorithm); rerunning the "
                     "same command resumes.")
     p.add_argument("--objects", type=csv_list, default=",".join(default.objects), metavar="A,B,...",
@@ -33,7 +35,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--attempts", type=int, default=default.attempts, help="EM attempts per combination")
     p.add_argument("--steps", type=int, default=default.steps, help="EM steps per attempt")
     p.add_argument("--samples-back", type=int, default=default.samples_back,
-                   help="postures sampled from each chosen model (and teacher/random baselines) "
+                   help="postures sampled from each chosen model (and teacher/random postures for the bounds) "
                    "for the grasp test; 0 skips physics")
     p.add_argument("--max-components", type=int, default=default.max_components,
                    help="largest n_watson + n_girdle (default: the object's B, 5 hammer, 10 others)")
@@ -42,14 +44,14 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--draw", type=csv_ints, default=",".join(map(str, default.draw)),
                    metavar="TRAIN,VAL_A,VAL_B,TEST", help="sizes drawn without replacement per run")
     p.add_argument("--n-per-type", type=int, default=default.n_per_type,
-                   help="demonstrations per grasp type (default: the SPEC §5 counts of each object)")
+                   help="demonstrations per grasp type (default: the docs/spec.md §5 counts of each object)")
     p.add_argument("--matching", choices=MATCHING_RULES, default=default.matching,
-                   help="matching rule of TPR/PRC: 'purity' (SPEC §4: candidates >= 80%% pure, the true "
+                   help="matching rule of TPR/PRC: 'purity' (docs/spec.md §4: candidates >= 80%% pure, the true "
                    "positive holds >= 1/3 of its type) or the literal 'majority' rule")
     p.add_argument("--grasp-protocol", choices=list(PROTOCOLS), default=default.grasp_protocol,
                    help="the grasp test's protocol: 'default' (the reference's verdicts, trials that "
-                   "failed stopped early), 'reference' (every step of SPEC §7 run), 'former' (before "
-                   "issue 9, for comparison)")
+                   "failed stopped early), 'reference' (every step of docs/spec.md §7 run), 'former' (the "
+                   "test used before the reference, for comparison)")
     p.add_argument("--workers", type=int, default=None,
                    help="worker processes of the local executor or of a local Ray instance "
                    "(default: all cores)")
@@ -58,10 +60,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--out", type=Path, required=True, help="results folder")
     cache = p.add_mutually_exclusive_group()
     cache.add_argument("--cache-dir", type=Path, default=None,
-                       help="baseline cache: ceilings and floors computed once per object, protocol, "
+                       help="bounds cache: ceilings and floors computed once per object, grasp protocol, "
                        "seed, size, code and library versions, reused by every experiment (default: "
                        "$GRASPAFF_CACHE, else $XDG_CACHE_HOME/graspaff, else ~/.cache/graspaff)")
-    cache.add_argument("--no-cache", action="store_true", help="neither read nor write the baseline cache")
+    cache.add_argument("--no-cache", action="store_true", help="neither read nor write the bounds cache")
     p.add_argument("--quiet", action="store_true", help="no progress output")
     # stops as if interrupted, for the tests of resume; the numbers do not depend on it
     p.add_argument("--stop-after", type=int, default=None, help=argparse.SUPPRESS)

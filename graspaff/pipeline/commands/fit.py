@@ -8,9 +8,10 @@ from pathlib import Path
 import numpy as np
 
 from graspaff.mixture import OFFSET_MODES
-from graspaff.pipeline.commands._args import add_command, check_at_least, csv_floats, csv_ints
+from graspaff.pipeline.arguments import csv_floats, csv_ints
+from graspaff.pipeline.commands._args import add_command, check_at_least
 from graspaff.pipeline.defaults import estimator_default
-from graspaff.results import atomic_write_json, check_output_file
+from graspaff.files import atomic_write_json, check_output_file
 
 NAME = "fit"
 HELP = "fit an affordance model to demonstrations"

@@ -27,7 +27,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 def run(args: argparse.Namespace) -> int:
     from graspaff.mixture import OFFSET_MODES, AffordanceMixture
-    from graspaff.results import check_output_file
+    from graspaff.files import check_output_file
     from graspaff.synthetic import two_rings
 
     check_at_least(args, 1, "n_per_ring", "n_init")

@@ -1,21 +1,18 @@
-"""scripts/power_samples_back.py: the judgement's power is the binomial mass the rule fails, the
+"""graspaff.pipeline.power: the judgement's power is the binomial mass the rule fails, the
 detectable difference is the t-test's."""
 
-import importlib.util
 import json
-from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 from scipy import stats
 
 from graspaff.exceptions import InputError
-from graspaff.metrics import CEILING_FRACTION, wilson_interval
-
-_spec = importlib.util.spec_from_file_location(
-    "power_samples_back", Path(__file__).resolve().parents[2] / "scripts" / "power_samples_back.py")
-power = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(power)
+from graspaff.matching import CEILING_FRACTION
+from graspaff.pipeline import power
+from graspaff.pipeline.layout import read_bounds
+from graspaff.statistics import wilson_interval
 
 
 @pytest.mark.parametrize("n, p, ceiling", [(15, 0.3, 1.0), (40, 0.5, 0.54), (40, 0.2, 0.45), (7, 0.9, 0.96)])
@@ -64,38 +61,37 @@ def test_the_between_run_spread_refuses_what_it_cannot_estimate(successes, n, fi
         power.between_run_sd(successes, n)
 
 
-def _study(tmp_path, records):
-    (tmp_path / "baselines").mkdir()
+def _study(tmp_path):
+    (tmp_path / "bounds").mkdir()
     summary = {"success": 0.9, "ci": [0.8, 0.95], "reasons": {"slip": 2},
                "per_group": [{"n": 10, "success": 0.8, "ci": [0.5, 0.9]}, {"n": 10, "success": 1.0, "ci": [0.7, 1.0]}]}
-    (tmp_path / "baselines" / "hammer.json").write_text(json.dumps({
+    (tmp_path / "bounds" / "hammer.json").write_text(json.dumps({
         "object": "hammer", "grasp_names": ["precision", "power"],
         "ceiling_auto": summary, "ceiling_own": summary, "floor": {"success": 0.0, "ci": [0.0, 0.3], "reasons": {}}}))
-    (tmp_path / "results.jsonl").write_text("".join(json.dumps(r) + "\n" for r in records))
     return tmp_path
 
 
-def test_each_types_ceiling_comes_from_the_studys_baselines(tmp_path):
-    assert power.study_type_ceilings(_study(tmp_path, [])) == {"hammer": {"precision": 0.8, "power": 1.0}}
+def test_each_types_ceiling_comes_from_the_studys_bounds(tmp_path):
+    study = _study(tmp_path)
+    assert power.study_type_ceilings(read_bounds(study), study) == {"hammer": {"precision": 0.8, "power": 1.0}}
     assert set(power.type_shares("hammer")) == {"precision", "power"}
 
 
-def test_a_folder_without_baselines_is_refused_by_name(tmp_path):
+def test_a_folder_without_bounds_is_refused_by_name(tmp_path):
     with pytest.raises(InputError, match="--study"):
-        power.study_type_ceilings(tmp_path)
+        power.study_type_ceilings(read_bounds(tmp_path), tmp_path)
 
 
-def test_the_measured_table_gives_each_cells_spread_and_the_learned_lead(tmp_path, capsys):
+def test_the_measured_table_gives_each_cells_spread_and_the_learned_lead(tmp_path):
     rng = np.random.default_rng(2)
-    records = [{"object": "hammer", "algorithm": a, "run": i, "sim_n": 500,
-                "sim_success": float(rng.binomial(500, p) / 500)}
+    records = [SimpleNamespace(object="hammer", algorithm=a, run=i, trials=500,
+                               success=float(rng.binomial(500, p) / 500))
                for a, p in (("learned", 0.6), ("fixed", 0.1)) for i in range(30)]
-    records.append({"object": "hammer", "algorithm": "fixed", "run": 30, "sim_n": 0, "sim_success": None})
-    power.print_measured_spread(_study(tmp_path, records))
-    rows = {line.split()[1]: line.split() for line in capsys.readouterr().out.splitlines()
+    records.append(SimpleNamespace(object="hammer", algorithm="fixed", run=30, trials=0, success=None))
+    rows = {line.split()[1]: line.split() for line in power.measured_spread_table(records, tmp_path)
             if line.strip().startswith("hammer")}
-    learned = np.mean([r["sim_success"] for r in records[:30]])
-    fixed = np.mean([r["sim_success"] for r in records[30:60]])
+    learned = np.mean([r.success for r in records[:30]])
+    fixed = np.mean([r.success for r in records[30:60]])
     assert rows["learned"][2] == rows["fixed"][2] == "30"
     assert float(rows["fixed"][3]) == pytest.approx(fixed, abs=5e-4)
     assert float(rows["fixed"][-1]) == pytest.approx(learned - fixed, abs=5e-4)

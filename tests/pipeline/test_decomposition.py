@@ -1,23 +1,23 @@
-"""scripts/component_decomposition.py: each posture set takes each half (reference point,
+"""graspaff.pipeline.decomposition: each posture set takes each half (reference point,
 orientation) from the source it names, under the component's own offset."""
 
 from __future__ import annotations
 
-import importlib.util
-import json
+import subprocess
+import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
+from graspaff.exceptions import InputError
 from graspaff.mixture import AffordanceMixture
+from graspaff.pipeline import decomposition as cd
 from graspaff.rotations import quat_to_matrix
 from graspaff.synthetic import two_rings
 
-_spec = importlib.util.spec_from_file_location(
-    "component_decomposition", Path(__file__).resolve().parents[2] / "scripts" / "component_decomposition.py")
-cd = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(cd)
+SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "component_decomposition.py"
 
 
 @pytest.fixture(scope="module")
@@ -77,21 +77,29 @@ def test_more_postures_than_the_teacher_has_is_refused(fitted):
         cd.posture_sets(model, 0, tp, tq, len(tp) + 1, np.random.default_rng(0))
 
 
-def test_a_run_the_results_do_not_hold_is_refused_by_name(tmp_path, capsys):
-    (tmp_path / "results.jsonl").write_text(json.dumps({"object": "hammer", "run": 0, "algorithm": "fixed"}) + "\n")
-    assert cd.main(["--results", str(tmp_path), "--object", "hammer", "--run", "0"]) == 2
-    assert "no learned result of hammer run 0" in capsys.readouterr().err
-    with pytest.raises(SystemExit):
-        cd.main(["--results", str(tmp_path), "--object", "hammer", "--n", "0"])
+def test_a_run_the_results_do_not_hold_is_refused_by_name(tmp_path):
+    fixed = SimpleNamespace(object="hammer", run=0, algorithm="fixed")
+    with pytest.raises(InputError, match="results.jsonl: --object/--run: has no learned result of hammer run 0"):
+        cd.component_types([fixed], "hammer", 0, tmp_path / "results.jsonl")
+    (tmp_path / "results.jsonl").write_text("")
+    with pytest.raises(InputError, match="no learned result of hammer run 0"):
+        next(cd.decompose(tmp_path, "hammer", 0, 150, 0))
+    script = [sys.executable, str(SCRIPT), "--results", str(tmp_path), "--object", "hammer"]
+    proc = subprocess.run([*script, "--run", "0"], capture_output=True, text=True)
+    assert proc.returncode == 2 and "no learned result of hammer run 0" in proc.stderr
+    proc = subprocess.run([*script, "--n", "0"], capture_output=True, text=True)
+    assert proc.returncode == 2 and "--n: must be >= 1" in proc.stderr  # argparse's exit, before any work
 
 
-def test_a_component_without_a_type_is_shown_empty_and_too_large_an_n_refused(tmp_path, capsys, fitted, monkeypatch):
+def test_a_component_without_a_type_is_shown_empty_and_too_large_an_n_refused(tmp_path, fitted, monkeypatch):
     model, tp, tq = fitted
     monkeypatch.setattr(cd, "component_types", lambda *a: ("m.json", [None, 0]))
     monkeypatch.setattr(cd.AffordanceMixture, "load", classmethod(lambda cls, path: model))
     monkeypatch.setattr(cd.Demonstrations, "load", classmethod(
         lambda cls, path: type("D", (), {"labels": np.zeros(len(tp), dtype=int), "obj_p_hand": tp,
                                          "obj_q_hand": tq, "grasp_names": ["ring"]})()))
-    assert cd.main(["--results", str(tmp_path), "--object", "hammer", "--n", str(len(tp) + 1)]) == 2
-    out, err = capsys.readouterr()
-    assert "| 0 | girdle | — |" in out and f"--n: the type has {len(tp)} teacher postures" in err
+    lines = []
+    with pytest.raises(InputError) as refused:
+        lines.extend(cd.decompose(tmp_path, "hammer", 0, len(tp) + 1, 0))
+    assert "| 0 | girdle | — |" + " — |" * len(cd.CASES) in lines
+    assert str(refused.value).startswith(f"--n: the type has {len(tp)} teacher postures")

@@ -1,22 +1,19 @@
-"""The SPEC §4 matching rules, the physical judgement, the ARI and the statistics, on hand-made tables."""
+"""The docs/spec.md §4 matching rules, the physical judgement and the ARI, on hand-made tables."""
 
 import math
 
 import numpy as np
 import pytest
-from scipy import stats
 from sklearn.metrics import adjusted_rand_score
 
-from graspaff.metrics import (
+from graspaff.matching import (
     MatchResult,
     adjusted_rand_index,
-    compare_algorithms,
+    count_sampled_back,
     judge_physically,
     match_components,
-    physical_judgement,
-    summarize,
-    wilson_interval,
 )
+from graspaff.statistics import wilson_interval
 
 
 def _labels(table):
@@ -61,12 +58,12 @@ def test_bare_majority_counts_only_under_the_majority_rule():
 
 
 def test_random_split_of_two_types_passes_only_the_majority_rule():
-    # issue 11: two components, each ~51 % of one type and ~49 % of the other
+    # a random split: two components, each ~51 % of one type and ~49 % of the other
     y, a = _labels({(0, 0): 64, (0, 1): 61, (1, 0): 61, (1, 1): 64})
-    fam = ["girdle", "girdle"]
-    old = match_components(y, a, fam, fam, rule="majority")
+    kinds = ["girdle", "girdle"]
+    old = match_components(y, a, kinds, kinds, rule="majority")
     assert (old.tpr, old.prc) == (1.0, 1.0)
-    new = match_components(y, a, fam, fam)
+    new = match_components(y, a, kinds, kinds)
     assert [c.status for c in new.components] == ["impure", "impure"]
     assert (new.tp, new.fp, new.fn, new.tpr, new.prc) == (0, 2, 2, 0.0, 0.0)
     # the partition carries (almost) no information about the types
@@ -74,39 +71,39 @@ def test_random_split_of_two_types_passes_only_the_majority_rule():
 
 
 def test_small_pure_fragment_is_not_the_true_positive():
-    # issue 11: type 0 has 125 test samples, a pure 10 in component 0 and 115 in component 1,
-    # which is a bare majority of type 1 (125 vs 115)
+    # a small pure fragment: type 0 has 125 test samples, a pure 10 in component 0 and 115 in
+    # component 1, which is a bare majority of type 1 (125 vs 115)
     y, a = _labels({(0, 0): 10, (1, 0): 115, (1, 1): 125})
-    fam = ["girdle", "girdle"]
-    old = match_components(y, a, fam, fam, rule="majority")
+    kinds = ["girdle", "girdle"]
+    old = match_components(y, a, kinds, kinds, rule="majority")
     assert old.type_to_component == {0: 0, 1: 1} and old.tpr == 1.0
-    new = match_components(y, a, fam, fam)
+    new = match_components(y, a, kinds, kinds)
     assert [c.status for c in new.components] == ["fragment", "impure"]
     assert new.components[0].purity == 1.0
     assert (new.tp, new.fn, new.tpr, new.prc) == (0, 2, 0.0, 0.0)
 
 
 def test_purity_threshold_is_inclusive():
-    fam = ["watson"] * 2
+    kinds = ["watson"] * 2
     # exactly 80 % pure (40 of 50) is a candidate, 39 of 49 (79.6 %) is not
     y, a = _labels({(0, 0): 40, (0, 1): 10, (1, 1): 50})
-    assert [c.status for c in match_components(y, a, fam, fam).components] == ["tp", "tp"]
+    assert [c.status for c in match_components(y, a, kinds, kinds).components] == ["tp", "tp"]
     y, a = _labels({(0, 0): 39, (0, 1): 10, (1, 1): 50})
-    m = match_components(y, a, fam, fam)
+    m = match_components(y, a, kinds, kinds)
     assert [c.status for c in m.components] == ["impure", "tp"]
     assert m.components[0].purity == pytest.approx(39 / 49)
 
 
 def test_coverage_threshold_is_inclusive():
-    fam = ["watson"] * 3
+    kinds = ["watson"] * 3
     # type 0 has 90 test samples; its only pure component holds exactly a third (30) ...
     y, a = _labels({(0, 0): 30, (1, 0): 60, (1, 1): 60, (2, 2): 40})
-    m = match_components(y, a, fam, fam)
+    m = match_components(y, a, kinds, kinds)
     assert [c.status for c in m.components] == ["tp", "impure", "tp"]
     assert m.type_to_component == {0: 0, 2: 2}
     # ... one sample fewer (29 of 89) is a fragment
     y, a = _labels({(0, 0): 29, (1, 0): 60, (1, 1): 60, (2, 2): 40})
-    m = match_components(y, a, fam, fam)
+    m = match_components(y, a, kinds, kinds)
     assert [c.status for c in m.components] == ["fragment", "impure", "tp"]
     assert (m.tp, m.fp, m.fn) == (1, 2, 2)
 
@@ -175,7 +172,7 @@ def test_majority_rule_demotes_a_mostly_failing_tp():
     # component 0 succeeds 8/10, component 1 only 4/10 (mostly fails), 2 gets no samples
     labels = np.array([0] * 10 + [1] * 10)
     ok = np.array([1] * 8 + [0] * 2 + [1] * 4 + [0] * 6, dtype=bool)
-    physical_judgement(m, labels, ok)
+    judge_physically(count_sampled_back(m, labels, ok))
     c0, c1, c2 = m.components
     assert (c0.sim_n, c0.sim_successes, c0.physical_status) == (10, 8, "tp")
     assert (c1.sim_n, c1.sim_successes, c1.physical_status) == (10, 4, "sim_fail")
@@ -183,7 +180,7 @@ def test_majority_rule_demotes_a_mostly_failing_tp():
     assert m.physical_tp == 1 and m.physical_tpr == 0.5 and m.physical_prc == pytest.approx(1 / 3)
     # exactly half is not "mostly fail"
     m2 = match_components(y, a, ["girdle"] * 3, ["girdle", "girdle"], rule="majority")
-    physical_judgement(m2, [1, 1], [True, False])
+    judge_physically(count_sampled_back(m2, [1, 1], [True, False]))
     assert m2.components[1].physical_status == "tp"
 
 
@@ -198,8 +195,8 @@ def _outcomes(per_component):
 
 def test_purity_rule_demotes_a_tp_clearly_below_its_ceiling():
     y, a = _labels({(0, 0): 50, (1, 1): 50, (2, 2): 50})
-    fam = ["watson"] * 3
-    m = match_components(y, a, fam, fam)
+    kinds = ["watson"] * 3
+    m = match_components(y, a, kinds, kinds)
     # ceilings 0.9, 0.9, 0.5: bars 0.72, 0.72, 0.40
     # component 0: 60/100, Wilson upper 0.69 < 0.72 -> demoted;
     # component 1: 66/100 (point estimate below the bar, upper 0.75 above it) -> kept;
@@ -207,21 +204,21 @@ def test_purity_rule_demotes_a_tp_clearly_below_its_ceiling():
     labels, ok = _outcomes([(60, 100), (66, 100), (32, 100)])
     assert wilson_interval(60, 100)[1] < 0.72 < wilson_interval(66, 100)[1]
     assert wilson_interval(32, 100)[1] > 0.40
-    physical_judgement(m, labels, ok, type_ceiling=[0.9, 0.9, 0.5])
+    judge_physically(count_sampled_back(m, labels, ok), type_ceiling=[0.9, 0.9, 0.5])
     assert [c.physical_status for c in m.components] == ["sim_fail", "tp", "tp"]
     assert m.physical_tp == 2 and m.physical_tpr == pytest.approx(2 / 3)
     # the ceilings follow the matched type, not the component index
     y, a = _labels({(0, 2): 50, (1, 1): 50, (2, 0): 50})
-    m = match_components(y, a, fam, fam)
-    physical_judgement(m, labels, ok, type_ceiling=[0.5, 0.9, 0.9])
+    m = match_components(y, a, kinds, kinds)
+    judge_physically(count_sampled_back(m, labels, ok), type_ceiling=[0.5, 0.9, 0.9])
     assert [c.physical_status for c in m.components] == ["sim_fail", "tp", "tp"]
 
 
 def test_purity_rule_needs_the_ceiling_and_checks_it():
     y, a = _labels({(0, 0): 50, (1, 1): 50})
-    fam = ["watson"] * 2
+    kinds = ["watson"] * 2
     labels, ok = _outcomes([(0, 40), (40, 40)])
-    m = physical_judgement(match_components(y, a, fam, fam), labels, ok)
+    m = judge_physically(count_sampled_back(match_components(y, a, kinds, kinds), labels, ok))
     assert m.physical_tpr is None and m.physical_tp is None
     assert [c.physical_status for c in m.components] == ["", ""]
     assert m.components[0].sim_n == 40
@@ -236,10 +233,22 @@ def test_purity_rule_needs_the_ceiling_and_checks_it():
         judge_physically(m, [0.9, 1.5])
 
 
+def test_counting_sampled_back_outcomes_judges_nothing():
+    y, a = _labels({(0, 0): 50, (1, 1): 50})
+    m = match_components(y, a, ["watson"] * 2, ["watson"] * 2, rule="majority")
+    assert count_sampled_back(m, [0, 0, 1], [True, False, False]) is m
+    assert [(c.sim_n, c.sim_successes) for c in m.components] == [(2, 1), (1, 0)]
+    assert [c.physical_status for c in m.components] == ["", ""] and m.physical_tp is None
+    with pytest.raises(ValueError, match="sample_success"):
+        count_sampled_back(m, [0, 1], [True])
+    with pytest.raises(ValueError, match="sample_labels"):
+        count_sampled_back(m, [2], [True])
+
+
 def test_match_round_trips_through_its_dict():
     y, a = _labels({(0, 0): 50, (1, 1): 30, (2, 1): 20, (3, 0): 0})
     m = match_components(y, a, ["girdle"] * 4, ["girdle", "girdle"])
-    physical_judgement(m, *_outcomes([(9, 10), (2, 10), (5, 5), (0, 0)]), type_ceiling=[0.9, 0.9])
+    judge_physically(count_sampled_back(m, *_outcomes([(9, 10), (2, 10), (5, 5), (0, 0)])), type_ceiling=[0.9, 0.9])
     back = MatchResult.from_dict(m.to_dict())
     assert back.to_dict() == m.to_dict()
     assert back.type_to_component == {0: 0, 1: 1} and math.isnan(back.components[3].purity)
@@ -283,34 +292,3 @@ def test_match_reports_the_ari_of_its_assignment():
     y, a = _labels({(0, 0): 30, (1, 1): 100, (2, 0): 70})
     m = match_components(y, a, ["girdle"] * 3, ["girdle", "girdle"])
     assert m.ari == pytest.approx(adjusted_rand_score(y, a))
-
-
-def test_wilson_matches_closed_form():
-    k, n, z = 37, 120, stats.norm.ppf(0.975)
-    p = k / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z / (1 + z * z / n) * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
-    lo, hi = wilson_interval(k, n)
-    assert lo == pytest.approx(centre - half, rel=1e-9) and hi == pytest.approx(centre + half)
-    assert all(math.isnan(v) for v in wilson_interval(0, 0))
-    with pytest.raises(ValueError, match="successes"):
-        wilson_interval(5, 3)
-
-
-def test_summary_and_ttest():
-    rng = np.random.default_rng(0)
-    a, b = rng.normal(0.8, 0.1, 30), rng.normal(0.6, 0.1, 30)
-    s = summarize(list(a) + [None])
-    assert s["n"] == 30 and s["mean"] == pytest.approx(a.mean()) and s["std"] == pytest.approx(a.std(ddof=1))
-    one = summarize([0.25])
-    assert one["mean"] == 0.25 and one["n"] == 1 and math.isnan(one["std"])
-    t = compare_algorithms(a, b)
-    # independent computation of the pooled-variance t statistic
-    sp = math.sqrt(((a.var(ddof=1) + b.var(ddof=1)) / 2) * (2 / 30))
-    assert t["statistic"] == pytest.approx((a.mean() - b.mean()) / sp)
-    assert t["pvalue"] < 1e-6
-    same = compare_algorithms(rng.normal(0, 1, 30), rng.normal(0, 1, 30))
-    assert same["pvalue"] > 1e-3
-    assert math.isnan(compare_algorithms([1.0], [2.0, 3.0])["pvalue"])
-    assert math.isnan(compare_algorithms([1.0, 1.0], [1.0, 1.0])["pvalue"])
-    assert compare_algorithms([1.0, 1.0], [0.5, 0.5])["pvalue"] == 0.0

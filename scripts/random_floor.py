@@ -1,4 +1,4 @@
-"""Random-posture floor of the physical grasp test (issue 3): the rate any learned model must beat.
+"""Random-posture floor of the physical grasp test: the success rate any learned model must beat.
 
 Postures: orientation uniform on SO(3) (Haar), position uniform in the object's bounding box
 (of its collision geometry, in the object frame) grown by ``--margin`` (10 cm) on every side.
@@ -6,8 +6,8 @@ Each is run through ``sim.evaluate_postures`` with the generic ``auto`` closing 
 
 Usage::
 
-    python scripts/random_baseline.py --n 2000 --objects hammer spray_bottle plate spoon \\
-        --seed 0 --out runs/random_baseline.json
+    python scripts/random_floor.py --n 2000 --objects hammer,spray_bottle,plate,spoon \\
+        --seed 0 --out runs/random_floor.json
 
 Per object it prints the success fraction with its 95 % Wilson interval and the count of every
 failure reason; the JSON (written atomically: temp file + ``os.replace``) holds, per object,
@@ -24,9 +24,11 @@ from pathlib import Path
 
 import numpy as np
 
-from graspaff.results import atomic_write_json
-from sim.baseline import MARGIN, object_aabb, sample_postures
-from sim.objects import OBJECTS, get_object
+from graspaff.files import atomic_write_json
+from graspaff.pipeline.arguments import object_list
+from sim.floor import MARGIN, object_aabb, sample_postures
+from sim.objects import OBJECTS
+
 
 def run(objects: list[str], n: int, seed: int, margin: float = MARGIN, n_threads: int | None = None) -> dict:
     """Sample and test ``n`` postures per object; one ``SeedSequence`` child stream per object."""
@@ -51,7 +53,7 @@ def run(objects: list[str], n: int, seed: int, margin: float = MARGIN, n_threads
         }
         reasons = ", ".join(f"{k} {v}" for k, v in summary["reasons"].items() if v)
         print(
-            f"{name:13s} success {summary['n_success']}/{n} = {summary['success_fraction']:.4f} "
+            f"{name:13s} success {summary['successes']}/{n} = {summary['success']:.4f} "
             f"(95% Wilson [{summary['wilson_low']:.4f}, {summary['wilson_high']:.4f}]); {reasons}; "
             f"{elapsed:.0f} s",
             flush=True,
@@ -62,18 +64,17 @@ def run(objects: list[str], n: int, seed: int, margin: float = MARGIN, n_threads
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=2000, help="postures per object (default 2000)")
-    parser.add_argument("--objects", nargs="+", default=list(OBJECTS), help="object names (default: all)")
+    parser.add_argument("--objects", type=object_list, default=tuple(OBJECTS), metavar="A,B,...",
+                        help="objects, comma separated (default: all)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--margin", type=float, default=MARGIN, help="bounding-box growth, m (default 0.10)")
     parser.add_argument("--threads", type=int, default=None, help="rollout threads (default: all CPUs)")
     parser.add_argument("--out", type=Path, required=True, help="output JSON path")
     args = parser.parse_args(argv)
     try:
-        for name in args.objects:
-            get_object(name)
         result = run(args.objects, args.n, args.seed, args.margin, args.threads)
     except ValueError as err:
-        print(f"random_baseline: {err}", file=sys.stderr)
+        print(f"random_floor: {err}", file=sys.stderr)
         return 2
     atomic_write_json(args.out, result)
     print(f"wrote {args.out}")

@@ -1,21 +1,22 @@
-"""scripts/verdict_agreement.py: the posture mix, the agreement it computes, and that it catches
-a protocol that disagrees (issue 12 §2)."""
+"""graspaff.pipeline.verdict_agreement: the posture mix, the agreement it computes, and that it
+catches a grasp protocol that disagrees with the reference."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from graspaff.pipeline import verdict_agreement as va
+from sim.grasp_protocol import parse_protocol
 from sim.results import GraspResults
 
-_spec = importlib.util.spec_from_file_location(
-    "verdict_agreement", Path(__file__).resolve().parents[2] / "scripts" / "verdict_agreement.py")
-va = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(va)
+REPO = Path(__file__).resolve().parents[2]
+CANDIDATE = "reference:push_load=0"
 
 
 def _results(success, reason=None) -> GraspResults:
@@ -54,21 +55,15 @@ def test_agreement_counts_verdicts_per_object_and_source_and_applies_every_crite
     assert cancel["agreement"] == 0.96 and "hammer: agreement 96.00 % < 97 %" in cancel["failures"]
 
 
-def test_protocol_overrides_name_the_field():
-    label, proto = va.parse_protocol("reference:push_load=0,stop_failed=true,release=drop")
-    assert label.startswith("reference:") and proto.push_load == 0.0 and proto.stop_failed and proto.release == "drop"
-    with pytest.raises(SystemExit, match="push_lod=0"):
-        va.parse_protocol("reference:push_lod=0")
-    with pytest.raises(ValueError, match="protocol must be"):
-        va.parse_protocol("fastest")
+def _measure(out, n_threads=None):
+    return va.measure(out, ["hammer"], 30, 0, ("reference", parse_protocol("reference")),
+                      (CANDIDATE, parse_protocol(CANDIDATE)), n_threads)
 
 
 @pytest.fixture(scope="module")
 def small_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("agreement")
-    code = va.main(["--objects", "hammer", "--n", "30", "--candidate", "reference:push_load=0",
-                    "--threads", "2", "--out", str(out)])
-    return out, code
+    return out, _measure(out, n_threads=2)
 
 
 def test_the_mix_draws_every_source_in_its_share(small_run):
@@ -85,9 +80,10 @@ def test_the_mix_draws_every_source_in_its_share(small_run):
 
 
 def test_a_protocol_without_pushes_is_caught(small_run):
-    out, code = small_run
+    out, measured = small_run
     summary = json.loads((out / "agreement.json").read_text())
-    assert code == 1 and not summary["passed"]
+    assert not measured["passed"] and not summary["passed"]
+    assert summary["candidate"] == CANDIDATE and summary["reference"] == "reference"
     reasons = summary["objects"]["hammer"]["reasons"]
     text = (out / "agreement.md").read_text()
     assert reasons.get("slip -> ok", 0) >= 1 and "NOT met" in text
@@ -98,7 +94,7 @@ def test_a_protocol_without_pushes_is_caught(small_run):
 
 
 def test_a_rerun_resumes_from_the_files(small_run, monkeypatch):
-    out, code = small_run
+    out, measured = small_run
     import sim.grasp_test
 
     def refuse(*args, **kwargs):
@@ -106,5 +102,15 @@ def test_a_rerun_resumes_from_the_files(small_run, monkeypatch):
 
     monkeypatch.setattr(sim.grasp_test, "evaluate_postures", refuse)
     monkeypatch.setattr("sim.teacher.demonstrate", refuse)
-    assert va.main(["--objects", "hammer", "--n", "30", "--candidate", "reference:push_load=0",
-                    "--out", str(out)]) == code
+    again = _measure(out)
+    assert again["passed"] == measured["passed"] and again["objects"] == measured["objects"]
+
+
+def test_the_command_line_exits_1_when_a_criterion_fails(small_run):
+    """The script over the kept files (nothing simulated again): the tables, exit status 1."""
+    out, _ = small_run
+    proc = subprocess.run([sys.executable, str(REPO / "scripts" / "verdict_agreement.py"), "--objects", "hammer",
+                           "--n", "30", "--candidate", CANDIDATE, "--out", str(out)],
+                          capture_output=True, text=True, cwd=REPO)
+    assert proc.returncode == 1, proc.stderr
+    assert "NOT met" in proc.stdout and proc.stdout == (out / "agreement.md").read_text() + "\n"

@@ -1,8 +1,10 @@
-"""The random-posture floor: postures every learned model must beat (issue 3).
+"""The floor: random postures, whose success in the grasp test every learned model must beat.
 
-Orientation uniform on SO(3) (Haar), position uniform in the object's bounding box (of its
-collision geometry, in the object frame) grown by ``margin`` (10 cm) on every side. Used by
-``scripts/random_baseline.py`` and by the experiment runner's per-object floor.
+A model that has learned nothing about where to grasp should do no better than hands put
+anywhere near the object: orientation uniform on SO(3) (Haar), position uniform in the
+object's bounding box (of its collision geometry, in the object frame) grown by ``margin``
+(10 cm) on every side. Used by ``scripts/random_floor.py`` and by the experiment's per-object
+bounds (the floor beside the teacher's ceiling).
 """
 
 from __future__ import annotations

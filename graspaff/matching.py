@@ -1,12 +1,12 @@
-"""Evaluation measures of the experiments (SPEC §4): cluster recovery, physical judgement, statistics.
+"""How well a model recovers the grasp types (docs/spec.md §4): matching, ARI, physical judgement.
 
-Pure numpy/scipy. The matching rules, stated once here because every reported TPR and PRC
-depends on them. The test samples are hard-assigned to the model's components
+Pure numpy (the Wilson interval from :mod:`graspaff.statistics`). The matching rules, stated
+once here because every reported TPR and PRC depends on them. The test samples are hard-assigned to the model's components
 (``model.predict``); a component's *majority type* is the ground-truth grasp type holding more
 than half of its test samples (``None`` when there is none); a component with no assigned test
 sample is ``empty``. Two rules decide which components are true positives (``rule=``):
 
-``"purity"`` (the default, SPEC §4 as of issue 11)
+``"purity"`` (the default, docs/spec.md §4)
     A component is a *candidate* for type ``k`` when **at least 80 %** of its test samples are of
     type ``k`` (so exactly 80 % qualifies); a non-empty component that is no type's candidate is
     ``impure``. The true positive for ``k`` is its candidate holding the most samples of type
@@ -29,8 +29,11 @@ K`` and ``PRC = TP / (TP + FP) = TP / M`` over the model's M components (empty o
 Beside them, :func:`adjusted_rand_index` of the hard assignment against the grasp types (no rule
 involved).
 
-The physical judgement (SPEC §4, second paragraph) turns a true positive into a false positive
-(``sim_fail``) when the postures sampled back from it fail the grasp test:
+The physical judgement (docs/spec.md §4, its last measure) turns a true positive into a false
+positive (``sim_fail``) when the postures sampled back from it fail the grasp test. It is made in
+two steps: :func:`count_sampled_back` counts the grasp-test outcomes of every component's
+sampled-back postures (where the postures were tested), :func:`judge_physically` judges from
+those counts (where the ceilings are known):
 
 * ``"purity"``: when they succeed *clearly* less than 80 % as often as the type's own
   demonstrations (the type's ceiling: teacher postures of that type closed the same way):
@@ -48,15 +51,15 @@ A component that received no sampled-back posture cannot be judged and keeps its
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import asdict, dataclass, field, fields
 from fractions import Fraction
 from typing import Sequence
 
 import numpy as np
-from scipy import stats
+from numpy.typing import ArrayLike
 
-KINDS = ("watson", "girdle")
+from graspaff.orientation import KINDS
+from graspaff.statistics import wilson_interval
 
 #: Matching rules of :func:`match_components`; the first is the default.
 MATCHING_RULES = ("purity", "majority")
@@ -99,7 +102,7 @@ class ComponentMatch:
         The grasp type it is the true positive for (only when ``status == "tp"``).
     sim_n, sim_successes : int
         Sampled-back postures drawn from this component and how many succeeded
-        (filled in by :func:`physical_judgement`; 0 before).
+        (filled in by :func:`count_sampled_back`; 0 before).
     physical_status : str
         ``status`` after the physical judgement: ``"sim_fail"`` replaces ``"tp"`` when its
         postures fail (see the module docstring); ``""`` while not judged.
@@ -176,7 +179,7 @@ class MatchResult:
         return cls(**kw)
 
 
-def _as_labels(name: str, values, n: int | None = None) -> np.ndarray:
+def _as_labels(name: str, values: ArrayLike, n: int | None = None) -> np.ndarray:
     arr = np.asarray(values)
     if arr.ndim != 1:
         raise ValueError(f"{name}: expected a 1-D array of integer labels, got shape {arr.shape}")
@@ -191,9 +194,9 @@ def _as_labels(name: str, values, n: int | None = None) -> np.ndarray:
     return arr.astype(np.int64)
 
 
-def _check_kinds(name: str, families: Sequence[str]) -> list[str]:
-    out = [str(f) for f in families]
-    bad = [f for f in out if f not in KINDS]
+def _check_kinds(name: str, kinds: Sequence[str]) -> list[str]:
+    out = [str(k) for k in kinds]
+    bad = [k for k in out if k not in KINDS]
     if bad:
         raise ValueError(f"{name}: unknown orientation kinds {bad}; expected one of {KINDS}")
     return out
@@ -210,7 +213,7 @@ def _at_least(part: int, whole: int, share: Fraction) -> bool:
     return part * share.denominator >= share.numerator * whole
 
 
-def adjusted_rand_index(labels_true, labels_pred) -> float:
+def adjusted_rand_index(labels_true: ArrayLike, labels_pred: ArrayLike) -> float:
     """Adjusted Rand index (Hubert & Arabie 1985) of two partitions of the same samples.
 
     1 for identical partitions (up to renaming), about 0 in expectation for a random one, negative
@@ -245,7 +248,7 @@ def _ari_of_table(table: np.ndarray) -> float:
         return 1.0
     table = table.astype(np.float64)
 
-    def pairs(c):
+    def pairs(c: np.ndarray) -> float:
         return float(np.sum(c * (c - 1.0)) / 2.0)
 
     index, rows, cols = pairs(table), pairs(table.sum(axis=1)), pairs(table.sum(axis=0))
@@ -257,13 +260,13 @@ def _ari_of_table(table: np.ndarray) -> float:
 
 
 def match_components(
-    true_labels,
-    assigned,
+    true_labels: ArrayLike,
+    assigned: ArrayLike,
     kinds: Sequence[str],
     expected_kinds: Sequence[str],
     rule: str = MATCHING_RULES[0],
 ) -> MatchResult:
-    """Apply a matching rule of SPEC §4 (see the module docstring).
+    """Apply a matching rule of docs/spec.md §4 (see the module docstring).
 
     Parameters
     ----------
@@ -272,9 +275,9 @@ def match_components(
     assigned : array_like of int, shape (N,)
         Component each test sample is hard-assigned to, in ``0 .. M-1``.
     kinds : sequence of str, length M
-        Orientation family of every model component.
+        Orientation kind of every model component (:data:`~graspaff.orientation.KINDS`).
     expected_kinds : sequence of str, length K
-        Orientation family expected for every grasp type.
+        Orientation kind expected for every grasp type.
     rule : str
         ``"purity"`` (default) or ``"majority"``, see :data:`MATCHING_RULES`.
 
@@ -366,9 +369,11 @@ def match_components(
     )
 
 
-def physical_judgement(match: MatchResult, sample_labels, sample_success,
-                       type_ceiling: Sequence[float | None] | None = None) -> MatchResult:
-    """Count the sampled-back outcomes per component of ``match`` and judge it (in place, also returned).
+def count_sampled_back(match: MatchResult, sample_labels: ArrayLike, sample_success: ArrayLike) -> MatchResult:
+    """Count the grasp-test outcomes of the postures sampled back from each component of ``match``.
+
+    Only the counts: :func:`judge_physically` judges from them once the types' ceilings are
+    known.
 
     Parameters
     ----------
@@ -378,14 +383,11 @@ def physical_judgement(match: MatchResult, sample_labels, sample_success,
         Component each sampled-back posture was drawn from.
     sample_success : array_like of bool, shape (S,)
         Grasp-test outcome of every sampled-back posture.
-    type_ceiling : sequence of float or None, length K, optional
-        Success of every grasp type's own demonstrations (needed by the ``"purity"`` rule).
 
     Returns
     -------
     MatchResult
-        ``match`` with ``sim_n`` and ``sim_successes`` of every component set, then judged by
-        :func:`judge_physically`.
+        ``match`` itself, with ``sim_n`` and ``sim_successes`` of every component set.
     """
     lab = _as_labels("sample_labels", sample_labels)
     ok = np.asarray(sample_success)
@@ -402,7 +404,7 @@ def physical_judgement(match: MatchResult, sample_labels, sample_success,
     s = np.bincount(lab, weights=ok, minlength=match.n_components).astype(np.int64)
     for c in match.components:
         c.sim_n, c.sim_successes = int(n[c.component]), int(s[c.component])
-    return judge_physically(match, type_ceiling)
+    return match
 
 
 def _check_ceiling(type_ceiling: Sequence[float | None], n_types: int) -> list[float]:
@@ -421,7 +423,7 @@ def judge_physically(match: MatchResult, type_ceiling: Sequence[float | None] | 
     Parameters
     ----------
     match : MatchResult
-        With ``sim_n`` and ``sim_successes`` filled in (:func:`physical_judgement`).
+        With ``sim_n`` and ``sim_successes`` filled in (:func:`count_sampled_back`).
     type_ceiling : sequence of float or None, length K, optional
         Success fraction of every grasp type's own demonstrations; ``None`` entries (or nan):
         that type's true positive cannot be judged. Required by the ``"purity"`` rule: without
@@ -457,52 +459,3 @@ def judge_physically(match: MatchResult, type_ceiling: Sequence[float | None] | 
     match.physical_tpr = phys_tp / match.n_types
     match.physical_prc = phys_tp / match.n_components
     return match
-
-
-def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
-    """Wilson score interval of a binomial proportion (``(nan, nan)`` when ``n == 0``)."""
-    if n < 0 or successes < 0 or successes > n:
-        raise ValueError(f"successes, n: need 0 <= successes <= n, got {successes}, {n}")
-    if n == 0:
-        return (math.nan, math.nan)
-    ci = stats.binomtest(int(successes), int(n)).proportion_ci(confidence, method="wilson")
-    return (float(ci.low), float(ci.high))
-
-
-def summarize(values) -> dict[str, float]:
-    """Mean, sample standard deviation (ddof=1; nan for fewer than two values) and count.
-
-    ``None`` and non-finite values are left out.
-    """
-    arr = np.asarray([np.nan if v is None else v for v in values], dtype=float)
-    arr = arr[np.isfinite(arr)]
-    if arr.size == 0:
-        return {"mean": math.nan, "std": math.nan, "n": 0}
-    std = float(np.std(arr, ddof=1)) if arr.size > 1 else math.nan
-    return {"mean": float(np.mean(arr)), "std": std, "n": int(arr.size)}
-
-
-def compare_algorithms(a, b) -> dict[str, float]:
-    """Two-sample Student t-test (``scipy.stats.ttest_ind``, equal variances) of ``a`` vs ``b``.
-
-    Returns ``{"statistic", "pvalue", "n_a", "n_b"}``. The p-value is ``nan`` when a group has
-    fewer than two values or both groups are constant and equal (no evidence either way); two
-    constant, different groups give p = 0.
-    """
-    xa = np.asarray([np.nan if v is None else v for v in a], dtype=float)
-    xb = np.asarray([np.nan if v is None else v for v in b], dtype=float)
-    xa, xb = xa[np.isfinite(xa)], xb[np.isfinite(xb)]
-    out = {"statistic": math.nan, "pvalue": math.nan, "n_a": int(xa.size), "n_b": int(xb.size)}
-    if xa.size < 2 or xb.size < 2:
-        return out
-    if np.ptp(xa) == 0 and np.ptp(xb) == 0:
-        if xa[0] != xb[0]:
-            out.update(statistic=math.copysign(math.inf, xa[0] - xb[0]), pvalue=0.0)
-        return out
-    with warnings.catch_warnings():
-        # one constant group makes scipy warn about "catastrophic cancellation" although its
-        # zero variance is exact and the pooled-variance test is well defined
-        warnings.filterwarnings("ignore", message="Precision loss occurred", category=RuntimeWarning)
-        res = stats.ttest_ind(xa, xb)
-    out.update(statistic=float(res.statistic), pvalue=float(res.pvalue))
-    return out

@@ -1,0 +1,57 @@
+"""Argument types shared by the ``graspaff`` subcommands and the scripts in ``scripts/``.
+
+Lists are given comma-separated everywhere (``--objects hammer,spoon``), never as separate
+words, so a flag reads the same in every command; :func:`object_list` is the one parser of an
+``--objects`` flag.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+
+def csv_list(text: str) -> tuple[str, ...]:
+    """``"a,b"`` -> ``("a", "b")``."""
+    items = tuple(s.strip() for s in text.split(",") if s.strip())
+    if not items:
+        raise argparse.ArgumentTypeError("expected a comma-separated list")
+    return items
+
+
+def csv_ints(text: str) -> tuple[int, ...]:
+    """``"1000,250"`` -> ``(1000, 250)``."""
+    try:
+        return tuple(int(s) for s in csv_list(text))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated integers, got {text!r}") from None
+
+
+def csv_floats(text: str) -> tuple[float, ...]:
+    """``"0,0.01,0.05"`` -> ``(0.0, 0.01, 0.05)`` (finite numbers only)."""
+    try:
+        values = tuple(float(s) for s in csv_list(text))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
+    if not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(f"expected finite numbers, got {text!r}")
+    return values
+
+
+def object_list(text: str) -> tuple[str, ...]:
+    """``"hammer,spoon"`` -> ``("hammer", "spoon")``, each a name of ``sim.objects.OBJECTS``.
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        For an empty list, an unknown name (listing the known ones) or a name given twice.
+    """
+    from sim.objects import OBJECTS  # imported when parsed: `graspaff report` runs without sim
+
+    names = csv_list(text)
+    unknown = [n for n in names if n not in OBJECTS]
+    if unknown:
+        raise argparse.ArgumentTypeError(f"unknown object(s) {unknown}; known objects: {', '.join(OBJECTS)}")
+    if len(set(names)) != len(names):
+        raise argparse.ArgumentTypeError(f"an object is named twice in {list(names)}")
+    return names

@@ -1,0 +1,317 @@
+"""Verdict agreement of a grasp protocol with the reference: do two grasp tests judge alike?
+
+A cheaper grasp protocol (one that stops failed trials early, say) may replace the reference
+only if it gives the same verdicts on the postures the experiment meets. For every object,
+``n`` postures are mixed from six sources, in the shares of :data:`SHARES`
+(:func:`posture_mix`):
+
+``teacher``
+    noise-free teacher postures (``demonstrate(noise=False)``), closed with their type's
+    synergy, as the calibration and the own-synergy ceiling close them;
+``teacher_noisy``
+    tracked teacher postures (tracker noise on), ``auto``;
+``learned``, ``fixed``
+    postures sampled back from a learned-offset and a fixed-offset mixture fitted to the
+    object's default demonstrations (the true number of Watson and girdle components,
+    :data:`FIT_ATTEMPTS` attempts of 20 steps), ``auto``;
+``perturbed``
+    noise-free teacher postures moved by 5–40 mm along a random direction (half of them) or
+    turned by 5–30° about a random axis of the hand frame (the other half), ``auto``;
+``random``
+    the random floor's postures (``sim.floor.sample_postures``), ``auto``.
+
+Both grasp protocols test the same postures; :func:`agreement` gives the agreement of the
+verdicts (success or not) overall, per object and per source, each protocol's success fraction
+per object and source, and the confusion of the failure reasons per object, and checks
+:data:`CRITERIA`: ≥ 98.5 % agreement overall, ≥ 97 % per object, success fractions within 2
+percentage points per object and source.
+
+Every stage of :func:`measure` is one file in its output folder, written atomically: the
+posture mix per object (``mix-OBJECT.npz``), each grasp protocol's results per object
+(``results-OBJECT-KEY.json``, an entry of :func:`results_cache` holding the
+``sim.results.GraspResults`` and the CPU and wall time of the run) and the summary
+(``agreement.json``, ``agreement.md``). A rerun reuses every results file whose inputs
+(postures, grasp protocol, simulator code and library versions) are unchanged, so an
+interrupted run resumes where it stopped. The mix is drawn once per ``n`` and ``seed`` and then
+kept as the harness's input: delete ``mix-OBJECT.npz`` to draw it again from a changed teacher.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import json
+import os
+import sys
+import time
+from collections import Counter
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from graspaff.files import atomic_write_bytes, atomic_write_json, atomic_write_text
+from graspaff.pipeline.cache import ContentCache, arrays_hash, code_hash
+from graspaff.provenance import library_versions
+
+if TYPE_CHECKING:
+    from graspaff.demonstrations import Demonstrations
+    from sim.grasp_protocol import GraspProtocol
+    from sim.results import GraspResults
+
+SOURCES = ("teacher", "teacher_noisy", "learned", "fixed", "perturbed", "random")
+SHARES = {"teacher": 0.2, "teacher_noisy": 0.15, "learned": 0.2, "fixed": 0.2, "perturbed": 0.2, "random": 0.05}
+CRITERIA = {"overall": 0.985, "per_object": 0.97, "success_gap": 0.02}
+FIT_ATTEMPTS = 10
+SHIFT_RANGE = (0.005, 0.040)  # m
+TURN_RANGE = (5.0, 30.0)  # degrees
+RESULTS_FORMAT = "graspaff-verdict-agreement-results/1"
+
+
+def _counts(n: int) -> dict[str, int]:
+    counts = {s: int(np.floor(SHARES[s] * n)) for s in SOURCES}
+    counts["teacher"] += n - sum(counts.values())
+    return counts
+
+
+def _teacher_picks(demo: Demonstrations, n: int, rng: np.random.Generator) -> np.ndarray:
+    """``n`` rows of ``demo``, as evenly spread over its grasp types as ``n`` allows."""
+    types = len(demo.grasp_names)
+    per = [n // types + (k < n % types) for k in range(types)]
+    return np.concatenate([rng.choice(np.flatnonzero(demo.labels == k), per[k], replace=False) for k in range(types)])
+
+
+def _perturbed(obj_p_hand: np.ndarray, obj_q_hand: np.ndarray,
+               rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Half shifted by 5–40 mm, half turned by 5–30° about a hand-frame axis; also the size of
+    each perturbation (m or degrees)."""
+    from scipy.spatial.transform import Rotation
+
+    n = obj_p_hand.shape[0]
+    shift = np.arange(n) < (n + 1) // 2
+    size = np.where(shift, rng.uniform(*SHIFT_RANGE, n), rng.uniform(*TURN_RANGE, n))
+    axis = rng.normal(size=(n, 3))
+    axis /= np.linalg.norm(axis, axis=1, keepdims=True)
+    obj_p_hand = obj_p_hand + np.where(shift[:, None], axis * size[:, None], 0.0)
+    # the turn is about an axis of the hand frame, so it multiplies on the right
+    hand_R_turned = Rotation.from_rotvec(np.where(shift[:, None], 0.0, axis * np.deg2rad(size)[:, None]))
+    obj_q_hand = (Rotation.from_quat(obj_q_hand, scalar_first=True) * hand_R_turned).as_quat(scalar_first=True)
+    return obj_p_hand, obj_q_hand, size
+
+
+def _fitted_sample(demo: Demonstrations, offset: str, n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    from graspaff.mixture import AffordanceMixture
+
+    model = AffordanceMixture(
+        n_watson=demo.kinds.count("watson"), n_girdle=demo.kinds.count("girdle"), offset=offset,
+        fixed_offset=demo.fixed_offset, n_init=FIT_ATTEMPTS, max_iter=20, random_state=seed,
+    ).fit(demo.obj_p_hand, demo.obj_q_hand)
+    obj_p_hand, obj_q_hand, _ = model.sample(n, random_state=seed + 1)
+    return obj_p_hand, obj_q_hand
+
+
+def posture_mix(object_name: str, n: int, seed: int) -> dict[str, np.ndarray]:
+    """The ``n`` postures of one object: ``obj_p_hand``, ``obj_q_hand``, ``synergy``,
+    ``source`` (a name of :data:`SOURCES`) and ``perturbation`` (m or degrees; 0 unperturbed)."""
+    from sim.floor import sample_postures
+    from sim.teacher import demonstrate
+
+    counts = _counts(n)
+    rng = np.random.default_rng(seed)
+    clean = demonstrate(object_name, 200, noise=False, seed=seed)
+    noisy = demonstrate(object_name, None, noise=True, seed=seed + 1)
+    parts = {}
+    pick = _teacher_picks(clean, counts["teacher"], rng)
+    parts["teacher"] = (clean.obj_p_hand_true[pick], clean.obj_q_hand_true[pick],
+                        np.array([clean.synergies[k] for k in clean.labels[pick]]), np.zeros(pick.size))
+    pick = _teacher_picks(noisy, counts["teacher_noisy"], rng)
+    parts["teacher_noisy"] = (noisy.obj_p_hand[pick], noisy.obj_q_hand[pick], None, np.zeros(pick.size))
+    for source in ("learned", "fixed"):
+        p, q = _fitted_sample(noisy, source, counts[source], seed + 2 + (source == "fixed"))
+        parts[source] = (p, q, None, np.zeros(counts[source]))
+    pick = _teacher_picks(clean, counts["perturbed"], rng)
+    p, q, size = _perturbed(clean.obj_p_hand_true[pick], clean.obj_q_hand_true[pick], rng)
+    parts["perturbed"] = (p, q, None, size)
+    p, q = sample_postures(object_name, max(counts["random"], 1), rng)
+    parts["random"] = (p[: counts["random"]], q[: counts["random"]], None, np.zeros(counts["random"]))
+    out = {key: [] for key in ("obj_p_hand", "obj_q_hand", "synergy", "source", "perturbation")}
+    for source in SOURCES:
+        p, q, synergy, size = parts[source]
+        out["obj_p_hand"].append(p)
+        out["obj_q_hand"].append(q)
+        out["synergy"].append(np.full(p.shape[0], "auto") if synergy is None else synergy)
+        out["source"].append(np.full(p.shape[0], source))
+        out["perturbation"].append(size)
+    mix = {key: np.concatenate(v) for key, v in out.items()}
+    mix["obj_q_hand"] /= np.linalg.norm(mix["obj_q_hand"], axis=1, keepdims=True)
+    mix["synergy"] = mix["synergy"].astype(str)
+    mix["source"] = mix["source"].astype(str)
+    return mix
+
+
+def load_or_make_mix(out: str | os.PathLike, object_name: str, n: int, seed: int) -> dict[str, np.ndarray]:
+    """The posture mix kept in ``out/mix-OBJECT.npz`` if it was drawn with this ``n`` and
+    ``seed``, else a new one (:func:`posture_mix`), kept there."""
+    path = Path(out) / f"mix-{object_name}.npz"
+    if path.exists():
+        with np.load(path, allow_pickle=False) as z:
+            mix = {k: z[k] for k in z.files if k != "meta"}
+            meta = json.loads(str(z["meta"]))
+        if meta == {"n": n, "seed": seed}:
+            return mix
+    mix = posture_mix(object_name, n, seed)
+    buf = io.BytesIO()
+    np.savez(buf, meta=json.dumps({"n": n, "seed": seed}), **mix)
+    atomic_write_bytes(path, buf.getvalue())
+    return mix
+
+
+def results_cache(out: str | os.PathLike) -> ContentCache:
+    """The grasp-test results kept in ``out``: ``results-OBJECT-KEY.json``."""
+    return ContentCache(Path(out), RESULTS_FORMAT)
+
+
+def grasp_test_results(out: str | os.PathLike, object_name: str, mix: Mapping[str, np.ndarray],
+                       grasp_protocol: GraspProtocol,
+                       n_threads: int | None = None) -> tuple[GraspResults, float, float]:
+    """The grasp protocol's results on the mix, with the CPU and wall seconds they took.
+
+    Taken from ``out`` (:func:`results_cache`) when they were computed from the same postures,
+    grasp protocol, code and library versions; else computed and kept there.
+    """
+    from sim.grasp_test import evaluate_postures
+    from sim.results import GraspResults
+
+    cache = results_cache(out)
+    name = f"results-{object_name}"
+    inputs = {"postures": arrays_hash(mix), "grasp_protocol": dataclasses.asdict(grasp_protocol),
+              "code": code_hash(), "versions": library_versions()}
+    stored = cache.get(name, inputs)
+    if stored is not None:
+        return GraspResults.from_dict(stored["results"]), stored["cpu_s"], stored["wall_s"]
+    wall, cpu = time.perf_counter(), time.process_time()
+    res = evaluate_postures(object_name, mix["obj_p_hand"], mix["obj_q_hand"], synergy=list(mix["synergy"]),
+                            grasp_protocol=grasp_protocol, n_threads=n_threads)
+    cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
+    cache.put(name, inputs, {"cpu_s": cpu, "wall_s": wall, "results": json.loads(res.to_json())})
+    return res, cpu, wall
+
+
+def agreement(sources: Mapping[str, np.ndarray], reference: Mapping[str, GraspResults],
+              candidate: Mapping[str, GraspResults]) -> dict[str, Any]:
+    """Agreement of two grasp protocols' verdicts and the criteria.
+
+    Parameters
+    ----------
+    sources : dict object -> (N,) str
+        The source of each posture.
+    reference, candidate : dict object -> sim.results.GraspResults
+        Each grasp protocol's results on the same postures.
+    """
+    per_object, agree_all, n_all = {}, 0, 0
+    failures = []
+    for name, src in sources.items():
+        ref, cand = reference[name], candidate[name]
+        same = ref.success == cand.success
+        agree_all += int(same.sum())
+        n_all += same.size
+        rows = {}
+        for s in SOURCES:
+            m = src == s
+            if not m.any():
+                continue
+            gap = float(cand.success[m].mean() - ref.success[m].mean())
+            rows[s] = {"n": int(m.sum()), "agreement": float(same[m].mean()),
+                       "reference_success": float(ref.success[m].mean()),
+                       "candidate_success": float(cand.success[m].mean()), "success_gap": gap}
+            if abs(gap) > CRITERIA["success_gap"] + 1e-12:
+                failures.append(f"{name}/{s}: success differs by {100 * gap:+.1f} points")
+        confusion = Counter(zip(ref.reason.tolist(), cand.reason.tolist()))
+        per_object[name] = {
+            "n": int(same.size), "agreement": float(same.mean()), "sources": rows,
+            "reasons": {f"{a} -> {b}": c for (a, b), c in sorted(confusion.items())},
+        }
+        if same.mean() < CRITERIA["per_object"]:
+            failures.append(f"{name}: agreement {100 * same.mean():.2f} % < {100 * CRITERIA['per_object']:g} %")
+    overall = agree_all / max(n_all, 1)
+    if overall < CRITERIA["overall"]:
+        failures.append(f"overall agreement {100 * overall:.2f} % < {100 * CRITERIA['overall']:g} %")
+    return {"n": n_all, "agreement": overall, "objects": per_object, "criteria": CRITERIA,
+            "failures": failures, "passed": not failures}
+
+
+def markdown(summary: dict[str, Any]) -> str:
+    """The agreement tables of a :func:`measure` summary: per object and source, then the
+    confusion of the failure reasons per object, then the criteria."""
+    lines = [f"Candidate `{summary['candidate']}` against `{summary['reference']}`: "
+             f"{summary['n']} postures, agreement {100 * summary['agreement']:.2f} %; "
+             f"CPU {summary['cpu_s']['candidate']:.0f} s against {summary['cpu_s']['reference']:.0f} s "
+             f"({summary['cpu_s']['reference'] / max(summary['cpu_s']['candidate'], 1e-9):.2f} x).", "",
+             "| object | source | n | agreement | reference success | candidate success |",
+             "| --- | --- | --- | --- | --- | --- |"]
+    for name, o in summary["objects"].items():
+        for s, r in o["sources"].items():
+            lines.append(f"| {name} | {s} | {r['n']} | {100 * r['agreement']:.1f} % | {r['reference_success']:.3f} "
+                         f"| {r['candidate_success']:.3f} |")
+        lines.append(f"| {name} | **all** | {o['n']} | **{100 * o['agreement']:.2f} %** | | |")
+    lines += ["", "Verdicts and failure reasons, reference (rows) against candidate (columns):", ""]
+    for name, o in summary["objects"].items():
+        pairs = {tuple(k.split(" -> ")): c for k, c in o["reasons"].items()}
+        names = sorted({r for pair in pairs for r in pair}, key=lambda r: (r != "ok", r))
+        lines += [f"| {name} | " + " | ".join(names) + " |", "| --- |" + " --- |" * len(names)]
+        lines += [f"| {a} | " + " | ".join(str(pairs.get((a, b), 0)) for b in names) + " |" for a in names]
+        lines.append("")
+    lines += ["Criteria: " + ("all met." if summary["passed"] else "NOT met: " + "; ".join(summary["failures"]))]
+    return "\n".join(lines) + "\n"
+
+
+def measure(out: str | os.PathLike, objects: Sequence[str], n: int, seed: int,
+            reference: tuple[str, GraspProtocol], candidate: tuple[str, GraspProtocol],
+            n_threads: int | None = None) -> dict[str, Any]:
+    """Run both grasp protocols on every object's mix and write the summary into ``out``.
+
+    Parameters
+    ----------
+    out : path-like
+        The folder of every stage's file (created).
+    objects : sequence of str
+        Names of ``sim.objects.OBJECTS``.
+    n, seed : int
+        Postures per object (at least ``len(SOURCES)``) and the mix's seed.
+    reference, candidate : (label, sim.grasp_protocol.GraspProtocol)
+        The two grasp protocols and the names the summary gives them
+        (``sim.grasp_protocol.parse_protocol``).
+    n_threads : int, optional
+        Grasp-test threads (default: all CPUs).
+
+    Returns
+    -------
+    dict
+        :func:`agreement` with ``candidate``, ``reference`` (the labels), ``cpu_s`` (per role),
+        ``protocols`` (each role's fields) and ``versions``; also in ``out/agreement.json``, and
+        :func:`markdown` of it in ``out/agreement.md``. Every object's line goes to stderr.
+    """
+    if n < len(SOURCES):
+        raise ValueError(f"n: at least {len(SOURCES)} postures per object, got {n}")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    protocols = {"reference": reference, "candidate": candidate}
+    sources, results = {}, {"reference": {}, "candidate": {}}
+    cpu = {"reference": 0.0, "candidate": 0.0}
+    for name in objects:
+        mix = load_or_make_mix(out, name, n, seed)
+        sources[name] = mix["source"]
+        for role, (label, grasp_protocol) in protocols.items():
+            res, cpu_s, wall_s = grasp_test_results(out, name, mix, grasp_protocol, n_threads)
+            results[role][name] = res
+            cpu[role] += cpu_s
+            print(f"{name}: {label}: {int(res.success.sum())}/{res.success.size} ok, {cpu_s:.0f} s CPU, "
+                  f"{wall_s:.0f} s wall", file=sys.stderr, flush=True)
+    summary = agreement(sources, results["reference"], results["candidate"])
+    summary.update(candidate=candidate[0], reference=reference[0], cpu_s=cpu,
+                   protocols={role: dataclasses.asdict(p) for role, (_, p) in protocols.items()},
+                   versions=library_versions())
+    atomic_write_json(out / "agreement.json", summary)
+    atomic_write_text(out / "agreement.md", markdown(summary))
+    return summary

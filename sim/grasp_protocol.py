@@ -1,0 +1,297 @@
+"""The grasp protocol: the durations, limits and loads of the physical grasp test as a value.
+
+A :class:`GraspProtocol` says how long each phase of the test lasts, how far the object may
+move, how hard it is pushed and how the hand grips and lets go (the steps themselves are
+described in :mod:`sim.grasp_test`, which runs them); the defaults are the module constants
+below, docs/spec.md §7 made precise. Three protocols are named (:data:`PROTOCOLS`):
+
+* :data:`REFERENCE_PROTOCOL` (``"reference"``) runs every step to its end;
+* :data:`DEFAULT_PROTOCOL` (``"default"``) establishes the same criteria more cheaply, stopping
+  a trial once it has failed: every figure of the project rests on it;
+* :data:`FORMER_PROTOCOL` (``"former"``) is the test the project used before the reference,
+  kept for comparison: weld hold dropped at once after the close, no grip phase, the actuators'
+  full squeeze, motion judged from the post-settle pose.
+
+:func:`parse_protocol` reads a protocol from a command line (``NAME`` or
+``NAME:field=value,...``). This module imports no simulator (an import-linter contract keeps
+it so): configurations and command lines can name and check a protocol without MuJoCo.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from types import MappingProxyType
+
+import numpy as np
+
+PENETRATION_LIMIT = 0.002
+MAX_DISPLACEMENT = 0.02
+MAX_ROTATION = float(np.deg2rad(15.0))
+PUSH_LOAD = 1.0  # push force in units of the object's weight m g
+MIN_CONTACT_BODIES = 2
+GRIP_MARGIN = 1.5  # safety factor of the grip over the least that holds the push (10-40 % in people, plus the floor)
+GRIP_MIN_SPREAD = 0.01  # m: the least lever of a grasp's contacts against a turning load
+GRIP_FLOOR = 5.0  # N: the least a person squeezes even a featherweight object with
+CLOSE_TIME = 0.8
+GRIP_TIME = 0.2  # of the placement protocol; the former protocol has no grip phase
+RELEASE_TIME = 0.2  # of the placement protocol's ramp
+SETTLE_TIME = 0.2
+PUSH_TIME = 1.0
+RECORD_RATE = 50.0  # Hz of the recorded hand_p_obj / hand_q_obj
+APPROACH_STEP = 0.001
+APPROACH_MAX = 0.05
+MAX_SPEED = 50.0  # m/s of any material point: far beyond any grasping motion (a flung spoon: 3 m/s)
+GRAVITY = 9.81
+
+PUSH_DIRECTIONS = np.array(
+    [[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=np.float64
+)
+PUSH_PHASES = ("push_+x", "push_-x", "push_+y", "push_-y", "push_+z", "push_-z")
+PHASES = ("close", "grip", "release", "settle", *PUSH_PHASES)
+"""Phase labels of the recorded samples, in protocol order."""
+RELEASE_MODES = ("ramp", "drop")
+REFERENCES = ("placement", "settle")
+
+
+@dataclass(frozen=True)
+class GraspProtocol:
+    """Durations (s), limits and loads of the grasp test; the defaults are docs/spec.md §7.
+
+    Attributes
+    ----------
+    close_time, grip_time, release_time, settle_time, push_time : float
+        Phase durations (s), rounded to whole time steps of the scene (``release_time`` may
+        be 0: the hold is then dropped at once).
+    penetration_limit : float
+        Deepest initial hand–object penetration accepted (m).
+    max_displacement, max_rotation : float
+        Largest centre-of-mass displacement (m) and rotation (rad) relative to the hand, from
+        the pose at placement, accepted at any step from the release on (inclusive).
+    min_contact_bodies : int
+        Hand bodies that must touch the object after the settle and at the end of each push.
+    push_load : float
+        Push force in units of the object's weight ``m g``.
+    friction_scale : float
+        Multiplies every geom's sliding friction (robustness sweeps). The grip is still set
+        for the object's documented friction: the hand does not know the surface changed.
+    grip_margin, grip_floor, grip_load : float
+        The grip's total normal force target is ``grip_margin * grip_load * m g / friction *
+        (1 + lever_ratio) + grip_floor`` (N): it is set for the load a person expects
+        (``grip_load`` x m g, default :data:`PUSH_LOAD`), not told when a sweep pushes harder.
+    release : str
+        ``"ramp"`` (hold strength ramped 1 -> 0 over ``release_time``) or ``"drop"`` (off at
+        the start of the release).
+    human_grip : bool
+        After the close, set the squeeze to a human range for the rest of the trial (the grip
+        phase); False: the fingers keep the actuators' full squeeze.
+    reference : str
+        ``"placement"``: motion is judged from the object's pose relative to the hand at
+        placement, from the start of the release on; ``"settle"``: from the post-settle pose,
+        over the pushes only.
+    approach : bool
+        Back a posture that penetrates deeper than the limit off along the hand's −z until it
+        is clear, then close (the approach mode of docs/spec.md §7).
+    approach_step, approach_max : float
+        Step and largest total back-off of the approach (m).
+    record_rate : float
+        Sampling rate (Hz) of the recorded motion (``record=True``); at most one per step.
+    max_speed : float
+        Material-point speed (m/s) above which a simulation counts as diverged.
+    timestep : float or None
+        Simulation time step (s); None: the scene's own (``models/mjcf/common/options.xml``).
+    segment_time : float
+        The pushes run in segments of this length (s), each a rollout from where the last one
+        ended (the solver's warm start zero at each start); 0: each push is one rollout.
+    stop_failed : bool
+        Stop a trial as soon as its verdict is a failure: after the settle when the release
+        and settle already moved the object beyond the limits, and after any push segment in
+        which a push did or the simulation went unstable. The verdict is that of the trial
+        run to its end (the motion limits are over the running maximum, so a trial that broke
+        one cannot pass later); its motion measures cover the steps run.
+    """
+
+    close_time: float = CLOSE_TIME
+    grip_time: float = GRIP_TIME
+    release_time: float = RELEASE_TIME
+    settle_time: float = SETTLE_TIME
+    push_time: float = PUSH_TIME
+    penetration_limit: float = PENETRATION_LIMIT
+    max_displacement: float = MAX_DISPLACEMENT
+    max_rotation: float = MAX_ROTATION
+    min_contact_bodies: int = MIN_CONTACT_BODIES
+    push_load: float = PUSH_LOAD
+    friction_scale: float = 1.0
+    grip_margin: float = GRIP_MARGIN
+    grip_floor: float = GRIP_FLOOR
+    grip_load: float = PUSH_LOAD
+    release: str = "ramp"
+    human_grip: bool = True
+    reference: str = "placement"
+    approach: bool = False
+    approach_step: float = APPROACH_STEP
+    approach_max: float = APPROACH_MAX
+    record_rate: float = RECORD_RATE
+    max_speed: float = MAX_SPEED
+    timestep: float | None = None
+    segment_time: float = 0.0
+    stop_failed: bool = False
+
+    def __post_init__(self) -> None:
+        for name in ("close_time", "settle_time", "push_time", "max_displacement", "max_rotation",
+                     "friction_scale", "approach_step", "record_rate", "max_speed"):  # fmt: skip
+            _check_number(self, name, positive=True)
+        for name in ("grip_time", "release_time", "penetration_limit", "push_load", "grip_margin", "grip_floor",
+                     "grip_load", "approach_max", "segment_time"):  # fmt: skip
+            _check_number(self, name, positive=False)
+        if self.timestep is not None:
+            _check_number(self, "timestep", positive=True)
+        n = self.min_contact_bodies
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+            raise ValueError(f"min_contact_bodies must be a positive integer, got {n!r}")
+        if self.release not in RELEASE_MODES:
+            raise ValueError(f"release must be one of {list(RELEASE_MODES)}, got {self.release!r}")
+        if self.release == "ramp" and self.release_time == 0:
+            raise ValueError("release_time must be positive for the 'ramp' release")
+        if self.reference not in REFERENCES:
+            raise ValueError(f"reference must be one of {list(REFERENCES)}, got {self.reference!r}")
+        for name in ("human_grip", "approach", "stop_failed"):
+            if not isinstance(getattr(self, name), (bool, np.bool_)):
+                raise ValueError(f"{name} must be a bool, got {getattr(self, name)!r}")
+
+    def grip_force_target(self, mass: float, friction: float, lever_ratio: float = 0.0) -> float:
+        """Total normal force (N) the grip is set to for an object of ``mass`` (kg) and
+        documented sliding ``friction``, held ``lever_ratio`` times the grasp's spread away from
+        its centre of mass (:func:`sim.contacts.grasp_lever_ratio`)."""
+        need = self.grip_load * mass * GRAVITY / friction * (1.0 + lever_ratio)
+        return self.grip_margin * need + self.grip_floor
+
+
+def _check_number(grasp_protocol: GraspProtocol, name: str, *, positive: bool) -> None:
+    value = getattr(grasp_protocol, name)
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{name} must be a number, got {value!r}")
+    if not math.isfinite(value) or value < 0 or (positive and value == 0):
+        kind = "positive" if positive else "non-negative"
+        raise ValueError(f"{name} must be finite and {kind}, got {value!r}")
+
+
+REFERENCE_PROTOCOL = GraspProtocol()
+"""docs/spec.md §7 made precise, every step run to its end: a human-range grip, the hold ramped
+down, motion judged from the pose at placement, so that the test judges the grasp that was
+placed (the former test let the jump at the release and a squeeze of 30-400 x m g pass). The
+verdicts of :data:`DEFAULT_PROTOCOL` are judged against it (``scripts/verdict_agreement.py``)."""
+
+# s: a quarter of a push; each boundary restarts the solver's warm start, and shorter segments
+# stop no sooner in CPU terms (0.1 s: 27.1 s against 27.5 s on 300 hammer postures)
+PUSH_SEGMENT_TIME = 0.25
+
+DEFAULT_PROTOCOL = dataclasses.replace(REFERENCE_PROTOCOL, segment_time=PUSH_SEGMENT_TIME, stop_failed=True)
+"""The reference's criteria, its durations and its physics, with the trials that have failed
+stopped: after the settle when the release already moved the object too far, and after each
+quarter of a push that moved it too far. Every step a passing trial needs is still simulated
+(the pushes may not be shortened: grasps creep out for up to a second, ``docs/sim.md``). Every
+figure of the project rests on it; ``docs/sim.md`` reports its verdict agreement with the
+reference."""
+
+FORMER_PROTOCOL = GraspProtocol(
+    grip_time=0.0, release_time=0.0, release="drop", human_grip=False, reference="settle"
+)
+"""The test the project used before the reference, for comparison only (``docs/sim.md``): the
+weld dropped at once after the close, the fingers' full squeeze, motion judged from the
+post-settle pose, so the jump at the release and a grip of 30-400 x m g go unnoticed."""
+
+PROTOCOLS = MappingProxyType(
+    {"default": DEFAULT_PROTOCOL, "reference": REFERENCE_PROTOCOL, "former": FORMER_PROTOCOL}
+)
+"""The named protocols ``evaluate_postures(..., grasp_protocol=NAME)`` accepts."""
+
+
+def get_protocol(grasp_protocol: GraspProtocol | str) -> GraspProtocol:
+    """A :class:`GraspProtocol` itself, or the one of :data:`PROTOCOLS` named ``grasp_protocol``."""
+    if isinstance(grasp_protocol, GraspProtocol):
+        return grasp_protocol
+    if isinstance(grasp_protocol, str) and grasp_protocol in PROTOCOLS:
+        return PROTOCOLS[grasp_protocol]
+    raise ValueError(
+        f"grasp_protocol must be a sim.GraspProtocol or one of {list(PROTOCOLS)}, got {grasp_protocol!r}"
+    )
+
+
+def parse_protocol(text: str) -> GraspProtocol:
+    """The protocol a command line names: ``NAME`` (a key of :data:`PROTOCOLS`) or
+    ``NAME:field=value,...``, that protocol with some fields of :class:`GraspProtocol` replaced.
+
+    A boolean field reads ``1``/``true``/``yes`` as true and anything else as false, a string
+    field takes the text as it is, a number field the number (converted to the field's type).
+
+    Raises
+    ------
+    ValueError
+        Unknown protocol name, an item that is not ``field=value`` of a field of
+        :class:`GraspProtocol` (the message names the item and lists the fields), a value that
+        is not a number where the field holds one, or a value the protocol refuses.
+    """
+    name, _, overrides = text.partition(":")
+    grasp_protocol = get_protocol(name)
+    if not overrides:
+        return grasp_protocol
+    fields = sorted(f.name for f in dataclasses.fields(GraspProtocol))
+    changes: dict[str, object] = {}
+    for item in overrides.split(","):
+        key, sep, value = item.partition("=")
+        if not sep or key not in fields:
+            raise ValueError(f"{item!r} is not field=value of sim.GraspProtocol (fields: {fields})")
+        current = getattr(grasp_protocol, key)
+        if isinstance(current, bool):
+            changes[key] = value.lower() in ("1", "true", "yes")
+        elif isinstance(current, str):
+            changes[key] = value
+        else:
+            try:
+                changes[key] = type(current)(float(value)) if current is not None else float(value)
+            except ValueError:
+                raise ValueError(f"{item!r}: {key} takes a number, got {value!r}") from None
+    return dataclasses.replace(grasp_protocol, **changes)
+
+
+@dataclass(frozen=True)
+class PhaseSteps:
+    """Whole time steps of each phase of a protocol on a scene's time step.
+
+    Attributes
+    ----------
+    close, grip, release, settle, push : int
+        Steps of each phase (settle and push at least one).
+    segment : int
+        Steps of one push segment (:attr:`GraspProtocol.segment_time`; the whole push when 0).
+    stride : int
+        Steps between two recorded samples (:attr:`GraspProtocol.record_rate`).
+    """
+
+    close: int
+    grip: int
+    release: int
+    settle: int
+    push: int
+    segment: int
+    stride: int
+
+    @classmethod
+    def of(cls, grasp_protocol: GraspProtocol, dt: float) -> PhaseSteps:
+        """The phases of ``grasp_protocol`` at a time step of ``dt`` seconds."""
+
+        def n(t: float) -> int:
+            return int(round(t / dt))
+
+        return cls(
+            close=n(grasp_protocol.close_time),
+            grip=n(grasp_protocol.grip_time),
+            release=n(grasp_protocol.release_time),
+            settle=max(1, n(grasp_protocol.settle_time)),
+            push=max(1, n(grasp_protocol.push_time)),
+            segment=max(1, n(grasp_protocol.segment_time)) if grasp_protocol.segment_time > 0
+            else max(1, n(grasp_protocol.push_time)),
+            stride=max(1, n(1.0 / grasp_protocol.record_rate)),
+        )

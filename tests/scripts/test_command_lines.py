@@ -1,0 +1,46 @@
+"""The scripts in scripts/ are thin command lines: each starts (its imports resolve), takes
+``--objects a,b`` like the ``graspaff`` command, and refuses a bad argument by name with exit
+status 2. What they compute is tested where it lives (graspaff.pipeline, sim)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+SCRIPTS = Path(__file__).resolve().parents[2] / "scripts"
+
+
+def _run(name: str, *args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, str(SCRIPTS / f"{name}.py"), *args], capture_output=True, text=True,
+                          timeout=300)
+
+
+#: The scripts that take ``--objects`` (their test below starts them too).
+TAKE_OBJECTS = ("calibrate_teacher", "family_fixtures", "fixed_best_offsets", "random_floor", "robustness_sweep",
+                "verdict_agreement")
+
+
+@pytest.mark.parametrize("name", sorted(p.stem for p in SCRIPTS.glob("*.py") if p.stem not in TAKE_OBJECTS))
+def test_every_script_starts(name):
+    proc = _run(name, "--help")
+    assert proc.returncode == 0 and proc.stdout.startswith("usage:"), proc.stderr
+
+
+def test_every_script_is_checked():
+    assert set(TAKE_OBJECTS) <= {p.stem for p in SCRIPTS.glob("*.py")}
+
+
+@pytest.mark.parametrize("name", TAKE_OBJECTS)
+def test_objects_are_one_comma_separated_argument(name, tmp_path):
+    proc = _run(name, "--objects", "hammer,teapot", "--out", str(tmp_path / "never"))
+    assert proc.returncode == 2 and "argument --objects: unknown object(s) ['teapot']" in proc.stderr, proc.stderr
+    assert not (tmp_path / "never").exists()
+
+
+def test_a_grasp_protocol_override_is_refused_by_its_field(tmp_path):
+    proc = _run("verdict_agreement", "--candidate", "reference:push_lod=0", "--out", str(tmp_path / "never"))
+    assert proc.returncode == 2 and "--candidate: 'push_lod=0' is not field=value" in proc.stderr, proc.stderr
+    assert not (tmp_path / "never").exists()

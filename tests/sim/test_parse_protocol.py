@@ -1,0 +1,14 @@
+"""sim.grasp_protocol.parse_protocol: a command line's grasp protocol, its overrides named by field."""
+
+import pytest
+
+from sim.grasp_protocol import parse_protocol
+
+
+def test_protocol_overrides_name_the_field():
+    proto = parse_protocol("reference:push_load=0,stop_failed=true,release=drop")
+    assert proto.push_load == 0.0 and proto.stop_failed and proto.release == "drop"
+    with pytest.raises(ValueError, match="push_lod=0"):
+        parse_protocol("reference:push_lod=0")
+    with pytest.raises(ValueError, match="protocol must be"):
+        parse_protocol("fastest")
