@@ -6,7 +6,7 @@ girdle components), scikit-learn ``GaussianMixture(covariance_type="full",
 init_params="random")`` on the 7 columns (position + quaternion). Throughput is
 sample x component x iteration x restart per second; each timing is the best of
 ``--repeats`` runs. Then where one fit's time goes (``--stages``: every stage of the real
-fit timed in place, per component count and offset mode), and one full model selection
+fit, from a profile of the public ``fit``, per component count and offset mode), and one full model selection
 (``select_model`` at ``--max-components``, every combination with ``n_init`` x ``max_iter``,
 in-process) per offset mode.
 
@@ -23,16 +23,19 @@ spends, so the ratio does not depend on how much of a core other jobs leave it.
 from __future__ import annotations
 
 import argparse
+import cProfile
 import os
 import platform
+import pstats
 import time
 import warnings
+from pathlib import Path
 
 import numpy as np
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.mixture import GaussianMixture
 
-import graspaff.mixture as mixture
+import graspaff
 from graspaff import AffordanceMixture, combinations, select_model, two_rings
 
 
@@ -64,47 +67,40 @@ def _object_sets(name: str, n: int):
     return pair["train"], pair["val_a"], pair["val_b"], np.asarray(d.fixed_offset, dtype=float)
 
 
-#: Stages of one fit, each a function or method that ``fit`` calls: (label, owner, name).
+#: Stages of one fit, each a function or method that ``fit`` calls: (label, the graspaff module
+#: that defines it, its name). They are found in a profile of the public ``fit`` (cProfile with
+#: the benchmark's clock), so the benchmark needs none of the estimator's private names; a
+#: stage's time is the profile's cumulative time of that function.
 STAGES = (
-    ("set-up: feature table", AffordanceMixture, "_feature_table"),
-    ("set-up: initial conditions", AffordanceMixture, "_initial_state"),
-    ("coefficients (G -> feature basis)", AffordanceMixture, "_coefficients"),
-    ("E-step product", mixture._EStep, "log_densities"),
-    ("E-step max / exp / normalise", mixture._EStep, "normalise"),
-    ("M-step moments product", mixture._EStep, "moments"),
-    ("M-step: offset, mean, covariance", mixture, "update_offset_gaussian"),
-    ("M-step: precisions, log det", mixture, "precision_and_log_det"),
-    ("M-step: scatter_eigh", mixture, "scatter_eigh"),
-    ("M-step: kappa inversion (Watson)", mixture, "watson_kappa_from_dispersion"),
-    ("M-step: kappa inversion (girdle)", mixture, "girdle_kappa_from_dispersion"),
-    ("M-step: log-normalisers", AffordanceMixture, "_log_norms"),
-    ("M-step (all of it)", AffordanceMixture, "_m_step"),
+    ("set-up: feature table", "mixture", "_feature_table"),
+    ("set-up: initial conditions", "mixture", "_initial_state"),
+    ("coefficients (G -> feature basis)", "mixture", "_coefficients"),
+    ("E-step product", "mixture", "log_densities"),
+    ("E-step max / exp / normalise", "mixture", "normalise"),
+    ("M-step moments product", "mixture", "moments"),
+    ("M-step: offset, mean, covariance", "position", "update_offset_gaussian"),
+    ("M-step: precisions, log det", "position", "precision_and_log_det"),
+    ("M-step: scatter_eigh", "orientation", "scatter_eigh"),
+    ("M-step: kappa inversion (Watson)", "orientation", "watson_kappa_from_dispersion"),
+    ("M-step: kappa inversion (girdle)", "orientation", "girdle_kappa_from_dispersion"),
+    ("M-step: log-normalisers", "mixture", "_log_norms"),
+    ("M-step (all of it)", "mixture", "_m_step"),
 )
 
 
-def _timed_stages(clock):
-    """Wrap every stage so that calling it adds its time to the returned dict; returns the
-    dict and a function that undoes the wrapping."""
-    totals = dict.fromkeys([label for label, _, _ in STAGES], 0.0)
-    originals = []
-    for label, owner, name in STAGES:
-        fn = getattr(owner, name)
-        originals.append((owner, name, fn))
-
-        def timed(*a, _fn=fn, _label=label, **k):
-            t0 = clock()
-            try:
-                return _fn(*a, **k)
-            finally:
-                totals[_label] += clock() - t0
-
-        setattr(owner, name, timed)
-
-    def restore() -> None:
-        for owner, name, fn in originals:
-            setattr(owner, name, fn)
-
-    return totals, restore
+def _profiled_fit(model: AffordanceMixture, train, val, clock) -> tuple[float, dict[str, float]]:
+    """Seconds of one ``model.fit`` and each stage's share of them, from a profile of it."""
+    profile = cProfile.Profile(clock)
+    t0 = clock()
+    profile.runcall(model.fit, *train, validation=val)
+    total = clock() - t0
+    stats = pstats.Stats(profile).stats  # (file, line, name) -> (cc, nc, tottime, cumtime, callers)
+    package = Path(graspaff.__file__).parent
+    totals = {}
+    for label, module, name in STAGES:
+        where = str(package / f"{module}.py")
+        totals[label] = sum(v[3] for (file, _, fn), v in stats.items() if file == where and fn == name)
+    return total, totals
 
 
 def stage_breakdown(train, val, M: int, offset: str, fixed_offset, args, clock) -> None:
@@ -114,13 +110,7 @@ def stage_breakdown(train, val, M: int, offset: str, fixed_offset, args, clock) 
                               n_init=args.n_init, max_iter=args.max_iter, random_state=0)
     best = None
     for _ in range(args.repeats):
-        totals, restore = _timed_stages(clock)
-        try:
-            t0 = clock()
-            model.fit(*train, validation=val)
-            total = clock() - t0
-        finally:
-            restore()
+        total, totals = _profiled_fit(model, train, val, clock)
         t0 = clock()
         model.icl(*val)
         totals["row scores (icl, cll on one set)"] = clock() - t0

@@ -20,7 +20,7 @@ obj_p_hand_true (N, 3) f8 the noise-free postures the tracker recorded
 obj_q_hand_true (N, 4) f8
 time           (N,) f8    time stamp of each frame, s (one continuous session clock)
 take           (N,) i8    index of the continuous take (sweep) each frame belongs to
-fixed_offset   (3,) f8    the fixed-offset baseline's hand_s, from the calibration session
+fixed_offset   (3,) f8    the fixed-offset algorithm's hand_s, from the calibration session
 sim_success_rate (K,) f8  physical success rate per type when validated, else NaN
 params         (1,) str   JSON: generator parameters, seed, code version (see docs)
 ============== ========== =========================================================

@@ -45,7 +45,7 @@ those counts (where the ceilings are known):
 * ``"majority"``: when fewer than half of them succeed (no ceiling involved).
 
 A component that received no sampled-back posture cannot be judged and keeps its matching status
-(``sim_n == 0`` in its details).
+(``trials == 0`` in its details).
 """
 
 from __future__ import annotations
@@ -100,7 +100,7 @@ class ComponentMatch:
         One of :data:`STATUSES`.
     matched_type : int or None
         The grasp type it is the true positive for (only when ``status == "tp"``).
-    sim_n, sim_successes : int
+    trials, successes : int
         Sampled-back postures drawn from this component and how many succeeded
         (filled in by :func:`count_sampled_back`; 0 before).
     physical_status : str
@@ -116,14 +116,19 @@ class ComponentMatch:
     purity: float
     status: str
     matched_type: int | None
-    sim_n: int = 0
-    sim_successes: int = 0
+    trials: int = 0
+    successes: int = 0
     physical_status: str = ""
 
     @property
-    def sim_success(self) -> float:
+    def success(self) -> float:
         """Success fraction of its sampled-back postures (``nan`` when none)."""
-        return self.sim_successes / self.sim_n if self.sim_n else math.nan
+        return self.successes / self.trials if self.trials else math.nan
+
+
+#: The former name of each renamed field of a component (results lines written before the
+#: sampled-back counts had one name from the grasp test to the report).
+OLD_COMPONENT_NAMES: dict[str, str] = {"sim_n": "trials", "sim_successes": "successes"}
 
 
 @dataclass
@@ -165,12 +170,14 @@ class MatchResult:
         """Inverse of :meth:`to_dict`.
 
         A dictionary without ``rule`` was written before the rule was selectable, by the
-        ``"majority"`` rule, and is read as such.
+        ``"majority"`` rule, and is read as such; a component's former field names
+        (:data:`OLD_COMPONENT_NAMES`) are read as the present ones.
         """
         names = {f.name for f in fields(cls)}
         kw = {k: v for k, v in d.items() if k in names}
         kw["components"] = [
-            ComponentMatch(**{**c, "purity": math.nan if c["purity"] is None else c["purity"]})
+            ComponentMatch(**{**{OLD_COMPONENT_NAMES.get(k, k): v for k, v in c.items()},
+                              "purity": math.nan if c["purity"] is None else c["purity"]})
             for c in d["components"]
         ]
         kw["type_to_component"] = {int(k): int(v) for k, v in d.get("type_to_component", {}).items()}
@@ -387,7 +394,7 @@ def count_sampled_back(match: MatchResult, sample_labels: ArrayLike, sample_succ
     Returns
     -------
     MatchResult
-        ``match`` itself, with ``sim_n`` and ``sim_successes`` of every component set.
+        ``match`` itself, with ``trials`` and ``successes`` of every component set.
     """
     lab = _as_labels("sample_labels", sample_labels)
     ok = np.asarray(sample_success)
@@ -403,7 +410,7 @@ def count_sampled_back(match: MatchResult, sample_labels: ArrayLike, sample_succ
     n = np.bincount(lab, minlength=match.n_components)
     s = np.bincount(lab, weights=ok, minlength=match.n_components).astype(np.int64)
     for c in match.components:
-        c.sim_n, c.sim_successes = int(n[c.component]), int(s[c.component])
+        c.trials, c.successes = int(n[c.component]), int(s[c.component])
     return match
 
 
@@ -423,7 +430,7 @@ def judge_physically(match: MatchResult, type_ceiling: Sequence[float | None] | 
     Parameters
     ----------
     match : MatchResult
-        With ``sim_n`` and ``sim_successes`` filled in (:func:`count_sampled_back`).
+        With ``trials`` and ``successes`` filled in (:func:`count_sampled_back`).
     type_ceiling : sequence of float or None, length K, optional
         Success fraction of every grasp type's own demonstrations; ``None`` entries (or nan):
         that type's true positive cannot be judged. Required by the ``"purity"`` rule: without
@@ -447,12 +454,12 @@ def judge_physically(match: MatchResult, type_ceiling: Sequence[float | None] | 
     phys_tp = 0
     for c in match.components:
         failing = False
-        if c.status == "tp" and c.sim_n > 0:
+        if c.status == "tp" and c.trials > 0:
             if match.rule == "purity":
                 bar = CEILING_FRACTION * ceiling[c.matched_type]
-                failing = not math.isnan(bar) and wilson_interval(c.sim_successes, c.sim_n)[1] < bar
+                failing = not math.isnan(bar) and wilson_interval(c.successes, c.trials)[1] < bar
             else:
-                failing = 2 * c.sim_successes < c.sim_n
+                failing = 2 * c.successes < c.trials
         c.physical_status = "sim_fail" if failing else c.status
         phys_tp += c.physical_status == "tp"
     match.physical_tp = phys_tp

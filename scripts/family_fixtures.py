@@ -5,7 +5,7 @@ For every grasp type, the family's nominal posture (approach angle 0, the band's
 resting on the object) and then, if it does not qualify, the family's noise-free postures of
 ``--draws`` variability draws in turn, are tested under the default protocol with the type's
 synergy. The first that holds *as its type* (a precision type as a ``pinch``, a power type as
-a ``wrap``; failing that, the first that holds at all, its class in the note) and whose two shifted copies fail as ``tests/sim/test_sim_known_good.py`` asks
+a ``wrap``; failing that, the first that holds at all, its class in the note) and whose two shifted copies fail as ``tests/sim/test_known_good.py`` asks
 (15 cm back along the hand's -z: ``no_contact``; forward by 3 cm, or by the posture's palm
 distance from its reference point + 5 mm where that is more, as for a pinch of a spoon's
 handle 5 cm above the palm (``into_m``): ``penetration``) replaces that

@@ -6,7 +6,7 @@ Each mutation is a textual edit of one line of ``sim/`` in a scratch copy of the
 fresh process. The check passes when the unmutated copy passes and every mutant fails.
 Usage::
 
-    .venv/bin/python scripts/mutation_check.py [--tests tests/sim/test_sim_protocol.py ...]
+    .venv/bin/python scripts/mutation_check.py [--tests tests/sim/test_grading.py ...]
 """
 
 from __future__ import annotations
@@ -72,8 +72,8 @@ def _run_tests(where: Path, tests: list[str]) -> bool:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--tests", nargs="+", default=[
-        "tests/sim/test_sim_protocol.py", "tests/sim/test_sim_hand.py", "tests/sim/test_sim_stopping.py",
-        "tests/sim/test_sim_grasp_test.py::test_auto_closes_teacher_postures_with_their_types_synergy"])
+        "tests/sim/test_grading.py", "tests/sim/test_hand.py", "tests/sim/test_stopping.py",
+        "tests/sim/test_grasp_test.py::test_auto_closes_teacher_postures_with_their_types_synergy"])
     args = ap.parse_args()
     with tempfile.TemporaryDirectory(prefix="graspaff-mutation-") as tmp:
         base = Path(tmp) / "base"

@@ -6,8 +6,8 @@ import pytest
 
 
 @pytest.fixture(scope="session", autouse=True)
-def _baseline_cache_in_tmp(tmp_path_factory):
-    # Experiments default to the user's baseline cache (~/.cache/graspaff); the suite must never
+def _bounds_cache_in_tmp(tmp_path_factory):
+    # Experiments default to the user's bounds cache (~/.cache/graspaff); the suite must never
     # write there. Set in os.environ so the CLI's subprocesses and workers inherit it.
     old = os.environ.get("GRASPAFF_CACHE")
     os.environ["GRASPAFF_CACHE"] = str(tmp_path_factory.mktemp("graspaff-cache"))

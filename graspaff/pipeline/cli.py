@@ -3,7 +3,7 @@
 Commands (one module each in :mod:`graspaff.pipeline.commands`)
 -------------------------------------------------------------
 demo
-    The main job: hammer demonstrations -> reduced protocol (both algorithms) -> sampled-back
+    The main job: hammer demonstrations -> reduced experiment (both algorithms) -> sampled-back
     physics -> report, in a few minutes on two cores.
 demonstrate, fit, evaluate, experiment, report
     The pipeline's stages, one file format between each (see ``graspaff <command> --help``).

@@ -1,4 +1,4 @@
-"""The configuration of an experiment: every size and seed that changes its numbers (SPEC §3–4)."""
+"""The configuration of an experiment: every size and seed that changes its numbers (docs/spec.md §3–4)."""
 
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ DEFAULT_DRAW = (1000, 250, 250, 250)
 
 @dataclass(frozen=True)
 class ExperimentConfig:
-    """Sizes and seeds of an experiment (defaults: SPEC §3–4).
+    """Sizes and seeds of an experiment (defaults: docs/spec.md §3–4).
 
     Attributes
     ----------
@@ -33,7 +33,7 @@ class ExperimentConfig:
     attempts, steps : int
         EM attempts per combination and EM steps per attempt.
     samples_back : int
-        Postures sampled from every chosen model (and from the teacher and the random baseline)
+        Postures sampled from every chosen model (and from the teacher and the random floor)
         for the physical grasp test; 0 skips physics.
     max_components : int or None
         Largest ``n_watson + n_girdle``; ``None``: the object's own bound B (5 hammer, 10 others).
@@ -44,10 +44,10 @@ class ExperimentConfig:
     draw : tuple of 4 int
         Sizes of train, validation A, validation B, test.
     n_per_type : int or None
-        Demonstrations per grasp type; ``None``: the SPEC §5 counts.
+        Demonstrations per grasp type; ``None``: the docs/spec.md §5 counts.
     matching : str
         Matching rule of TPR and PRC (:data:`graspaff.matching.MATCHING_RULES`): ``"purity"``
-        (SPEC §4) or the literal ``"majority"`` rule.
+        (docs/spec.md §4) or the literal ``"majority"`` rule.
     grasp_protocol : str
         The grasp test's protocol by name (``sim.grasp_protocol.PROTOCOLS``): ``"default"`` (the
         reference's verdicts, trials that failed stopped), ``"reference"`` (every step run).

@@ -1,4 +1,4 @@
-"""``graspaff demo``: the main job, a reduced protocol on the hammer with its report."""
+"""``graspaff demo``: the main job, a reduced experiment on the hammer with its report."""
 
 from __future__ import annotations
 
@@ -10,14 +10,14 @@ from graspaff.pipeline.report import write_report
 from graspaff.pipeline.runner import run_experiment
 from graspaff.pipeline.table import summary_table
 
-#: The reduced protocol of ``graspaff demo`` (hammer only; sized to finish in < 5 min on 2 cores).
+#: The reduced experiment of ``graspaff demo`` (hammer only; sized to finish in < 5 min on 2 cores).
 DEMO_CONFIG = ExperimentConfig(objects=("hammer",), runs=3, attempts=10, steps=20, samples_back=100)
 
 
 def run_demo(out_dir: str | os.PathLike, *, workers: int | None = None, progress: bool = True) -> Path:
-    """Hammer demonstrations, a reduced protocol, physics sampled back, and the report.
+    """Hammer demonstrations, a reduced experiment, physics sampled back, and the report.
 
-    The protocol of :data:`DEMO_CONFIG` (3 runs, 10 EM attempts, 100 postures sampled back per
+    The experiment of :data:`DEMO_CONFIG` (3 runs, 10 EM attempts, 100 postures sampled back per
     model). With ``progress`` it reports every finished task on stderr and prints the summary
     table and the report's path on stdout. Resumable like every experiment.
 

@@ -228,7 +228,7 @@ def measured_spread_table(records: Sequence[ResultsRecord], study: str | os.Path
     lines = [
         f"3. Measured in {study}: per-run sampled-back success, its between-run spread sigma_b, the",
         f"   smallest difference ttest_ind detects (power {POWER}, alpha {ALPHA}) at that spread and S postures,",
-        "   and the learned offset's lead over the baseline",
+        "   and the learned offset's lead over each comparison",
         "   object        algorithm  runs   mean     sd  sigma_b | " + " | ".join(f"S={s:>4}" for s in MEASURED_SIZES)
         + " | learned lead",
     ]

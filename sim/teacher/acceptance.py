@@ -18,13 +18,11 @@ not the tracker's:
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
+from sim.grasp_protocol import GraspProtocol
 from sim.objects import get_object
 from sim.teacher.calibration import physics_calibration
-
-if TYPE_CHECKING:  # the grasp test imports MuJoCo; the criterion does not need it to load
-    from sim.grasp_protocol import GraspProtocol
 
 OVERALL_MIN = 0.90
 PER_TYPE_MIN = 0.80

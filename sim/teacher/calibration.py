@@ -4,7 +4,7 @@
 in the grasp test (``sim.evaluate_postures``) and reports the success rate with its Wilson
 interval per type; :func:`settle_family` moves a type's nominal pose to where its own grasp
 holds the object, and :func:`tune_family` searches posture corrections that make it hold.
-(The fixed-offset baseline's calibration session is :mod:`sim.teacher.fixed_offset`.)
+(The fixed-offset algorithm's calibration session is :mod:`sim.teacher.fixed_offset`.)
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ def physics_calibration(
     ``grasp_protocol`` is the grasp test's ``sim.GraspProtocol`` or its name (default
     ``sim.DEFAULT_PROTOCOL``, the corrected test stopping trials that failed).
 
-    A full-size data set is generated (``demonstrate`` with the SPEC counts, so the frames
+    A full-size data set is generated (``demonstrate`` with the counts of docs/spec.md §5, so the frames
     come from the same sweeps the experiments use) and ``n_per_type`` frames of each type are
     drawn at random without replacement and tested with the type's synergy.
 
@@ -204,7 +204,7 @@ def settle_family(
     A tracker records a hand on an object it holds: the pose after the fingers closed and the
     object settled in the hand, not a construction of landmarks on features. A family whose
     nominal pose is not that equilibrium is placed off it, and the object jumps when the hold
-    is released (issue 9). Fixed-point iteration: the nominal postures (``n_theta`` approach
+    is released, a jump the grasp test would judge as the grasp's own motion. Fixed-point iteration: the nominal postures (``n_theta`` approach
     angles of a girdle family, the mode of a Watson one; the band's middle), resting on the
     object as the teacher's frames do (:func:`~sim.teacher.grasps.rest_on_object`), are closed in the
     grasp test (``grasp_protocol``, a ``sim.GraspProtocol`` or its name); the object's pose in the hand at
@@ -285,7 +285,7 @@ LOCAL_PASSES = (
 #: The teacher's variability with every drawn posture from a take of its own (two frames), for
 #: scoring and held-out rates: a 12 s take's wobbles are slow (correlation time 1 s), so 48
 #: postures drawn from one 2000-frame sweep are few independent draws and its held-out rate is
-#: biased by the sweep's means (plate rim: 81 % held out on one sweep, 64 % on the SPEC seed's
+#: biased by the sweep's means (plate rim: 81 % held out on one sweep, 64 % on the default seed's
 #: calibration draws, 74 % on independent draws).
 INDEPENDENT_DRAWS = dataclasses.replace(Variability(), take_duration_s=2.0 / Variability().frame_rate_hz)
 

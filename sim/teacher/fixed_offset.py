@@ -1,4 +1,4 @@
-"""The fixed-offset baseline's one hand offset, from a simulated calibration session.
+"""The fixed-offset algorithm's one hand offset, from a simulated calibration session.
 
 The earlier method's ``s``: the original study measured one hand-to-grasp-centre offset by hand
 and used it for every grasp.  :func:`calibrate_fixed_offset` reproduces that session: the
@@ -38,7 +38,7 @@ class FixedOffsetCalibration:
 
     Attributes
     ----------
-    offset : (3,) the averaged hand-frame offset (m): the fixed-offset baseline's ``hand_s``.
+    offset : (3,) the averaged hand-frame offset (m): the fixed-offset algorithm's ``hand_s``.
     measured : (M, 3) the individual measurements; labels : (M,) grasp type index of each.
     measurement_sd_m : per-axis measurement error used.
     """

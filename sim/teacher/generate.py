@@ -44,7 +44,7 @@ _STREAM_TYPE0 = 100
 
 
 def resolve_counts(object_name: str, n_per_type) -> dict[str, int]:
-    """Samples per type: None -> SPEC §5 counts; an int -> that many of every type; a mapping
+    """Samples per type: None -> docs/spec.md §5 counts; an int -> that many of every type; a mapping
     type -> count (types not named get 0)."""
     spec = get_object(object_name)
     if n_per_type is None:
@@ -203,7 +203,7 @@ def _validate(demo: Demonstrations, *, seed: int, n_threads: int | None) -> Demo
         m = demo.labels == k
         if m.any():
             rate[k] = float(np.mean(ok[m]))
-            tested[name] = {"n": int(m.sum()), "n_success": int(ok[m].sum())}
+            tested[name] = {"trials": int(m.sum()), "successes": int(ok[m].sum())}
     kept = demo.subset(ok)
     kept.sim_success_rate = rate
     kept.params["sim_validation"] = tested
@@ -229,7 +229,7 @@ def demonstrate(
     object_name
         A key of ``sim.objects.OBJECTS``.
     n_per_type
-        None (default): the SPEC §5 counts (``GraspType.n_samples``); an int: that many frames
+        None (default): the docs/spec.md §5 counts (``GraspType.n_samples``); an int: that many frames
         of every type; a mapping grasp type -> count.
     seed
         Seed of every random choice (same seed -> identical data and file).

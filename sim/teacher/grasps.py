@@ -2,7 +2,7 @@
 
 A family is built around its **grasp reference point** (the handle-axis point, the neck
 centre, the plate centre, ...).  At the family's nominal pose the hand frame has orientation
-``obj_R_hand0`` and the reference point sits at ``hand_s0`` in the hand frame (SPEC §2: the
+``obj_R_hand0`` and the reference point sits at ``hand_s0`` in the hand frame (docs/spec.md §2: the
 hand-to-reference offset ``hand_s``).  A demonstration frame is the nominal pose moved by the
 teacher's variability (:mod:`sim.teacher.variability`):
 
@@ -24,7 +24,7 @@ So, per frame, with ``W = R(roll_axis, roll) R(tilt_axis, tilt)``::
     hand_s     = W^T hand_s0 + aperture
     obj_p_hand = obj_ref - obj_R_hand hand_s      (the wrist stays where W = I puts it)
 
-and ``obj_ref = obj_p_hand + obj_R_hand hand_s`` holds exactly (SPEC §3's ``y = R s + x``).
+and ``obj_ref = obj_p_hand + obj_R_hand hand_s`` holds exactly (docs/spec.md §3's ``y = R s + x``).
 
 Geometry: the hand frame (``docs/mjcf_conventions.md``) has its origin at the wrist end
 of the palm on the palmar skin, +z out of the palm, +x toward the middle knuckle, +y toward
@@ -104,7 +104,7 @@ class GraspFamily:
     Attributes
     ----------
     object_name, name, kind, synergy, description
-        Identity; ``kind`` is the orientation kind of SPEC §5 (``"watson"`` or ``"girdle"``), ``synergy`` the hand
+        Identity; ``kind`` is the orientation kind of docs/spec.md §5 (``"watson"`` or ``"girdle"``), ``synergy`` the hand
         synergy that closes it (``"precision"`` or ``"power"``).
     axis, axis_point
         Rotation axis of ``theta`` (unit, object frame) and a point on it.
@@ -335,7 +335,7 @@ def _spray_bottle() -> list[dict]:
             # held out). Tuned in small steps (candidates 5 degrees / 3 mm SD, then 2.5 / 1.5,
             # 3 / 2 and 1.5 / 1; the wide search, 95.8 %, moved the middle finger onto the
             # trigger): 16 degrees and 8 mm from the start in all, 85.4 % held out, and the index
-            # tip on the trigger in every trial (test_teacher_physics).
+            # tip on the trigger in every trial (tests/sim/teacher/test_physics.py).
             obj_R_hand0=_frame(x_axis=(0.99312, -0.02071, 0.11528), z_axis=(0.04026, 0.98464, -0.16990)),
             ref0=neck_c,
             hand_s0=np.array([0.06252, -0.01098, 0.02206]),
@@ -349,7 +349,8 @@ def _spray_bottle() -> list[dict]:
             # the former test with the palm 1 mm further off the neck. The tips pinch the
             # neck's lower part, 2.25 cm above the shoulder, below the trigger. Not retuned:
             # 6.3 % held out; settling it, and a start from the hammer's pinch, gave 0 %
-            # (issue 9: a pinch 11 cm above the centre of mass of a 0.5 kg bottle).
+            # (a two-finger pinch 11 cm above the centre of mass of a 0.5 kg bottle cannot resist
+            # the push with a human grip: docs/sim.md, "The corrected test: where it stands").
             obj_R_hand0=_frame(x_axis=(-0.08096, -0.99338, 0.08145), z_axis=(0.96515, -0.09854, -0.24245)),
             ref0=np.array([0.0, 0.0, neck_lo + 0.0225]),
             hand_s0=np.array([0.08429, -0.02602, 0.03786]),
@@ -374,7 +375,7 @@ def _spray_bottle() -> list[dict]:
             synergy="power",
             # Palm on the head's right face (hand on -y, facing +y), fingers up over the top.
             # Start: the former family (0 % held out); settled (2.1 %) and tuned twice
-            # (72.9 %); a third pass found nothing better (issue 9: below the 80 % criterion).
+            # (72.9 %); a third pass found nothing better (still below the 80 % per-type criterion).
             obj_R_hand0=_frame(x_axis=(0.36845, 0.18786, 0.91047), z_axis=(-0.40964, 0.91197, -0.02239)),
             ref0=head_c,
             hand_s0=np.array([0.06199, -0.01622, 0.00946]),

@@ -174,9 +174,9 @@ def test_majority_rule_demotes_a_mostly_failing_tp():
     ok = np.array([1] * 8 + [0] * 2 + [1] * 4 + [0] * 6, dtype=bool)
     judge_physically(count_sampled_back(m, labels, ok))
     c0, c1, c2 = m.components
-    assert (c0.sim_n, c0.sim_successes, c0.physical_status) == (10, 8, "tp")
-    assert (c1.sim_n, c1.sim_successes, c1.physical_status) == (10, 4, "sim_fail")
-    assert c2.sim_n == 0 and c2.physical_status == "split" and math.isnan(c2.sim_success)
+    assert (c0.trials, c0.successes, c0.physical_status) == (10, 8, "tp")
+    assert (c1.trials, c1.successes, c1.physical_status) == (10, 4, "sim_fail")
+    assert c2.trials == 0 and c2.physical_status == "split" and math.isnan(c2.success)
     assert m.physical_tp == 1 and m.physical_tpr == 0.5 and m.physical_prc == pytest.approx(1 / 3)
     # exactly half is not "mostly fail"
     m2 = match_components(y, a, ["girdle"] * 3, ["girdle", "girdle"], rule="majority")
@@ -221,7 +221,7 @@ def test_purity_rule_needs_the_ceiling_and_checks_it():
     m = judge_physically(count_sampled_back(match_components(y, a, kinds, kinds), labels, ok))
     assert m.physical_tpr is None and m.physical_tp is None
     assert [c.physical_status for c in m.components] == ["", ""]
-    assert m.components[0].sim_n == 40
+    assert m.components[0].trials == 40
     # a type without a ceiling value cannot be judged; the other can
     judge_physically(m, [None, 0.9])
     assert [c.physical_status for c in m.components] == ["tp", "tp"]
@@ -237,7 +237,7 @@ def test_counting_sampled_back_outcomes_judges_nothing():
     y, a = _labels({(0, 0): 50, (1, 1): 50})
     m = match_components(y, a, ["watson"] * 2, ["watson"] * 2, rule="majority")
     assert count_sampled_back(m, [0, 0, 1], [True, False, False]) is m
-    assert [(c.sim_n, c.sim_successes) for c in m.components] == [(2, 1), (1, 0)]
+    assert [(c.trials, c.successes) for c in m.components] == [(2, 1), (1, 0)]
     assert [c.physical_status for c in m.components] == ["", ""] and m.physical_tp is None
     with pytest.raises(ValueError, match="sample_success"):
         count_sampled_back(m, [0, 1], [True])
@@ -257,6 +257,11 @@ def test_match_round_trips_through_its_dict():
     del old["rule"], old["ari"]
     back = MatchResult.from_dict(old)
     assert back.rule == "majority" and math.isnan(back.ari)
+    # and before the counts were named trials/successes, they were sim_n/sim_successes
+    old = m.to_dict()
+    for c in old["components"]:
+        c["sim_n"], c["sim_successes"] = c.pop("trials"), c.pop("successes")
+    assert MatchResult.from_dict(old).to_dict() == m.to_dict()
 
 
 def test_ari_agrees_with_sklearn():

@@ -99,7 +99,7 @@ def test_report_tables_hold_the_numbers(results_dir, tmp_path):
             cells = [f"{np.mean(v):{spec}} ± {np.std(v, ddof=1):{spec}}" for v in vals.values()]
             row = [ln for ln in text.splitlines() if ln.startswith(f"| {obj} |") and " | ".join(cells) in ln]
             assert row, f"no row with {cells} for {obj} {field}"
-            for b in ("fixed", "fixed-best"):  # learned against each fixed baseline, in that order
+            for b in ("fixed", "fixed-best"):  # learned against each comparison, in that order
                 a, v = vals["learned"], vals[b]
                 if np.ptp(a) > 0 or np.ptp(v) > 0:
                     p = stats.ttest_ind(a, v).pvalue

@@ -1,4 +1,4 @@
-"""``graspaff demo``: hammer demonstrations -> reduced protocol -> physics -> report."""
+"""``graspaff demo``: hammer demonstrations -> reduced experiment -> physics -> report."""
 
 from __future__ import annotations
 
@@ -8,11 +8,11 @@ from pathlib import Path
 from graspaff.pipeline.commands._args import add_command
 
 NAME = "demo"
-HELP = "hammer demonstrations -> reduced protocol -> physics -> report (the main job)"
+HELP = "hammer demonstrations -> reduced experiment -> physics -> report (the main job)"
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    p = add_command(subparsers, NAME, HELP, run, description="The reduced protocol of "
+    p = add_command(subparsers, NAME, HELP, run, description="The reduced experiment of "
                     "graspaff.pipeline.demo.DEMO_CONFIG on the hammer (3 runs, 10 EM attempts, 100 "
                     "postures sampled back per model) and its report, in a few minutes on two cores.")
     p.add_argument("--out", type=Path, default=Path("runs/demo"), help="output folder; re-running resumes")

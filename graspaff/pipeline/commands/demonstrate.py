@@ -28,7 +28,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--out", required=True, help="output data set (.npz)")
     p.add_argument("--seed", type=int, default=0, help="random seed")
     p.add_argument("--n-per-type", type=int, default=None,
-                   help="frames per grasp type (default: the SPEC counts of the object)")
+                   help="frames per grasp type (default: the counts of docs/spec.md §5 for the object)")
     p.add_argument("--no-noise", action="store_true", help="switch the tracker noise off")
     p.add_argument("--validate-in-sim", action="store_true",
                    help="keep only postures that pass the physical grasp test")

@@ -21,7 +21,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     from sim.objects import OBJECTS
 
     p = add_command(subparsers, NAME, HELP, run, description="Sample postures from MODEL and run each "
-                    "through the grasp test of SPEC §7 (close, six perturbations). Prints the success "
+                    "through the grasp test of docs/spec.md §7 (close, six perturbations). Prints the success "
                     "fraction with its Wilson 95% interval, per component, and the failure reasons.")
     p.add_argument("model", type=Path, help="model JSON (graspaff fit / experiment)")
     p.add_argument("--object", required=True, help=f"object the model was learned for ({', '.join(OBJECTS)}; "

@@ -22,7 +22,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
     p = add_command(subparsers, NAME, HELP, run, description="Draw train / validation A / validation B "
                     "without replacement from the demonstrations (sizes --draw), then either select the "
-                    "number and kinds of components by ICL (default, SPEC §3) or, with --n-watson and "
+                    "number and kinds of components by ICL (default, docs/spec.md §3) or, with --n-watson and "
                     "--n-girdle, fit that one combination (the attempt with the best ICL on validation A is "
                     "kept). Writes the model JSON and, when selecting, the combination table beside it "
                     "(MODEL.table.json).")

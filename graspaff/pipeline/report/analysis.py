@@ -91,7 +91,7 @@ def type_success(records: list[ResultsRecord], type_index: int) -> dict[str, int
     ``runs`` (records with a true positive for the type), ``trials``, ``successes`` and
     ``failed`` (true positives the physical judgement failed)."""
     tps = [c for r in records for c in r.match.components if c.status == "tp" and c.matched_type == type_index]
-    return {"runs": len(tps), "trials": sum(c.sim_n for c in tps), "successes": sum(c.sim_successes for c in tps),
+    return {"runs": len(tps), "trials": sum(c.trials for c in tps), "successes": sum(c.successes for c in tps),
             "failed": sum(c.physical_status == "sim_fail" for c in tps)}
 
 

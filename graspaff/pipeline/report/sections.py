@@ -143,7 +143,7 @@ def header_section(src: Path, records: list[ResultsRecord], config: dict[str, An
         "Parameters: "
         + ", ".join(f"`{k}={'default' if v is None else v}`"
                     for k, v in sorted(fingerprint.items()))
-        + " (`max_components=default`: B of the object; `n_per_type=default`: the SPEC §5 counts)",
+        + " (`max_components=default`: B of the object; `n_per_type=default`: the docs/spec.md §5 counts)",
         "",
         f"Regenerate the folder, models and demonstrations included (the same numbers, every seed "
         f"follows from the master seed), with the code at {', '.join(f'`{v}`' for v in versions)} "

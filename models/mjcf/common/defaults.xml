@@ -4,7 +4,7 @@
   Include it at the TOP LEVEL of a model file:  <include file="../common/defaults.xml"/>
   (dm_control.mjcf resolves only top-level includes, so never put it inside <default>).
 
-  Contact model of SPEC section 7: condim 4 (sliding + torsional friction), sliding friction 1.0,
+  Contact model of docs/spec.md §7: condim 4 (sliding + torsional friction), sliding friction 1.0,
   a contact solref stiffer than MuJoCo's default 0.02 s (a 0.6 kg hammer sank into soft contacts
   and rolled out of the grasp in the prototype). The cone/impratio/timestep live in options.xml.
 

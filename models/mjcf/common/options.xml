@@ -1,5 +1,5 @@
 <!--
-  Simulation options of the grasp test (SPEC section 7), set ONCE here and included at the top
+  Simulation options of the grasp test (docs/spec.md §7), set ONCE here and included at the top
   level of every scene (models/mjcf/*/scene.xml and the arena sim/scene.py composes into).
 
   - timestep 2 ms; elliptic friction cones with impratio 10 (impratio 1 or a pyramidal cone let a

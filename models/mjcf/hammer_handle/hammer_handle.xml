@@ -1,6 +1,6 @@
 <!--
   graspaff hammer handle: the turned-wood handle of the hammer alone, as the original study
-  demonstrated its grasps on (SPEC section 5). All numbers come from sim/objects.py HAMMER_HANDLE
+  demonstrated its grasps on (docs/spec.md §5). All numbers come from sim/objects.py HAMMER_HANDLE
   (tests/sim/test_sim_hand.py checks the compiled model against it); see README.md.
 
   Object frame: origin on the handle axis at its butt end; +z along the handle toward the end

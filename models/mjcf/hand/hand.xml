@@ -1,8 +1,8 @@
 <!--
   graspaff anthropomorphic RIGHT hand (adult size), free of any arm.
 
-  Frame (body "palm" and site "hand_frame" coincide; SPEC section 2 with the coordinator's
-  decision): origin at the centre of the wrist end of the palm ON the palmar skin surface;
+  Frame (body "palm" and site "hand_frame" coincide; docs/spec.md §2 as the project
+  decided it): origin at the centre of the wrist end of the palm ON the palmar skin surface;
   +z out of the palm (approach direction); +x from the wrist toward the middle finger's knuckle;
   +y = z cross x, which for a right hand points toward the LITTLE finger (the thumb is on -y).
   Units: metres, kilograms, radians. Sizes: palm 9 cm (x) x 8 cm (y) x 2.5 cm (z, z in

@@ -1,4 +1,4 @@
-"""The baseline cache: a hit simulates nothing, every input changes the key, a bad entry is refused."""
+"""The bounds cache: a hit simulates nothing, every input changes the key, a bad entry is refused."""
 
 import json
 import multiprocessing
@@ -19,7 +19,7 @@ TINY = ExperimentConfig(objects=("hammer",), runs=1, attempts=1, steps=2, max_co
 
 @pytest.fixture
 def counted(monkeypatch):
-    """Count the baseline simulations of the serial executor (it runs tasks in this process)."""
+    """Count the bounds simulations of the serial executor (it runs tasks in this process)."""
     calls = []
     real = tasks.bounds_task
 

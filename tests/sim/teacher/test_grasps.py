@@ -13,7 +13,7 @@ from sim.objects import OBJECTS
 from sim.teacher import Variability, grasp_families, grasp_family
 from sim.teacher.variability import ou_process, sample_sweep
 
-FIXTURES = Path(__file__).resolve().parent / "fixtures" / "known_good"
+FIXTURES = Path(__file__).resolve().parents[1] / "fixtures" / "known_good"
 
 
 @pytest.mark.parametrize("name", list(OBJECTS))
@@ -45,7 +45,7 @@ def test_hammer_bands_come_from_the_object_spec():
 
 
 def test_hammer_handle_types_share_one_region_and_differ_in_offset():
-    """The original study's case (issue 11): precision and power over one shared region of the
+    """The original study's case (the bare handle it demonstrated on): precision and power over one shared region of the
     bare handle, from every approach direction, told apart only by the hand's distance from it."""
     from sim.teacher import demonstrate
 

@@ -5,7 +5,7 @@ artefacts, feeds it through the CLI in-process (``graspaff.pipeline.cli.main``) 
 the message: one line, exit status 2 on the CLI, the expected words, nothing half-written.
 ``docs/bad_inputs.md`` is this list's output, and a test keeps the two equal; rewrite it with
 
-    .venv/bin/python tests/test_bad_inputs.py > docs/bad_inputs.md
+    .venv/bin/python tests/pipeline/test_bad_inputs.py > docs/bad_inputs.md
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ from graspaff.pipeline.cli import main
 from graspaff.exceptions import InputError
 from graspaff.provenance import code_version, format_versions, library_versions
 
-DOC = Path(__file__).resolve().parents[1] / "docs" / "bad_inputs.md"
+DOC = Path(__file__).resolve().parents[2] / "docs" / "bad_inputs.md"
 #: Sizes of the artefacts every case starts from (no physics anywhere).
 TINY_EXPERIMENT = ["--objects", "hammer", "--runs", "1", "--attempts", "2", "--steps", "3", "--max-components",
                    "1", "--samples-back", "0", "--n-per-type", "30", "--draw", "24,8,8,12", "--seed", "3",
@@ -617,13 +617,13 @@ def _remove_models(c: Ctx, exp: Path) -> None:
         p.unlink()
 
 
-def _bad_baseline(c: Ctx, exp: Path, ceiling_groups: list | None = None) -> None:
-    """A baseline whose floor is a string, or (with ``ceiling_groups``) a valid floor and these
+def _bad_bounds(c: Ctx, exp: Path, ceiling_groups: list | None = None) -> None:
+    """A bounds file whose floor is a string, or (with ``ceiling_groups``) a valid floor and these
     per-type ceilings."""
     summary = {"success": 1, "ci": [0, 1], "reasons": {}}
     auto = summary if ceiling_groups is None else {**summary, "per_group": ceiling_groups}
-    (exp / "baselines").mkdir()
-    (exp / "baselines" / "hammer.json").write_text(json.dumps(
+    (exp / "bounds").mkdir()
+    (exp / "bounds" / "hammer.json").write_text(json.dumps(
         {"object": "hammer", "grasp_names": ["precision", "power"], "ceiling_auto": auto, "ceiling_own": summary,
          "floor": "none" if ceiling_groups is None else summary}))
 
@@ -668,11 +668,11 @@ record_case("report-tpr-range", "report: a results line with `tpr` 1.5",
 record_case("report-model-path-escapes", "report: a results line whose `model_path` leaves the folder",
             r"model_path: must be a path inside the results folder", "report",
             lambda r: r.__setitem__("model_path", "../../etc/passwd"))
-folder_case("report-bad-baseline", "report: a baseline whose `floor` is a string",
-            r"baselines/hammer.json: floor: must be a summary", "report", lambda c, exp: _bad_baseline(c, exp))
-folder_case("report-bad-type-ceiling", "report: a baseline whose per-type ceiling has success 2",
+folder_case("report-bad-bounds", "report: a bounds file whose `floor` is a string",
+            r"bounds/hammer.json: floor: must be a summary", "report", lambda c, exp: _bad_bounds(c, exp))
+folder_case("report-bad-type-ceiling", "report: a bounds file whose per-type ceiling has success 2",
             r"hammer.json: ceiling_auto.per_group\[0\]: success must be in \[0, 1\] or null, got 2", "report",
-            lambda c, exp: _bad_baseline(c, exp, ceiling_groups=[{"n": 5, "success": 2, "ci": [0, 1]}]))
+            lambda c, exp: _bad_bounds(c, exp, ceiling_groups=[{"trials": 5, "success": 2, "ci": [0, 1]}]))
 folder_case("report-bad-invocation", "report: an invocation line with `wall_s` a string",
             r"invocations.jsonl: line 1: wall_s", "report",
             lambda c, exp: (exp / "invocations.jsonl").write_text('{"wall_s": "long"}\n'))
@@ -766,10 +766,10 @@ def table(ctx: Ctx) -> str:
         "Every file graspaff reads and every argument is validated before it is used; a bad one is "
         "refused with one line naming the file, the field and what is wrong (on the command line: "
         "`graspaff <command>: error: ...`, exit status 2, nothing written). The rows below are the "
-        "output of `tests/test_bad_inputs.py`, which checks each message (`<tmp>`: the test's "
+        "output of `tests/pipeline/test_bad_inputs.py`, which checks each message (`<tmp>`: the test's "
         "folder; `<installed versions>`: mujoco, numpy and scipy as installed; `<code version>`: "
         "`git describe` of the checkout; `<key>`: a bounds cache key, which hashes the code). Regenerate with "
-        "`.venv/bin/python tests/test_bad_inputs.py > docs/bad_inputs.md`.",
+        "`.venv/bin/python tests/pipeline/test_bad_inputs.py > docs/bad_inputs.md`.",
         "",
         f"{len(rows)} bad inputs.",
         "",

@@ -12,8 +12,8 @@ from sim.teacher import Variability, demonstrate, physics_calibration
 pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")
 
 N_PER_TYPE = 5
-#: Types far below the calibration criterion under the corrected grasp test (issue 9, open;
-#: 100 per type: neck 9 %, docs/sim.md, "Issue 9: where it stands").
+#: Types far below the calibration criterion under the corrected grasp test (100 per type:
+#: neck 9 %, docs/sim.md, "The corrected test: where it stands").
 SHORT_OF_THE_CRITERION = {("spray_bottle", "neck_precision")}
 
 
@@ -52,15 +52,15 @@ def test_validate_in_sim_keeps_only_holding_postures():
     tested = d.params["sim_validation"]
     kept = d.counts()
     for k, name in enumerate(d.grasp_names):
-        assert tested[name]["n"] == 6
-        assert kept[name] == tested[name]["n_success"]
-        assert d.sim_success_rate[k] == pytest.approx(tested[name]["n_success"] / 6)
+        assert tested[name]["trials"] == 6
+        assert kept[name] == tested[name]["successes"]
+        assert d.sim_success_rate[k] == pytest.approx(tested[name]["successes"] / 6)
     assert 0 < len(d) < 12  # the filter removed the clumsy ones
     assert np.all(np.isfinite(d.sim_success_rate))
 
 
 def test_calibration_takes_a_protocol():
-    """The calibration (and the tuning) judge by the protocol they are given (issue 9)."""
+    """The calibration (and the tuning) judge by the grasp protocol they are given, not a fixed one."""
     from sim.grasp_protocol import FORMER_PROTOCOL
 
     a = physics_calibration("hammer", 2, noise=False, seed=1, n_threads=2)
@@ -71,7 +71,7 @@ def test_calibration_takes_a_protocol():
 
 def test_settle_family_converges_to_a_clear_nominal_pose():
     """Settling moves a family's nominal pose to where its closed hand held the object, by less
-    each iteration, and leaves the open hand clear of the object (issue 9). (It does not by
+    each iteration, and leaves the open hand clear of the object. (It does not by
     itself shrink the release jump of every family: measured on this one, 6.3 -> 6.9 mm; it
     served as a start for the search, docs/teacher.md.)"""
     import dataclasses
@@ -105,11 +105,11 @@ def test_heldout_rate_counts_type_true_successes_on_its_own_draws():
     assert 0.0 <= a["true"] <= a["ok"] <= 1.0 and sum(a["reasons"].values()) == 6
     assert sum(a["classes"].values()) == round(6 * a["ok"]) and a["true"] >= 4 / 6
     spoon = OBJECTS["spoon"].mass * 9.81
-    assert 0.0 < a["grip_median"] < 10 * spoon + 10  # issue 9's human range for the 45 g spoon
+    assert 0.0 < a["grip_median"] < 10 * spoon + 10  # the human range of grip (10 m g + 10 N) for the 45 g spoon
 
 
 def test_the_trigger_grasp_puts_the_index_tip_on_the_trigger():
-    """``trigger_power`` is a wrap of the neck with the index finger on the trigger (SPEC §5):
+    """``trigger_power`` is a wrap of the neck with the index finger on the trigger (docs/spec.md §5):
     the tuned family must close with the index finger (its tip or middle segment, as a person
     pulls a trigger) touching the trigger; a wider search held more often with the middle
     finger there and the index on the head."""

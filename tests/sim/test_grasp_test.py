@@ -1,10 +1,10 @@
 """The grasp test of docs/spec.md §7 on the hammer: auto closing, determinism, instability, inputs.
 
 The known-good / known-bad checks of every object's fixtures (``fixtures/known_good``) are in
-``test_sim_known_good.py``. These tests pin the harness's mechanics (reproducible, batched,
+``test_known_good.py``. These tests pin the harness's mechanics (reproducible, batched,
 failures reported rather than raised) on the hand-placed
 hammer fixtures under the protocol they were written for, ``sim.FORMER_PROTOCOL``; the default
-protocol's judgement is pinned in ``test_sim_protocol.py``.
+protocol's judgement is pinned in ``test_grading.py``.
 """
 
 from __future__ import annotations

@@ -333,7 +333,7 @@ def test_fixtures_slip_under_loads_their_grip_was_not_set_for(hammer):
 
 
 def test_a_human_range_pinch_slips_at_low_friction(hammer):
-    """The pinch fixture holds under the placement protocol (test_sim_known_good); with every
+    """The pinch fixture holds under the placement protocol (test_known_good); with every
     friction at 0.3 of its value (the grip still set for the documented friction) it slips,
     while the wrap still holds."""
     p, q, syn = hammer
