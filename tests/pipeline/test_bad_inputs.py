@@ -751,7 +751,11 @@ def run_case(ctx: Ctx, fn: Callable[[Ctx], str]) -> str:
     msg = fn(ctx)
     msg = (msg.replace(str(ctx.root), "<tmp>").replace(format_versions(library_versions()), "<installed versions>")
            .replace(repr(code_version()), "'<code version>'"))
-    return re.sub(r"-[0-9a-f]{64}\.json", "-<key>.json", msg)
+    msg = re.sub(r"-[0-9a-f]{64}\.json", "-<key>.json", msg)
+    # Where a cut JSON file stops parsing depends on how many digits its floats print with, and
+    # a fitted model's last digits differ between BLAS kernels (CPU models): the position is not
+    # part of the message's contract.
+    return re.sub(r"line \d+ column \d+ \(char \d+\)", "<position>", msg)
 
 
 def table(ctx: Ctx) -> str:
@@ -768,7 +772,8 @@ def table(ctx: Ctx) -> str:
         "`graspaff <command>: error: ...`, exit status 2, nothing written). The rows below are the "
         "output of `tests/pipeline/test_bad_inputs.py`, which checks each message (`<tmp>`: the test's "
         "folder; `<installed versions>`: mujoco, numpy and scipy as installed; `<code version>`: "
-        "`git describe` of the checkout; `<key>`: a bounds cache key, which hashes the code). Regenerate with "
+        "`git describe` of the checkout; `<key>`: a bounds cache key, which hashes the code; `<position>`: "
+        "where a JSON parser stopped, which for a fitted model depends on the BLAS kernel). Regenerate with "
         "`.venv/bin/python tests/pipeline/test_bad_inputs.py > docs/bad_inputs.md`.",
         "",
         f"{len(rows)} bad inputs.",
