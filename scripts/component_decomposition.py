@@ -16,10 +16,9 @@ About 6 min for a two-component model at n = 150 on one core (2.5 min with ``--t
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
-from graspaff.exceptions import InputError
+from graspaff.pipeline.arguments import script_status
 from graspaff.pipeline.decomposition import decompose
 
 
@@ -38,13 +37,12 @@ def main(argv: list[str] | None = None) -> int:
     for name in ("n", "threads"):
         if getattr(args, name) < 1:
             ap.error(f"--{name}: must be >= 1, got {getattr(args, name)}")
-    try:
+
+    def work() -> None:
         for line in decompose(args.results, args.object, args.run, args.n, args.seed, args.threads):
             print(line, flush=True)
-    except InputError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    return 0
+
+    return script_status(work)
 
 
 if __name__ == "__main__":

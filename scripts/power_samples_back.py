@@ -10,10 +10,9 @@ simulator).
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
-from graspaff.exceptions import InputError
+from graspaff.pipeline.arguments import script_status
 from graspaff.pipeline.power import power_tables
 
 DEFAULT_STUDY = Path(__file__).resolve().parents[1] / "docs" / "results" / "full-study"
@@ -27,12 +26,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.runs < 2:
         ap.error(f"--runs: need at least 2 runs for a t-test, got {args.runs}")
-    try:
-        print(power_tables(args.study, args.runs), end="")
-    except InputError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    return 0
+    return script_status(lambda: print(power_tables(args.study, args.runs), end=""))
 
 
 if __name__ == "__main__":

@@ -9,6 +9,10 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
+from collections.abc import Callable
+
+from graspaff.exceptions import InputError
 
 
 def csv_list(text: str) -> tuple[str, ...]:
@@ -55,3 +59,14 @@ def object_list(text: str) -> tuple[str, ...]:
     if len(set(names)) != len(names):
         raise argparse.ArgumentTypeError(f"an object is named twice in {list(names)}")
     return names
+
+
+def script_status(work: Callable[[], object]) -> int:
+    """Run a script's ``work``: exit status 0, or 2 with one ``error:`` line on stderr when it
+    refuses an input (:class:`~graspaff.exceptions.InputError`), as the subcommands do."""
+    try:
+        work()
+    except InputError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    return 0
