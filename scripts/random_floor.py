@@ -8,6 +8,9 @@ Usage::
 
     python scripts/random_floor.py --n 2000 --objects hammer,spray_bottle,plate,spoon \\
         --seed 0 --out runs/random_floor.json
+    python scripts/random_floor.py --n 2000 --objects objects/mug --out runs/mug_floor.json
+
+(``objects/mug``: a folder of ``graspaff import-object``, docs/own_object.md.)
 
 Per object it prints the success fraction with its 95 % Wilson interval and the count of every
 failure reason; the JSON (written atomically: temp file + ``os.replace``) holds, per object,
@@ -25,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from graspaff.files import atomic_write_json
-from graspaff.pipeline.arguments import object_list
+from graspaff.pipeline.arguments import object_or_folder_list
 from sim.floor import MARGIN, object_aabb, sample_postures
 from sim.objects import OBJECTS
 
@@ -64,8 +67,8 @@ def run(objects: list[str], n: int, seed: int, margin: float = MARGIN, n_threads
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=2000, help="postures per object (default 2000)")
-    parser.add_argument("--objects", type=object_list, default=tuple(OBJECTS), metavar="A,B,...",
-                        help="objects, comma separated (default: all)")
+    parser.add_argument("--objects", type=object_or_folder_list, default=tuple(OBJECTS), metavar="A,B,...",
+                        help="objects or folders of graspaff import-object, comma separated (default: all built-in)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--margin", type=float, default=MARGIN, help="bounding-box growth, m (default 0.10)")
     parser.add_argument("--threads", type=int, default=None, help="rollout threads (default: all CPUs)")

@@ -21,6 +21,9 @@ GraspResults, TrialRecord
     Its per-posture results and summary, and the recorded motion (``sim.results``).
 KNOWN_OBJECTS
     Names of the objects (``sim.objects.OBJECTS``).
+object_from_mesh(path, *, out, mass=None, density=None, name=None, scale=1.0, repair=None, ...)
+    An object folder from a user's OBJ/STL/PLY mesh (``sim.mesh_import``, docs/own_object.md);
+    every ``object_name`` above also takes such a folder.
 load_scene, MODELS_DIR
     The compiled hand + object scene (``sim.scene``).
 SYNERGIES, CLOSING_STRATEGIES
@@ -55,6 +58,7 @@ _LAZY = {
     "TrialRecord": "sim.results",
     "wilson_interval": "sim.results",
     "load_scene": "sim.scene",
+    "object_from_mesh": "sim.mesh_import",
     "MODELS_DIR": "sim.scene",
     "SYNERGIES": "sim.hand",
     "CLOSING_STRATEGIES": "sim.hand",

@@ -43,13 +43,13 @@ def geom_aabb(model, data, geom: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def object_aabb(object_name: str) -> tuple[np.ndarray, np.ndarray]:
-    """Bounding box (lo, hi) of an object's collision geoms in its object frame (metres)."""
+    """Bounding box (lo, hi) of an object's collision geoms in its object frame (metres);
+    ``object_name`` is a built-in object's name or an imported object's folder."""
     import mujoco
 
-    from sim.scene import model_path
+    from sim.scene import object_model_path
 
-    get_object(object_name)
-    model = mujoco.MjModel.from_xml_path(str(model_path(object_name)))
+    model = mujoco.MjModel.from_xml_path(str(object_model_path(get_object(object_name))))
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
     geoms = [g for g in range(model.ngeom) if model.geom_contype[g] or model.geom_conaffinity[g]]
@@ -58,7 +58,8 @@ def object_aabb(object_name: str) -> tuple[np.ndarray, np.ndarray]:
 
 
 def sample_postures(object_name: str, n: int, rng: np.random.Generator, margin: float = MARGIN) -> tuple[np.ndarray, np.ndarray]:
-    """``n`` random postures (obj_p_hand (n,3), obj_q_hand (n,4)) around ``object_name``."""
+    """``n`` random postures (obj_p_hand (n,3), obj_q_hand (n,4)) around ``object_name`` (a name
+    or an imported object's folder)."""
     if int(n) != n or n < 1:
         raise ValueError(f"n must be a positive integer, got {n!r}")
     if not np.isfinite(margin) or margin < 0:

@@ -162,8 +162,9 @@ def evaluate_postures(
 
     Parameters
     ----------
-    object_name : str
-        A key of ``sim.objects.OBJECTS``.
+    object_name : str or path-like
+        A key of ``sim.objects.OBJECTS``, or an object folder written by
+        :func:`sim.mesh_import.object_from_mesh` (docs/own_object.md).
     obj_p_hand : array_like, shape (N, 3) or (3,)
         Hand-frame origin in the object frame (m).
     obj_q_hand : array_like, shape (N, 4) or (4,)

@@ -2,7 +2,9 @@
 
 The MJCF models in ``models/mjcf/<name>/``, the mesh generator ``scripts/make_meshes.py`` and
 the synthetic teacher all read their numbers from here, so a dimension is changed in one place.
-A test checks that every compiled model agrees with these numbers.
+A test checks that every compiled model agrees with these numbers. :func:`get_object` also
+resolves an imported object's folder (``sim.mesh_import``, docs/own_object.md) to a spec without
+grasp types.
 
 Units are SI (metres, kilograms). Each object's frame is stated in ``frame``; wherever an
 object has a main axis (hammer handle, the bare handle, spoon handle, bottle and plate symmetry
@@ -11,7 +13,11 @@ axis) it is +z.
 
 from __future__ import annotations
 
+import json
+import os
+import re
 from dataclasses import dataclass
+from pathlib import Path
 from types import MappingProxyType
 from typing import Literal, Mapping
 
@@ -42,6 +48,9 @@ class ObjectSpec:
     max_components: int
     friction: float = 1.0
     notes: str = ""
+    folder: Path | None = None
+    """The object folder an imported object was read from (``sim.mesh_import``; its model is
+    ``folder/<name>/<name>.xml``); None for the built-in objects, whose models are packaged."""
 
     @property
     def grasp_names(self) -> tuple[str, ...]:
@@ -215,10 +224,74 @@ OBJECTS: Mapping[str, ObjectSpec] = MappingProxyType(
 )
 
 
-def get_object(name: str) -> ObjectSpec:
-    """Return the spec of ``name``; an unknown name raises ``InputError`` listing the known ones."""
-    try:
+#: What an object's name may be (as the demonstrations format's object name).
+OBJECT_NAME = re.compile(r"[a-z][a-z0-9_]*")
+#: File of an object folder (``sim.mesh_import.object_from_mesh``) that holds its metadata.
+OBJECT_FILE = "object.json"
+#: Format tag of :data:`OBJECT_FILE`.
+OBJECT_FORMAT = "graspaff-object/1"
+
+
+def get_object(name: str | os.PathLike) -> ObjectSpec:
+    """Return the spec of a built-in object's name or of an imported object's folder.
+
+    The one place where an object argument is resolved: every caller (the grasp test, the
+    scene, the floor, the command line) takes either. A folder is one written by
+    :func:`sim.mesh_import.object_from_mesh`; its spec has no grasp types (the teacher knows
+    the built-in objects only). An unknown name raises ``InputError`` listing the known ones;
+    a bad folder raises ``InputError`` naming its file and field.
+    """
+    if isinstance(name, str) and name in OBJECTS:
         return OBJECTS[name]
-    except (KeyError, TypeError):
-        known = ", ".join(sorted(OBJECTS))
-        raise InputError(f"unknown object {name!r}; known objects: {known}", field="object_name") from None
+    if isinstance(name, (str, os.PathLike)) and (Path(name) / OBJECT_FILE).is_file():
+        return read_object_folder(Path(name))
+    if isinstance(name, (str, os.PathLike)) and Path(name).is_dir():
+        raise InputError(f"is a folder but not an object folder (no {OBJECT_FILE}; make one with graspaff "
+                         "import-object)", path=name, field="object")
+    known = ", ".join(sorted(OBJECTS))
+    raise InputError(f"unknown object {name!r}; known objects: {known}", field="object_name")
+
+
+def read_object_folder(folder: Path) -> ObjectSpec:
+    """The spec of an imported object from its folder's :data:`OBJECT_FILE` (no trimesh: the
+    grasp test needs only the model file, whose contact defaults must be the testbed's)."""
+    path = folder / OBJECT_FILE
+    try:
+        meta = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise InputError(f"cannot be read ({type(exc).__name__}: {exc})", path=path) from None
+    if not isinstance(meta, dict) or meta.get("format") != OBJECT_FORMAT:
+        found = meta.get("format") if isinstance(meta, dict) else type(meta).__name__
+        raise InputError(f"{found!r} is not {OBJECT_FORMAT!r}", path=path, field="format")
+    name, mass = meta.get("name"), meta.get("mass")
+    if not isinstance(name, str) or name in OBJECTS or not OBJECT_NAME.fullmatch(name):
+        raise InputError(f"must match [a-z][a-z0-9_]* and not be a built-in object's, got {name!r}",
+                         path=path, field="name")
+    if isinstance(mass, bool) or not isinstance(mass, (int, float)) or not mass > 0:
+        raise InputError(f"must be a positive number (kg), got {mass!r}", path=path, field="mass")
+    model = folder / name / f"{name}.xml"
+    if not model.is_file():
+        raise InputError(f"no model {model.relative_to(folder)} in the folder", path=folder, field="model")
+    # The contact model is part of the grasp test: a folder made under other defaults would be
+    # judged by other rules, so it is refused rather than silently mixed.
+    defaults = folder / "common" / "defaults.xml"
+    if not defaults.is_file() or defaults.read_bytes() != _packaged_defaults():
+        raise InputError("differs from the testbed's contact defaults (models/mjcf/common/defaults.xml): "
+                         "import the mesh again", path=defaults, field="defaults")
+    # dims name the parts the teacher's families are built from; an imported object has none
+    # (its size and mass properties stay in object.json)
+    return ObjectSpec(
+        name=name,
+        frame="the mesh file's own frame (scaled to metres)",
+        mass=float(mass),
+        dims=_frozen({}),
+        grasp_types=(),
+        max_components=0,
+        folder=folder.resolve(),
+    )
+
+
+def _packaged_defaults() -> bytes:
+    from importlib import resources
+
+    return (resources.files("sim.models") / "mjcf" / "common" / "defaults.xml").read_bytes()

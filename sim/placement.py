@@ -152,7 +152,8 @@ def approach(
 def _placement_inputs(
     object_name: str, obj_p_hand: ArrayLike, obj_q_hand: ArrayLike
 ) -> tuple[Scene, mujoco.MjData, np.ndarray, np.ndarray]:
-    scene = load_scene(get_object(object_name).name)
+    get_object(object_name)  # an unknown object is refused here, naming the known ones
+    scene = load_scene(object_name)
     return (scene, mujoco.MjData(scene.model), *check_postures(obj_p_hand, obj_q_hand))
 
 

@@ -40,7 +40,7 @@ with warnings.catch_warnings():
     warnings.filterwarnings("ignore", message=".*DISPLAY environment variable is missing")
     from dm_control import mjcf
 
-from sim.objects import get_object
+from sim.objects import ObjectSpec, get_object
 
 MODELS_DIR: Path = Path(str(resources.files("sim.models") / "mjcf"))
 """Folder holding one sub-folder per MJCF model (``hand``, ``hammer``, ``common``, ...): the
@@ -77,7 +77,7 @@ class Scene:
     Attributes
     ----------
     name : str
-        Object name (a key of ``sim.objects.OBJECTS``).
+        Object name (a key of ``sim.objects.OBJECTS``, or an imported object's own name).
     model : mujoco.MjModel
         The compiled model. Treat as read-only: it is shared through the cache.
     hand_qpos_adr, obj_qpos_adr : int
@@ -147,16 +147,25 @@ def model_path(name: str) -> Path:
     return path
 
 
+def object_model_path(spec: ObjectSpec) -> Path:
+    """The MJCF model of an object: packaged (:func:`model_path`) or in its imported folder."""
+    if spec.folder is None:
+        return model_path(spec.name)
+    return spec.folder / spec.name / f"{spec.name}.xml"
+
+
 def build_mjcf(object_name: str) -> mjcf.RootElement:
     """Return the (uncompiled) dm_control MJCF tree of the hand + ``object_name`` scene.
 
-    The object's free joint sits at the world origin; the perturbation actuators' site is at
-    the origin of the object frame until :func:`load_scene` moves it to the centre of mass.
+    ``object_name`` is a built-in object's name or an imported object's folder
+    (:func:`sim.objects.get_object`). The object's free joint sits at the world origin; the
+    perturbation actuators' site is at the origin of the object frame until :func:`load_scene`
+    moves it to the centre of mass.
     """
-    get_object(object_name)
+    spec = get_object(object_name)
     arena = mjcf.from_xml_string(_ARENA_XML, model_dir=str(MODELS_DIR))
     hand = mjcf.from_path(str(model_path(HAND_NAME)))
-    obj = mjcf.from_path(str(model_path(object_name)))
+    obj = mjcf.from_path(str(object_model_path(spec)))
 
     hand_frame = arena.attach(hand)
     hand_frame.add("freejoint", name="hand_free")
@@ -180,10 +189,10 @@ def build_mjcf(object_name: str) -> mjcf.RootElement:
         solref=list(WELD_SOLREF),
         active="false",
     )
-    obj_body = obj.find("body", object_name)
+    obj_body = obj.find("body", spec.name)
     if obj_body is None:
         raise ValueError(
-            f"object_name: model {model_path(object_name)} has no body named {object_name!r}"
+            f"object_name: model {object_model_path(spec)} has no body named {spec.name!r}"
         )
     obj_body.add("site", name="com", pos=[0, 0, 0], size=[0.002], group=5)
     com = obj.find("site", "com")
@@ -216,21 +225,23 @@ def load_scene(object_name: str) -> Scene:
 
     Parameters
     ----------
-    object_name : str
-        A key of ``sim.objects.OBJECTS``; unknown names raise ``ValueError`` listing them.
+    object_name : str or path-like
+        A key of ``sim.objects.OBJECTS`` or an imported object's folder; unknown names raise
+        ``ValueError`` listing them.
 
     Returns
     -------
     Scene
     """
-    get_object(object_name)
+    obj_spec = get_object(object_name)
+    name = obj_spec.name
     model = _compile(object_name)
     # dm_control names an attachment frame "<model>/" and its joint "<model>/<joint>/".
     hand_jnt = model.joint(int(model.body(f"{HAND_NAME}/").jntadr[0]))
-    obj_jnt = model.joint(int(model.body(f"{object_name}/").jntadr[0]))
-    obj_body = model.body(f"{object_name}/{object_name}")
+    obj_jnt = model.joint(int(model.body(f"{name}/").jntadr[0]))
+    obj_body = model.body(f"{name}/{name}")
     # Site "com" sits at the object body's centre of mass (known only after compiling).
-    com_site = model.site(f"{object_name}/com").id
+    com_site = model.site(f"{name}/com").id
     model.site_pos[com_site] = model.body_ipos[obj_body.id]
     # The compiler flagged the site as sitting at the body origin; clear the flag or MuJoCo
     # keeps using the origin and every push would act there instead of at the COM.
@@ -241,7 +252,7 @@ def load_scene(object_name: str) -> Scene:
     hold_ref = model.site("hold_ref").id
     model.site_pos[hold_ref] = obj_com
     model.site_sameframe[hold_ref] = 0
-    hold = np.array([model.actuator(name).id for name in HOLD_ACTUATORS], dtype=np.int64)
+    hold = np.array([model.actuator(a).id for a in HOLD_ACTUATORS], dtype=np.int64)
     model.actuator_gainprm[hold, :3] = _hold_gains(model, obj_body.id)
 
     hand_root = model.jnt_bodyid[hand_jnt.id]
@@ -258,11 +269,10 @@ def load_scene(object_name: str) -> Scene:
 
     prefix = f"{HAND_NAME}/"
     hand_act = [a for a in range(model.nu) if model.actuator(a).name.startswith(prefix)]
-    perturb = [model.actuator(name).id for name in PERTURB_ACTUATORS]
-    obj_spec = get_object(object_name)
+    perturb = [model.actuator(a).id for a in PERTURB_ACTUATORS]
 
     return Scene(
-        name=object_name,
+        name=name,
         model=model,
         hand_qpos_adr=int(model.jnt_qposadr[hand_jnt.id]),
         obj_qpos_adr=int(model.jnt_qposadr[obj_jnt.id]),

@@ -11,6 +11,7 @@ import argparse
 import math
 import sys
 from collections.abc import Callable
+from pathlib import Path
 
 from graspaff.exceptions import InputError
 
@@ -50,12 +51,23 @@ def object_list(text: str) -> tuple[str, ...]:
     argparse.ArgumentTypeError
         For an empty list, an unknown name (listing the known ones) or a name given twice.
     """
-    from sim.objects import OBJECTS  # imported when parsed: `graspaff report` runs without sim
+    return _objects(text, folders=False)
+
+
+def object_or_folder_list(text: str) -> tuple[str, ...]:
+    """:func:`object_list` that also takes imported objects' folders (``graspaff import-object``),
+    for what needs no teacher (the random floor): ``"hammer,objects/mug"``."""
+    return _objects(text, folders=True)
+
+
+def _objects(text: str, folders: bool) -> tuple[str, ...]:
+    from sim.objects import OBJECT_FILE, OBJECTS  # imported when parsed: `graspaff report` runs without sim
 
     names = csv_list(text)
-    unknown = [n for n in names if n not in OBJECTS]
+    unknown = [n for n in names if n not in OBJECTS and not (folders and (Path(n) / OBJECT_FILE).is_file())]
     if unknown:
-        raise argparse.ArgumentTypeError(f"unknown object(s) {unknown}; known objects: {', '.join(OBJECTS)}")
+        folder = ", or folders of graspaff import-object" if folders else ""
+        raise argparse.ArgumentTypeError(f"unknown object(s) {unknown}; known objects: {', '.join(OBJECTS)}{folder}")
     if len(set(names)) != len(names):
         raise argparse.ArgumentTypeError(f"an object is named twice in {list(names)}")
     return names

@@ -7,6 +7,9 @@ demo
     physics -> report, in a few minutes on two cores.
 demonstrate, fit, evaluate, experiment, report
     The pipeline's stages, one file format between each (see ``graspaff <command> --help``).
+import-object
+    An object folder from a user's OBJ/STL/PLY mesh (``sim.mesh_import``), which every
+    ``--object`` of the testbed's commands takes.
 tworings
     Fit the affordance model (learned and fixed offset) on the synthetic two-ring set and
     print the learned components next to the truth (no simulator needed).

@@ -23,7 +23,7 @@ import numpy as np
 from graspaff.demonstrations import FORMAT, Demonstrations
 from graspaff.exceptions import InputError
 from graspaff.provenance import code_version, library_versions
-from sim.objects import get_object
+from sim.objects import OBJECTS, get_object
 from sim.teacher.fixed_offset import calibrate_fixed_offset
 from sim.teacher.grasps import grasp_families
 from sim.teacher.tracker import (
@@ -83,6 +83,10 @@ def demonstrate_with_recording(
     The recording holds every frame, also those a ``validate_in_sim`` filter drops.
     """
     spec = get_object(object_name)
+    if spec.folder is not None:
+        raise InputError(f"{spec.folder} is an imported object: the teacher demonstrates the built-in objects only "
+                         f"({', '.join(OBJECTS)}); an imported object has no grasp types, so its postures come from "
+                         "a posture file (sim.evaluate_postures) or a model (graspaff evaluate --object)", field="object")
     counts = resolve_counts(spec.name, n_per_type)
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise InputError(f"must be an integer >= 0, got {seed!r}", field="seed")

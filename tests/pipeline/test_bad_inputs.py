@@ -700,6 +700,133 @@ def _(c):
     return cli_error(["report", c.case / "plain"])
 
 
+# --------------------------------------------------------------------------- meshes (import-object)
+
+
+def _box(c: Ctx, name: str, scale: float = 1.0, edit: Callable | None = None) -> Path:
+    """A 5 x 3 x 12 cm box mesh (``edit``-ed in place first) written as ``case/<name>``."""
+    import trimesh
+
+    mesh = trimesh.creation.box((0.05, 0.03, 0.12))
+    mesh.apply_scale(scale)
+    if edit is not None:
+        edit(mesh)
+    path = c.case / name
+    mesh.export(path)
+    return path
+
+
+def _import_error(path: Path, c: Ctx, *flags: str) -> str:
+    out = c.case / "obj"
+    msg = cli_error(["import-object", path, "--out", out, *(flags or ("--mass", "0.2"))])
+    assert not out.exists()
+    return msg
+
+
+def _imported(c: Ctx) -> Path:
+    """A valid object folder (the box, imported)."""
+    with redirect_stdout(io.StringIO()):
+        assert main(["import-object", str(_box(c, "block.stl")), "--mass", "0.2", "--out", str(c.case / "block")]) == 0
+    return c.case / "block"
+
+
+@case("mesh-missing", "`import-object` of a file that does not exist", r"nowhere.stl: mesh: no such file")
+def _(c):
+    return _import_error(c.case / "nowhere.stl", c)
+
+
+@case("mesh-extension", "`import-object` of a `.fbx` file", r"mesh: unknown extension '.fbx'; give an OBJ, STL or PLY")
+def _(c):
+    (c.case / "m.fbx").write_text("x")
+    return _import_error(c.case / "m.fbx", c)
+
+
+@case("mesh-empty", "`import-object` of an empty STL file", r"empty.stl: mesh: holds no triangles")
+def _(c):
+    (c.case / "empty.stl").write_bytes(b"")
+    return _import_error(c.case / "empty.stl", c)
+
+
+@case("mesh-zero-volume", "`import-object` of a closed but flat mesh (a tetrahedron with its 4 corners in a plane)",
+      r"flat.stl: mesh: has zero volume")
+def _(c):
+    import trimesh
+
+    flat = trimesh.Trimesh([[0, 0, 0], [0.1, 0, 0], [0, 0.1, 0], [0.1, 0.1, 0]], [[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
+                           process=False)
+    flat.export(c.case / "flat.stl")
+    return _import_error(c.case / "flat.stl", c)
+
+
+cli_case("mesh-inside-out", "`import-object` of a mesh whose faces wind inward (no `--repair`)",
+         r"inside_out.stl: mesh: is inside out \(volume -0.00018 m³.*--repair normals",
+         lambda c: ["import-object", _box(c, "inside_out.stl", edit=lambda m: m.invert()), "--mass", "0.2",
+                    "--out", c.case / "obj"])
+cli_case("mesh-millimetres", "`import-object` of a mesh in millimetres (no `--scale`)",
+         r"box_mm.stl: scale: largest extent 120 m \(scale 1\) is outside \[0.005, 2\] m .* millimetres needs scale 0.001",
+         lambda c: ["import-object", _box(c, "box_mm.stl", scale=1000.0), "--mass", "0.2", "--out", c.case / "obj"])
+cli_case("mesh-scale-absurd", "`import-object --scale 1e-6` (a 0.12 µm object)",
+         r"scale: largest extent 1.2e-07 m \(scale 1e-06\) is outside",
+         lambda c: ["import-object", _box(c, "box.stl"), "--mass", "0.2", "--scale", "1e-6", "--out", c.case / "obj"])
+cli_case("mesh-open", "`import-object` of a mesh with a missing face (not watertight, no `--repair`)",
+         r"open.stl: mesh: is not watertight .*--repair convex_hull",
+         lambda c: ["import-object", _box(c, "open.stl", edit=lambda m: m.update_faces(np.arange(len(m.faces) - 1))),
+                    "--mass", "0.2", "--out", c.case / "obj"])
+
+
+@case("mesh-mass-0", "`import-object --mass 0`", r"mass: must be a positive number, got 0.0")
+def _(c):
+    return _import_error(_box(c, "box.stl"), c, "--mass", "0")
+
+
+@case("mesh-mass-grams", "`import-object --mass 200` for a 180 cm³ box (grams given as kg)",
+      r"box.stl: mass: 200 kg in 0.00018 m³ is a density of 1.11e\+06 kg/m³, outside \[1, 30000\]")
+def _(c):
+    return _import_error(_box(c, "box.stl"), c, "--mass", "200")
+
+
+@case("mesh-name-built-in", "`import-object --name hammer`", r"name: 'hammer' is a built-in object")
+def _(c):
+    return _import_error(_box(c, "box.stl"), c, "--mass", "0.2", "--name", "hammer")
+
+
+@case("mesh-out-not-empty", "`import-object --out DIR` (a folder holding a file)", r"out: exists and is not an empty folder")
+def _(c):
+    (c.case / "obj").mkdir()
+    (c.case / "obj" / "x").write_text("x")
+    msg = cli_error(["import-object", _box(c, "box.stl"), "--mass", "0.2", "--out", c.case / "obj"])
+    assert [p.name for p in (c.case / "obj").iterdir()] == ["x"]
+    return msg
+
+
+@case("mesh-out-under-file", "`import-object --out FILE/obj` (FILE a regular file)", r"out: .* is a file, not a folder")
+def _(c):
+    (c.case / "plain").write_text("x")
+    return cli_error(["import-object", _box(c, "box.stl"), "--mass", "0.2", "--out", c.case / "plain" / "obj"])
+
+
+cli_case("object-folder-not", "`evaluate --object DIR` (a folder that is no object folder)",
+         r"object: is a folder but not an object folder \(no object.json",
+         lambda c: ["evaluate", c.model, "--object", c.case])
+cli_case("object-folder-other-model", "a hammer model evaluated with `--object` an imported object's folder",
+         r"object: the model was learned for 'hammer', not 'block'",
+         lambda c: ["evaluate", c.model, "--object", _imported(c), "--samples", "1"])
+
+
+@case("object-folder-edited-defaults", "an imported object's `common/defaults.xml` edited",
+      r"common/defaults.xml: defaults: differs from the testbed's contact defaults")
+def _(c):
+    folder = _imported(c)
+    path = folder / "common" / "defaults.xml"
+    path.write_text(path.read_text().replace('friction="1.0 0.005 0.0001"', 'friction="2.0 0.005 0.0001"'))
+    return cli_error(["evaluate", c.model, "--object", folder, "--samples", "1"])
+
+
+cli_case("demonstrate-imported-object", "`demonstrate --object DIR` of an imported object (no grasp types)",
+         r"object: <tmp>/case/block is an imported object: the teacher demonstrates the built-in objects only",
+         lambda c: ["demonstrate", "--object", _imported(c), "--out", c.case / "d.npz"])
+
+
 # --------------------------------------------------------------------------- API
 
 

@@ -14,6 +14,7 @@ command never imports what another needs.
 
 from __future__ import annotations
 
-from graspaff.pipeline.commands import demo, demonstrate, evaluate, experiment, fit, report, tworings
+from graspaff.pipeline.commands import (demo, demonstrate, evaluate, experiment, fit, import_object, report,
+                                       tworings)
 
-MODULES = (demo, demonstrate, fit, evaluate, experiment, report, tworings)
+MODULES = (demo, demonstrate, fit, evaluate, experiment, report, tworings, import_object)

@@ -24,7 +24,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
     p = add_command(subparsers, NAME, HELP, run,
                     description="Generate synthetic demonstrations (NPZ data set, optional tracker log).")
-    p.add_argument("--object", required=True, choices=tuple(OBJECTS), help="object name")
+    # not argparse choices: an imported object's folder gets the teacher's own one-line refusal
+    p.add_argument("--object", required=True, help=f"object name ({', '.join(OBJECTS)})")
     p.add_argument("--out", required=True, help="output data set (.npz)")
     p.add_argument("--seed", type=int, default=0, help="random seed")
     p.add_argument("--n-per-type", type=int, default=None,

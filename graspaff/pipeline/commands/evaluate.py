@@ -24,8 +24,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                     "through the grasp test of docs/spec.md §7 (close, six perturbations). Prints the success "
                     "fraction with its Wilson 95% interval, per component, and the failure reasons.")
     p.add_argument("model", type=Path, help="model JSON (graspaff fit / experiment)")
-    p.add_argument("--object", required=True, help=f"object the model was learned for ({', '.join(OBJECTS)}; "
-                   "the model file must name it)")
+    p.add_argument("--object", required=True, help=f"object the model was learned for ({', '.join(OBJECTS)}, or "
+                   "a folder of graspaff import-object; the model file must name it)")
     p.add_argument("--samples", type=int, default=ExperimentConfig.samples_back, help="postures to sample")
     p.add_argument("--synergy", default=CLOSING_STRATEGIES[0],
                    help=f"closing strategy: {', '.join(CLOSING_STRATEGIES)}")
@@ -47,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
     from sim.hand import CLOSING_STRATEGIES
     from sim.objects import get_object
 
-    get_object(args.object)
+    spec = get_object(args.object)
     check_at_least(args, 1, "samples", "threads")
     check_at_least(args, 0, "seed")
     if args.synergy not in CLOSING_STRATEGIES:
@@ -55,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
                          field="synergy")
     if args.out is not None:
         check_output_file(args.out, "out")
-    model = AffordanceMixture.load(args.model, object_name=args.object)
+    model = AffordanceMixture.load(args.model, object_name=spec.name)
     seeds = np.random.SeedSequence(args.seed).generate_state(2)
     summary, _, _ = sample_back(model, args.object, args.samples, int(seeds[0]), int(seeds[1]),
                                 synergy=args.synergy, n_threads=args.threads, progress=not args.quiet,
