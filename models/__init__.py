@@ -2,5 +2,5 @@
 
 ``pyproject.toml`` maps this folder to the ``sim.models`` package so that the models keep
 their place at the top of the checkout and still travel inside a wheel; code finds them with
-``importlib.resources.files("sim.models")`` (see :data:`sim.scene.MODELS_DIR`).
+``importlib.resources.files("sim.models")`` (see :data:`sim.hand_contract.MODELS_DIR`).
 """

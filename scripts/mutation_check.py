@@ -1,9 +1,10 @@
 """Mutation check of the grasp test's judgement: weaken one part at a time and show that the
 tests pinning it fail (a judgement no test pins could drift without anyone noticing).
 
-Each mutation is a textual edit of one line of ``sim/`` in a scratch copy of the checkout
-(``sim``, ``graspaff``, ``models``, ``tests``); the named test subset then runs there in a
-fresh process. The check passes when the unmutated copy passes and every mutant fails.
+Each mutation is a textual edit of one line of ``sim/`` or of the human-like hand's description
+(``models/mjcf/hand/hand.json``) in a scratch copy of the checkout (``sim``, ``graspaff``,
+``models``, ``tests``); the named test subset then runs there in a fresh process. The check
+passes when the unmutated copy passes and every mutant fails.
 Usage::
 
     .venv/bin/python scripts/mutation_check.py [--tests tests/sim/test_grading.py ...]
@@ -21,6 +22,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 COPIED = ("sim", "graspaff", "models", "tests", "pyproject.toml")
+HAND_FILE = "models/mjcf/hand/hand.json"  # the human-like hand's description (docs/hands.md)
 
 MUTATIONS: tuple[tuple[str, str, str, str], ...] = (
     ("displacement limit 2 cm -> 1 km", "sim/grasp_protocol.py", "MAX_DISPLACEMENT = 0.02", "MAX_DISPLACEMENT = 1000.0"),
@@ -35,12 +37,12 @@ MUTATIONS: tuple[tuple[str, str, str, str], ...] = (
      '        worst = np.fmax(np.asarray(settle_motion, dtype=np.float64), worst)', "        pass"),
     ("pinch may touch the palm", "sim/contacts.py", "    if thumb and tips and not palm:", "    if thumb and tips:"),
     ("wrap without the thumb", "sim/contacts.py", "    if palm and fingers and thumb:", "    if palm and fingers:"),
-    ("auto pinches whatever is off the palm (clearance 20 mm -> 0)", "sim/hand.py", "AUTO_PINCH_CLEARANCE = 0.02",
-     "AUTO_PINCH_CLEARANCE = 0.0"),
-    ("auto never pinches (clearance 20 mm -> 1 m)", "sim/hand.py", "AUTO_PINCH_CLEARANCE = 0.02",
-     "AUTO_PINCH_CLEARANCE = 1.0"),
-    ("palm rays reach the palm's sides (inset 15 mm -> 5 mm)", "sim/placement.py",
-     "PALM_RAY_INSET = (0.005, 0.015)", "PALM_RAY_INSET = (0.005, 0.005)"),
+    ("auto pinches whatever is off the palm (clearance 20 mm -> 0)", HAND_FILE, '"auto_pinch_clearance": 0.02',
+     '"auto_pinch_clearance": 0.0'),
+    ("auto never pinches (clearance 20 mm -> 1 m)", HAND_FILE, '"auto_pinch_clearance": 0.02',
+     '"auto_pinch_clearance": 1.0'),
+    ("palm rays reach the palm's sides (inset 15 mm -> 5 mm)", HAND_FILE,
+     '"palm_ray_inset": [0.005, 0.015]', '"palm_ray_inset": [0.005, 0.005]'),
     ("trials stopped at half the displacement limit", "sim/grading.py",
      "return bool(motion[0] > grasp_protocol.max_displacement or",
      "return bool(motion[0] > 0.5 * grasp_protocol.max_displacement or"),
@@ -60,6 +62,10 @@ def _copy(dest: Path) -> None:
             shutil.copytree(src, dest / name, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
         else:
             shutil.copy2(src, dest / name)
+    # An editable install maps the package sim.models to the checkout's models/; this link makes
+    # the copy's sim.models its own models/ (found first on PYTHONPATH), so a mutated model or
+    # hand description is the one the tests read.
+    (dest / "sim" / "models").symlink_to(Path("..") / "models", target_is_directory=True)
 
 
 def _run_tests(where: Path, tests: list[str]) -> bool:
@@ -87,7 +93,7 @@ def main() -> int:
         for name, rel, old, new in MUTATIONS:
             work = Path(tmp) / "mutant"
             shutil.rmtree(work, ignore_errors=True)
-            shutil.copytree(base, work)
+            shutil.copytree(base, work, symlinks=True)
             path = work / rel
             text = path.read_text()
             if text.count(old) != 1:

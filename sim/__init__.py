@@ -6,15 +6,19 @@ does not pay for dm_control.
 Public API
 ----------
 evaluate_postures(object_name, obj_p_hand, obj_q_hand, *, synergy="auto", seed=0, n_threads=None,
-                  grasp_protocol=DEFAULT_PROTOCOL, record=False)
+                  grasp_protocol=DEFAULT_PROTOCOL, record=False, hand="human")
     The grasp test of docs/spec.md §7 (``sim.grasp_test``).
+HandSpec, get_hand, HANDS
+    The hand contract (docs/hands.md): a hand's checked description, the resolution of a hand
+    argument (a built-in hand's name, a hand folder, a description), the built-in hands
+    (``sim.hand_contract``); every ``hand=`` takes what ``get_hand`` does.
 GraspProtocol, DEFAULT_PROTOCOL, REFERENCE_PROTOCOL, FORMER_PROTOCOL, PROTOCOLS
     Its durations, limits and loads as a value (the default that stops failed trials, the
     reference that runs every step to its end, the former test, all by name;
     ``sim.grasp_protocol``, which imports no MuJoCo).
 contact_class
     The grasp class of a contact set (``sim.contacts``).
-palm_clearance(object_name, obj_p_hand, obj_q_hand), auto_synergy(palm_clearance)
+palm_clearance(object_name, obj_p_hand, obj_q_hand, *, hand), auto_synergy(palm_clearance, hand)
     How far each placed object lies over the palm (``sim.placement``), and the synergy
     ``"auto"`` closes with (``sim.hand``).
 GraspResults, TrialRecord
@@ -24,10 +28,10 @@ KNOWN_OBJECTS
 object_from_mesh(path, *, out, mass=None, density=None, name=None, scale=1.0, repair=None, ...)
     An object folder from a user's OBJ/STL/PLY mesh (``sim.mesh_import``, docs/own_object.md);
     every ``object_name`` above also takes such a folder.
-load_scene, MODELS_DIR
-    The compiled hand + object scene (``sim.scene``).
-SYNERGIES, CLOSING_STRATEGIES
-    Hand synergies and the accepted ``synergy`` values (``sim.hand``).
+load_scene(object_name, hand="human"), MODELS_DIR
+    The compiled hand + object scene (``sim.scene``), the packaged models' folder.
+CLOSING_STRATEGIES
+    The accepted ``synergy`` values (``sim.hand``); a hand's synergies are its ``HandSpec``'s.
 
 The grasp test's parts: ``sim.placement`` (step 1: penetration, palm clearance, back-off),
 ``sim.controls`` (states and control rows of the rollouts), ``sim.contacts``,
@@ -59,8 +63,10 @@ _LAZY = {
     "wilson_interval": "sim.results",
     "load_scene": "sim.scene",
     "object_from_mesh": "sim.mesh_import",
-    "MODELS_DIR": "sim.scene",
-    "SYNERGIES": "sim.hand",
+    "MODELS_DIR": "sim.hand_contract",
+    "HandSpec": "sim.hand_contract",
+    "get_hand": "sim.hand_contract",
+    "HANDS": "sim.hand_contract",
     "CLOSING_STRATEGIES": "sim.hand",
 }
 

@@ -12,26 +12,28 @@ import mujoco
 import numpy as np
 
 from sim.grasp_protocol import GRIP_MIN_SPREAD
-from sim.results import CONTACT_PARTS
+from sim.hand_contract import DEFAULT_HAND, HandSpec, get_hand
 from sim.scene import Scene
 
 
-def contact_class(contact_set: Collection[str]) -> str:
-    """Grasp class of a set of touching hand parts (names of :data:`sim.results.CONTACT_PARTS`).
+def contact_class(contact_set: Collection[str], hand: HandSpec | str = DEFAULT_HAND) -> str:
+    """Grasp class of a set of touching parts of ``hand`` (``HandSpec.contact_parts``; default
+    the human-like hand).
 
-    ``"pinch"``: the thumb (its distal or proximal phalanx) and at least one fingertip (a
-    finger's distal segment) touch, the palm does not; ``"wrap"``: the palm, at least one
-    finger segment and the thumb touch; ``"other"`` otherwise. The thumb's metacarpal lies in
-    the thenar eminence of the palm, so its contact counts as a palm contact here.
+    ``"pinch"``: the thumb (a body of ``thumb_parts``) and at least one fingertip (a finger's
+    last segment) touch, the palm (``palm_parts``) does not; ``"wrap"``: the palm, at least one
+    finger segment and the thumb touch; ``"other"`` otherwise. The human-like hand's thumb
+    metacarpal lies in the thenar eminence of the palm, so its ``palm_parts`` name it too.
     """
+    spec = get_hand(hand)
     parts = set(contact_set)
-    unknown = parts - set(CONTACT_PARTS)
+    unknown = parts - set(spec.contact_parts)
     if unknown:
-        raise ValueError(f"contact_set: not hand parts: {sorted(unknown)}")
-    palm = bool(parts & {"palm", "thumb_metacarpal"})
-    thumb = bool(parts & {"thumb_distal", "thumb_proximal"})
-    tips = any(p.endswith("_distal") and not p.startswith("thumb") for p in parts)
-    fingers = any(not p.startswith(("thumb", "palm")) for p in parts)
+        raise ValueError(f"contact_set: not parts of hand {spec.name!r}: {sorted(unknown)}")
+    palm = bool(parts & set(spec.palm_parts))
+    thumb = bool(parts & set(spec.thumb_parts))
+    tips = bool(parts & set(spec.fingertips))
+    fingers = bool(parts & set(spec.finger_parts))
     if thumb and tips and not palm:
         return "pinch"
     if palm and fingers and thumb:

@@ -17,6 +17,7 @@ import numpy as np
 from sim.contacts import normal_force
 from sim.grasp_protocol import GRAVITY, PUSH_DIRECTIONS, PhaseSteps
 from sim.hand import synergy_vector
+from sim.hand_contract import OPEN
 from sim.scene import Scene
 
 STATE_SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS.value
@@ -41,7 +42,7 @@ def initial_states(scene: Scene, obj_p_hand: np.ndarray, obj_q_hand: np.ndarray,
     a = scene.hand_qpos_adr
     qpos[:, a : a + 3] = obj_p_hand
     qpos[:, a + 3 : a + 7] = obj_q_hand
-    qpos[:, scene.finger_qpos_adr] = synergy_vector("open", scene.hand_actuators)
+    qpos[:, scene.finger_qpos_adr] = synergy_vector(OPEN, scene.hand_actuators, scene.hand)
     o = scene.obj_qpos_adr
     qpos[:, o : o + 7] = (0, 0, 0, 1, 0, 0, 0)
     states = np.zeros((obj_p_hand.shape[0], mujoco.mj_stateSize(model, STATE_SPEC)))
@@ -68,7 +69,7 @@ def set_state(scene: Scene, data: mujoco.MjData, state: np.ndarray, control: np.
 def closing_targets(scene: Scene, synergy: str) -> np.ndarray:
     """Servo targets of ``synergy`` (``"precision"`` or ``"power"``; ``"auto"`` resolved by
     :func:`sim.hand.auto_synergy` first) in the scene's actuator order."""
-    return synergy_vector(synergy, scene.hand_actuators)
+    return synergy_vector(synergy, scene.hand_actuators, scene.hand)
 
 
 def hold_controls(

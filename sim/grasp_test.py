@@ -110,6 +110,7 @@ from sim.grasp_protocol import (
     get_protocol,
 )
 from sim.hand import CLOSING_STRATEGIES, auto_synergy
+from sim.hand_contract import DEFAULT_HAND, HandSpec, get_hand
 from sim.kinematics import hand_pose_of_object, motion_from
 from sim.objects import get_object
 from sim.placement import approach, check_postures, palm_clearance_in, placement_report
@@ -157,6 +158,7 @@ def evaluate_postures(
     n_threads: int | None = None,
     grasp_protocol: GraspProtocol | str = DEFAULT_PROTOCOL,
     record: bool = False,
+    hand: HandSpec | str = DEFAULT_HAND,
 ) -> GraspResults:
     """Run the grasp test of docs/spec.md §7 for every posture.
 
@@ -185,6 +187,9 @@ def evaluate_postures(
     record : bool
         Also return per trial the object's pose in the hand frame over time
         (``GraspResults.records``).
+    hand : HandSpec, str or path-like
+        The hand that grasps (:func:`sim.hand_contract.get_hand`: a built-in hand's name, a
+        hand folder, or a description; docs/hands.md), default the human-like hand.
 
     Returns
     -------
@@ -193,12 +198,14 @@ def evaluate_postures(
     Raises
     ------
     ValueError
-        Unknown object (the message lists the known ones), bad shapes, non-finite or non-unit
-        postures (the message names the argument and the offending indices), unknown or
-        missing synergy, bad ``n_threads``, ``seed``, ``grasp_protocol`` or ``record``. All
-        checks happen before any simulation.
+        Unknown object (the message lists the known ones), unknown hand or one whose
+        description does not hold in its model (``InputError`` naming the field), bad shapes,
+        non-finite or non-unit postures (the message names the argument and the offending
+        indices), unknown or missing synergy, bad ``n_threads``, ``seed``, ``grasp_protocol``
+        or ``record``. All checks happen before any simulation.
     """
     get_object(object_name)
+    hand = get_hand(hand)
     p, q = check_postures(obj_p_hand, obj_q_hand)
     names = _check_synergy(synergy, p.shape[0])
     threads = _check_n_threads(n_threads)
@@ -207,7 +214,7 @@ def evaluate_postures(
     grasp_protocol = get_protocol(grasp_protocol)
     if not isinstance(record, (bool, np.bool_)):
         raise ValueError(f"record must be a bool, got {record!r}")
-    return run_trials(load_scene(object_name), p, q, names, seed=int(seed), n_threads=threads,
+    return run_trials(load_scene(object_name, hand), p, q, names, seed=int(seed), n_threads=threads,
                       grasp_protocol=grasp_protocol, record=bool(record))  # fmt: skip
 
 
@@ -279,7 +286,8 @@ def run_trials(
 
     :func:`evaluate_postures` is the public entry point; this one exists so that tests and
     benchmarks can run the protocol on a modified scene (e.g. absurd gains, to check that an
-    unstable trial is reported rather than raised).
+    unstable trial is reported rather than raised). The hand is the scene's
+    (``load_scene(object_name, hand)``).
     """
     n = obj_p_hand.shape[0]
     scene = _with_options(scene, grasp_protocol)
@@ -301,7 +309,8 @@ def run_trials(
         elif out.penetration > grasp_protocol.penetration_limit:
             out.reason = "penetration"
         out.palm_clearance = palm_clearance_in(scene, datas[0])
-    closed_with = np.array([_resolve_synergy(s, o.palm_clearance) for s, o in zip(synergy, outcomes)], dtype=object)
+    closed_with = np.array([_resolve_synergy(s, o.palm_clearance, scene.hand) for s, o in zip(synergy, outcomes)],
+                           dtype=object)
 
     runner = rollout.Rollout(nthread=n_threads if n_threads > 1 else 0)
     try:
@@ -366,7 +375,7 @@ def _results(
         grip_force=np.array([o.grip_force for o in outcomes], dtype=np.float64),
         grip_force_target=np.array([o.grip_target for o in outcomes], dtype=np.float64),
         contact_set=tuple(o.contact_set for o in outcomes),
-        contact_class=np.array([contact_class(o.contact_set) for o in outcomes], dtype=str),
+        contact_class=np.array([contact_class(o.contact_set, scene.hand) for o in outcomes], dtype=str),
         approach_offset=np.array([o.approach_offset for o in outcomes], dtype=np.float64),
         records=records,
         meta={
@@ -392,31 +401,34 @@ def _with_options(scene: Scene, grasp_protocol: GraspProtocol) -> Scene:
     return dataclasses.replace(scene, model=model)
 
 
-def _resolve_synergy(name: str, palm_clearance: float) -> str:
+def _resolve_synergy(name: str, palm_clearance: float, hand: HandSpec) -> str:
     """The synergy a posture closes with: ``name``, or for ``"auto"`` the one its palm clearance
     chooses (:func:`sim.hand.auto_synergy`)."""
-    return auto_synergy(palm_clearance) if name == "auto" else name
+    return auto_synergy(palm_clearance, hand) if name == "auto" else name
 
 
 def as_auto(results: GraspResults, obj_p_hand: ArrayLike, obj_q_hand: ArrayLike, *,
-            n_threads: int | None = None) -> GraspResults:
+            n_threads: int | None = None, hand: HandSpec | str = DEFAULT_HAND) -> GraspResults:
     """The results ``"auto"`` gives on the postures ``results`` were run on, from those results.
 
     An ``"auto"`` trial that closes with the synergy a posture was run with is that trial,
     bitwise (``auto`` chooses from the palm clearance at placement, which ``results`` holds):
     only the postures for which :func:`sim.hand.auto_synergy` chooses otherwise are simulated,
     with the protocol and seed recorded in ``results.meta``. Every field then equals a full
-    ``"auto"`` run's (``synergy`` reads ``"auto"``).
+    ``"auto"`` run's (``synergy`` reads ``"auto"``). ``hand`` is the hand ``results`` were run
+    with (default the human-like hand).
     """
+    hand = get_hand(hand)
     p, q = check_postures(obj_p_hand, obj_q_hand)
     if p.shape[0] != len(results):
         raise ValueError(f"obj_p_hand: expected the {len(results)} postures of results, got {p.shape[0]}")
-    other = np.array([_resolve_synergy("auto", c) for c in results.palm_clearance], dtype=str) != results.closed_with
+    auto = np.array([_resolve_synergy("auto", c, hand) for c in results.palm_clearance], dtype=str)
+    other = auto != results.closed_with
     merged = results
     if other.any():
         rerun = evaluate_postures(results.object_name, p[other], q[other], synergy="auto", seed=results.meta["seed"],
-                                  n_threads=n_threads,
-                                  grasp_protocol=GraspProtocol(**results.meta["protocol"]))  # fmt: skip
+                                  n_threads=n_threads, grasp_protocol=GraspProtocol(**results.meta["protocol"]),
+                                  hand=hand)  # fmt: skip
         merged = results.with_rows(other, rerun)
     return dataclasses.replace(merged, synergy=np.full(len(results), "auto"))
 
@@ -647,21 +659,22 @@ def close_hand(
     obj_q_hand: ArrayLike,
     synergy: str,
     grasp_protocol: GraspProtocol | str = DEFAULT_PROTOCOL,
+    hand: HandSpec | str = DEFAULT_HAND,
 ) -> tuple[Scene, mujoco.MjData]:
     """Scene and data after the close, grip, release and settle of one posture, as the test
-    runs them.
+    runs them, with ``hand`` (default the human-like hand).
 
     For inspection and rendering (``scripts/show_grasp.py``); the grasp test itself batches
     these phases inside :func:`run_trials`.
     """
     p, q = check_postures(obj_p_hand, obj_q_hand)
     grasp_protocol = get_protocol(grasp_protocol)
-    scene = _with_options(load_scene(object_name), grasp_protocol)
+    scene = _with_options(load_scene(object_name, hand), grasp_protocol)
     steps = PhaseSteps.of(grasp_protocol, scene.model.opt.timestep)
     data = mujoco.MjData(scene.model)
     (name,) = _check_synergy(synergy, 1)
     placement_report(scene, data, p[0], q[0])
-    name = _resolve_synergy(name, palm_clearance_in(scene, data))
+    name = _resolve_synergy(name, palm_clearance_in(scene, data), scene.hand)
     init = initial_states(scene, p, q, data)
     runner = rollout.Rollout(nthread=0)
     try:

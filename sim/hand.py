@@ -1,12 +1,14 @@
 """Hand control: grasp synergies as servo targets, and the "auto" closing strategy.
 
-Every finger joint of ``models/mjcf/hand/hand.xml`` has a position servo with a force limit
-(``forcerange``), so a servo target that lies *beyond* the contact closes the finger until it
-touches and then squeezes with (at most) the servo's force limit: fingers stop on contact.
-A closing strategy is therefore one target vector held constant while the fingers close; the
-joint damping sets how fast they travel (0.2–0.5 s from open to closed in free space).
+Every finger actuator of a hand (docs/hands.md; :class:`sim.hand_contract.HandSpec`) is a
+position servo with a force limit (``forcerange``), so a servo target that lies *beyond* the
+contact closes the finger until it touches and then squeezes with (at most) the servo's force
+limit: fingers stop on contact. A closing strategy is therefore one target vector held constant
+while the fingers close; the joint damping sets how fast they travel (0.2–0.5 s from open to
+closed in free space, for the human-like hand).
 
-Synergies (joint targets in radians; joints not listed are 0):
+The synergies of the human-like hand (``models/mjcf/hand/hand.json``, their one source; joint
+targets in radians, joints not named are 0):
 
 ``open``
     fingers straight, thumb flat beside the palm and swung away from it toward the wrist side
@@ -30,7 +32,7 @@ placement, as a person chooses a pinch or a wrap from what they see before the f
 The grasp test measures the object's *palm clearance* (``sim.placement.palm_clearance``: the
 shortest ray from a grid over the palm's skin, along the palm normal, to the object; infinite
 when nothing lies over the palm) and :func:`auto_synergy` picks ``"precision"`` when it exceeds
-:data:`AUTO_PINCH_CLEARANCE` (the object lies out between the fingertips and the thumb, where
+the hand's ``auto_pinch_clearance`` (the object lies out between the fingertips and the thumb, where
 a pinch holds it) and ``"power"`` otherwise (the object lies on or just above the palm, where a
 wrap closes round it). The whole close then runs with that synergy's targets.
 
@@ -43,103 +45,67 @@ plate's rim (1/16, own 13/16). Measured per family in ``docs/sim.md``.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
-from types import MappingProxyType
+from collections.abc import Sequence
 
 import numpy as np
 
-FINGERS = ("index", "middle", "ring", "little")
+from sim.hand_contract import CLOSING_SYNERGIES, DEFAULT_HAND, HandSpec, get_hand
 
-JOINTS: tuple[str, ...] = tuple(
-    f"{f}_{j}" for f in FINGERS for j in ("abd", "mcp", "pip", "dip")
-) + ("thumb_cmc_abd", "thumb_cmc_flex", "thumb_mcp", "thumb_ip")
-"""Finger joints (= servo names) of the hand model, in the model's actuator order."""
-
-
-def _targets(**joint_values: float) -> Mapping[str, float]:
-    unknown = set(joint_values) - set(JOINTS)
-    if unknown:
-        raise ValueError(f"synergy: unknown joints {sorted(unknown)}")
-    return MappingProxyType({j: float(joint_values.get(j, 0.0)) for j in JOINTS})
-
-
-_OPEN = _targets(thumb_cmc_abd=0.0, thumb_cmc_flex=-0.7)
-
-_PRECISION = _targets(
-    index_mcp=1.42, index_pip=1.28, index_dip=0.47,
-    middle_mcp=1.42, middle_pip=1.28, middle_dip=0.47,
-    ring_mcp=0.5, ring_pip=0.5, ring_dip=0.3,
-    little_mcp=0.5, little_pip=0.5, little_dip=0.3,
-    thumb_cmc_abd=1.46, thumb_cmc_flex=0.93, thumb_mcp=-0.04, thumb_ip=1.02,
-)  # fmt: skip
-
-_POWER = _targets(
-    index_mcp=1.5, index_pip=1.7, index_dip=1.2,
-    middle_mcp=1.5, middle_pip=1.7, middle_dip=1.2,
-    ring_mcp=1.5, ring_pip=1.7, ring_dip=1.2,
-    little_mcp=1.5, little_pip=1.7, little_dip=1.2,
-    thumb_cmc_abd=0.9, thumb_cmc_flex=0.9, thumb_mcp=0.6, thumb_ip=0.8,
-)  # fmt: skip
-
-SYNERGIES: Mapping[str, Mapping[str, float]] = MappingProxyType(
-    {"open": _OPEN, "precision": _PRECISION, "power": _POWER}
-)
-"""Named synergies: joint name -> servo target (rad)."""
-
-CLOSING_STRATEGIES = ("auto", "precision", "power")
+CLOSING_STRATEGIES = ("auto", *CLOSING_SYNERGIES)
 """Values accepted by ``evaluate_postures(synergy=...)``."""
 
 
-def synergy_vector(name: str, joints: Sequence[str] = JOINTS) -> np.ndarray:
-    """Servo targets of synergy ``name`` as a vector ordered like ``joints``.
+def synergy_vector(name: str, joints: Sequence[str] | None = None, hand: HandSpec | str = DEFAULT_HAND) -> np.ndarray:
+    """Servo targets of ``hand``'s synergy ``name`` as a vector ordered like ``joints``.
 
     Parameters
     ----------
     name : str
         ``"open"``, ``"precision"`` or ``"power"``.
-    joints : sequence of str
-        Joint/servo names giving the order (default: :data:`JOINTS`).
+    joints : sequence of str, optional
+        Actuator names giving the order (default: the hand's ``actuators``).
+    hand : HandSpec, str or path-like
+        The hand (:func:`sim.hand_contract.get_hand`), default the human-like hand.
 
     Returns
     -------
     numpy.ndarray
         Shape ``(len(joints),)``.
     """
-    if name not in SYNERGIES:
-        raise ValueError(f"synergy: unknown synergy {name!r}; known: {sorted(SYNERGIES)}")
-    targets = SYNERGIES[name]
-    missing = [j for j in joints if j not in targets]
+    spec = get_hand(hand)
+    targets = spec.synergy(name)
+    order = spec.actuators if joints is None else tuple(joints)
+    missing = [j for j in order if j not in targets]
     if missing:
-        raise ValueError(f"joints: not joints of the hand: {missing}")
-    return np.array([targets[j] for j in joints], dtype=np.float64)
+        raise ValueError(f"joints: not actuators of hand {spec.name!r}: {missing}")
+    return np.array([targets[j] for j in order], dtype=np.float64)
 
 
-AUTO_PINCH_CLEARANCE = 0.02
-"""Palm clearance (m) above which ``auto`` closes as a pinch (``"precision"``).
-
-Measured on 400 noise-free postures of every teacher family (``docs/sim.md``): the power
-families' objects lie within 14 mm of the palm (the spoon's handle end and the plate's hollow
-underside are the farthest; 25 of the 400 hammer wraps, frames that the teacher's rest on the
-object backed off 2–3 cm from the head, lie farther), the precision families' at least 39 mm
-above it or beyond the palm's end, except the spray bottle's neck pinch (0–25 mm: the palm
-behind the neck)."""
-
-
-def auto_synergy(palm_clearance: float) -> str:
+def auto_synergy(palm_clearance: float, hand: HandSpec | str = DEFAULT_HAND) -> str:
     """The synergy ``auto`` closes with, from the object's palm clearance at placement.
+
+    The human-like hand's threshold (``auto_pinch_clearance``, 20 mm) was measured on 400
+    noise-free postures of every teacher family (``docs/sim.md``): the power families' objects
+    lie within 14 mm of the palm (the spoon's handle end and the plate's hollow underside are the
+    farthest; 25 of the 400 hammer wraps, frames that the teacher's rest on the object backed off
+    2–3 cm from the head, lie farther), the precision families' at least 39 mm above it or beyond
+    the palm's end, except the spray bottle's neck pinch (0–25 mm: the palm behind the neck).
 
     Parameters
     ----------
     palm_clearance : float
         Shortest distance (m) along the palm normal from the palm's skin to the object, ``inf``
         when nothing lies over the palm (``sim.placement.palm_clearance``).
+    hand : HandSpec, str or path-like
+        The hand whose ``auto_pinch_clearance`` decides, default the human-like hand.
 
     Returns
     -------
     str
-        ``"precision"`` when ``palm_clearance > AUTO_PINCH_CLEARANCE``, ``"power"`` otherwise.
+        ``"precision"`` when ``palm_clearance`` exceeds the hand's ``auto_pinch_clearance``,
+        ``"power"`` otherwise.
     """
     clearance = float(palm_clearance)
     if np.isnan(clearance) or clearance < 0.0:
         raise ValueError(f"palm_clearance: must be a distance >= 0 (m), got {palm_clearance!r}")
-    return "precision" if clearance > AUTO_PINCH_CLEARANCE else "power"
+    return "precision" if clearance > get_hand(hand).auto_pinch_clearance else "power"

@@ -23,14 +23,9 @@ from sim.contacts import hand_object_contacts
 from sim.controls import hold_control, initial_states, set_state
 from sim.grasp_protocol import APPROACH_MAX, APPROACH_STEP, GraspProtocol
 from sim.hand import synergy_vector
+from sim.hand_contract import DEFAULT_HAND, OPEN, HandSpec
 from sim.objects import get_object
 from sim.scene import Scene, load_scene
-
-PALM_RAYS = 5  # per side of the palm clearance's ray grid: 2 cm apart along the palm, 1.25 cm across
-# m from the palm's wrist and finger ends, and from its sides: a ray at a side edge meets what a
-# pinch passes beside (the hammer's head, 1-6 mm from the palm's corner in 8-15 % of the hammer's
-# pinches), while a wrapped handle or a plate lies across the middle of the palm
-PALM_RAY_INSET = (0.005, 0.015)
 
 
 def check_postures(obj_p_hand: ArrayLike, obj_q_hand: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
@@ -56,7 +51,7 @@ def placement_report(
 ) -> tuple[float, int]:
     """(deepest hand–object penetration in m, hand bodies touching the object) of one posture at
     placement, fingers open; leaves ``data`` at that placement (after ``mj_forward``)."""
-    open_hand = synergy_vector("open", scene.hand_actuators)
+    open_hand = synergy_vector(OPEN, scene.hand_actuators, scene.hand)
     state = initial_states(scene, obj_p_hand[None], obj_q_hand[None], data)[0]
     set_state(scene, data, state, hold_control(scene, open_hand, 0.0, obj_p_hand, obj_q_hand, "drop"))
     sel, geoms = hand_object_contacts(scene, data)
@@ -68,9 +63,15 @@ def placement_report(
 
 def palm_clearance_in(scene: Scene, data: mujoco.MjData) -> float:
     """Shortest distance (m) from the palm's skin to the object along the palm normal, over a
-    grid of :data:`PALM_RAYS` x :data:`PALM_RAYS` points inset :data:`PALM_RAY_INSET` (along,
-    across) from the palm's edges, in ``data`` (after ``mj_forward``); ``inf`` when no ray
-    meets the object.
+    grid of ``palm_rays`` x ``palm_rays`` points inset ``palm_ray_inset`` (along, across) from
+    the palm's edges (the scene's :class:`~sim.hand_contract.HandSpec`), in ``data`` (after
+    ``mj_forward``); ``inf`` when no ray meets the object.
+
+    The human-like hand's grid (5 x 5: 2 cm apart along the palm, 1.25 cm across) stays 5 mm
+    inside the palm's wrist and finger ends and 15 mm inside its sides: a ray at a side edge
+    meets what a pinch passes beside (the hammer's head, 1-6 mm from the palm's corner in 8-15 %
+    of the hammer's pinches), while a wrapped handle or a plate lies across the middle of the
+    palm.
 
     A ray that meets a hand segment first is blocked (the open hand holds nothing over the
     palm, so that only happens in hand poses the test does not start from).
@@ -83,9 +84,10 @@ def palm_clearance_in(scene: Scene, data: mujoco.MjData) -> float:
     body = int(model.geom_bodyid[g])
     hit = np.zeros(1, dtype=np.int32)
     best = np.inf
-    along, across = PALM_RAY_INSET
-    for x in np.linspace(-half[0] + along, half[0] - along, PALM_RAYS):
-        for y in np.linspace(-half[1] + across, half[1] - across, PALM_RAYS):
+    along, across = scene.hand.palm_ray_inset
+    rays = scene.hand.palm_rays
+    for x in np.linspace(-half[0] + along, half[0] - along, rays):
+        for y in np.linspace(-half[1] + across, half[1] - across, rays):
             start = data.geom_xpos[g] + frame @ np.array([x, y, half[2]])
             dist = mujoco.mj_ray(model, data, start, normal, None, 1, body, hit)
             if dist >= 0.0 and scene.obj_geom_mask[hit[0]]:
@@ -93,11 +95,13 @@ def palm_clearance_in(scene: Scene, data: mujoco.MjData) -> float:
     return float(best)
 
 
-def palm_clearance(object_name: str, obj_p_hand: ArrayLike, obj_q_hand: ArrayLike) -> np.ndarray:
+def palm_clearance(
+    object_name: str, obj_p_hand: ArrayLike, obj_q_hand: ArrayLike, *, hand: HandSpec | str = DEFAULT_HAND
+) -> np.ndarray:
     """Palm clearance (m, ``inf`` when nothing lies over the palm) of each posture at
     placement, fingers open: what ``"auto"`` chooses its synergy from
-    (:func:`sim.hand.auto_synergy`)."""
-    scene, data, p, q = _placement_inputs(object_name, obj_p_hand, obj_q_hand)
+    (:func:`sim.hand.auto_synergy`). ``hand``: :func:`sim.hand_contract.get_hand`."""
+    scene, data, p, q = _placement_inputs(object_name, obj_p_hand, obj_q_hand, hand)
     clearance = np.empty(p.shape[0])
     for k in range(p.shape[0]):
         placement_report(scene, data, p[k], q[k])
@@ -105,10 +109,13 @@ def palm_clearance(object_name: str, obj_p_hand: ArrayLike, obj_q_hand: ArrayLik
     return clearance
 
 
-def placement_penetration(object_name: str, obj_p_hand: ArrayLike, obj_q_hand: ArrayLike) -> np.ndarray:
+def placement_penetration(
+    object_name: str, obj_p_hand: ArrayLike, obj_q_hand: ArrayLike, *, hand: HandSpec | str = DEFAULT_HAND
+) -> np.ndarray:
     """Deepest hand–object penetration (m, 0 when clear) of each posture at placement, with the
-    fingers at the ``open`` synergy: step 1 of the test without running it."""
-    scene, data, p, q = _placement_inputs(object_name, obj_p_hand, obj_q_hand)
+    fingers at the ``open`` synergy: step 1 of the test without running it. ``hand``:
+    :func:`sim.hand_contract.get_hand`."""
+    scene, data, p, q = _placement_inputs(object_name, obj_p_hand, obj_q_hand, hand)
     return np.array([placement_report(scene, data, p[k], q[k])[0] for k in range(p.shape[0])])
 
 
@@ -119,9 +126,11 @@ def back_off(
     *,
     step: float = APPROACH_STEP,
     max_offset: float = APPROACH_MAX,
+    hand: HandSpec | str = DEFAULT_HAND,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Each posture moved back along the hand's −z in ``step`` increments until the open hand
     does not penetrate the object (at most ``max_offset``): the approach of step 1 as a function.
+    ``hand``: :func:`sim.hand_contract.get_hand`.
 
     Returns
     -------
@@ -129,7 +138,7 @@ def back_off(
         The placed ``obj_p_hand`` (N, 3) and the back-off distance of each posture (N,), m;
         postures that start clear are returned unchanged with distance 0.
     """
-    scene, data, p, q = _placement_inputs(object_name, obj_p_hand, obj_q_hand)
+    scene, data, p, q = _placement_inputs(object_name, obj_p_hand, obj_q_hand, hand)
     placed, offsets = p.copy(), np.zeros(p.shape[0])
     for k in range(p.shape[0]):
         if placement_report(scene, data, p[k], q[k])[0] > 0.0:
@@ -150,10 +159,10 @@ def approach(
 
 
 def _placement_inputs(
-    object_name: str, obj_p_hand: ArrayLike, obj_q_hand: ArrayLike
+    object_name: str, obj_p_hand: ArrayLike, obj_q_hand: ArrayLike, hand: HandSpec | str
 ) -> tuple[Scene, mujoco.MjData, np.ndarray, np.ndarray]:
     get_object(object_name)  # an unknown object is refused here, naming the known ones
-    scene = load_scene(object_name)
+    scene = load_scene(object_name, hand)
     return (scene, mujoco.MjData(scene.model), *check_postures(obj_p_hand, obj_q_hand))
 
 

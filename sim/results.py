@@ -16,15 +16,6 @@ from graspaff.statistics import wilson_interval
 REASONS = ("ok", "penetration", "unstable", "no_contact", "slip", "lost_contact")
 """Every value ``GraspResults.reason`` can take (see ``docs/sim.md``)."""
 
-CONTACT_PARTS = (
-    "palm",
-    *(f"{f}_{s}" for f in ("index", "middle", "ring", "little") for s in ("proximal", "middle", "distal")),
-    "thumb_metacarpal",
-    "thumb_proximal",
-    "thumb_distal",
-)
-"""Hand parts a contact set is made of: the palm, each finger's segments, the thumb's."""
-
 CONTACT_CLASSES = ("pinch", "wrap", "other")
 """Values of ``GraspResults.contact_class`` (``sim.contacts.contact_class``)."""
 
@@ -114,7 +105,7 @@ class GraspResults:
     grip_force_target : numpy.ndarray of float
         The human-range grip's target, N (NaN without ``human_grip`` or when not run).
     contact_set : tuple of tuple of str
-        Hand parts (:data:`CONTACT_PARTS`) touching the object after the settle.
+        Hand parts (the hand's ``HandSpec.contact_parts``) touching the object after the settle.
     contact_class : numpy.ndarray of str
         ``"pinch"``, ``"wrap"`` or ``"other"`` of that contact set.
     approach_offset : numpy.ndarray of float

@@ -4,8 +4,10 @@ The scene is built from the model files, never from copied XML:
 
 * an arena (``models/mjcf/common/options.xml`` + ``defaults.xml``) with a mocap body
   ``hand_mocap`` at the world origin and a world-fixed site ``perturb_ref``;
-* ``models/mjcf/hand/hand.xml`` attached on a frame with a free joint, welded (stiffly) to the
-  mocap body, so the hand holds its pose against contact forces without an arm;
+* the hand's MJCF (a :class:`~sim.hand_contract.HandSpec`, default the human-like hand,
+  ``models/mjcf/hand/hand.xml``; docs/hands.md) attached on a frame with a free joint, welded
+  (stiffly) to the mocap body, so the hand holds its pose against contact forces without an
+  arm; the hand's description is checked against the model here;
 * ``models/mjcf/<name>/<name>.xml`` attached on a frame with a free joint at the world origin,
   plus a weld ``object_hold`` of that frame to the world, which the grasp test's ``"drop"``
   release switches on while the fingers close and off at once afterwards (``eq_active``);
@@ -21,7 +23,7 @@ The scene is built from the model files, never from copied XML:
   control vector of ``mujoco.rollout`` stays small (``xfrc_applied`` would add 6 numbers per
   body per step).
 
-Compiled scenes are cached per object name.
+Compiled scenes are cached per object and hand.
 """
 
 from __future__ import annotations
@@ -29,7 +31,6 @@ from __future__ import annotations
 import functools
 import warnings
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 
 import mujoco
@@ -40,13 +41,9 @@ with warnings.catch_warnings():
     warnings.filterwarnings("ignore", message=".*DISPLAY environment variable is missing")
     from dm_control import mjcf
 
+from sim.hand_contract import DEFAULT_HAND, MODELS_DIR, HandSpec, check_hand_mjcf, check_hand_model, get_hand
 from sim.objects import ObjectSpec, get_object
 
-MODELS_DIR: Path = Path(str(resources.files("sim.models") / "mjcf"))
-"""Folder holding one sub-folder per MJCF model (``hand``, ``hammer``, ``common``, ...): the
-package data of ``sim.models``, which is ``models/mjcf/`` of a checkout."""
-
-HAND_NAME = "hand"
 WELD_SOLREF = (0.004, 1.0)  # two timesteps: as stiff as the 2 ms step integrates stably
 PERTURB_ACTUATORS = ("perturb_x", "perturb_y", "perturb_z")
 HOLD_ACTUATORS = ("hold_x", "hold_y", "hold_z", "hold_rx", "hold_ry", "hold_rz")
@@ -78,6 +75,8 @@ class Scene:
     ----------
     name : str
         Object name (a key of ``sim.objects.OBJECTS``, or an imported object's own name).
+    hand : HandSpec
+        The hand's description (docs/hands.md), checked against ``model``.
     model : mujoco.MjModel
         The compiled model. Treat as read-only: it is shared through the cache.
     hand_qpos_adr, obj_qpos_adr : int
@@ -89,7 +88,7 @@ class Scene:
     hand_act : numpy.ndarray
         Actuator ids of the finger servos.
     hand_actuators : tuple of str
-        Short names (without the ``hand/`` prefix) of those servos, same order.
+        Short names (without the hand model's name prefix) of those servos, same order.
     perturb_act : numpy.ndarray
         Actuator ids of the x, y, z perturbation forces.
     hold_act : numpy.ndarray
@@ -101,8 +100,7 @@ class Scene:
     obj_geom_mask : numpy.ndarray
         Boolean mask over geoms: True for the object's collision geoms.
     palm_geom : int
-        Id of the palm's collision box (its +z face is the palm's skin, the hand frame's
-        xy-plane).
+        Id of the palm's collision box (``HandSpec.palm_geom``: its +z face is the palm's skin).
     hand_geom_mask : numpy.ndarray
         Boolean mask over geoms: True for the hand's collision geoms.
     obj_mass : float
@@ -117,6 +115,7 @@ class Scene:
     """
 
     name: str
+    hand: HandSpec
     model: mujoco.MjModel
     hand_qpos_adr: int
     obj_qpos_adr: int
@@ -154,17 +153,22 @@ def object_model_path(spec: ObjectSpec) -> Path:
     return spec.folder / spec.name / f"{spec.name}.xml"
 
 
-def build_mjcf(object_name: str) -> mjcf.RootElement:
-    """Return the (uncompiled) dm_control MJCF tree of the hand + ``object_name`` scene.
+def build_mjcf(object_name: str, hand: HandSpec | str = DEFAULT_HAND) -> mjcf.RootElement:
+    """Return the (uncompiled) dm_control MJCF tree of the ``hand`` + ``object_name`` scene.
 
     ``object_name`` is a built-in object's name or an imported object's folder
-    (:func:`sim.objects.get_object`). The object's free joint sits at the world origin; the
+    (:func:`sim.objects.get_object`), ``hand`` a hand's name, folder or description
+    (:func:`sim.hand_contract.get_hand`). The object's free joint sits at the world origin; the
     perturbation actuators' site is at the origin of the object frame until :func:`load_scene`
     moves it to the centre of mass.
     """
     spec = get_object(object_name)
+    hand_spec = get_hand(hand)
     arena = mjcf.from_xml_string(_ARENA_XML, model_dir=str(MODELS_DIR))
-    hand = mjcf.from_path(str(model_path(HAND_NAME)))
+    hand = mjcf.from_path(str(hand_spec.model))
+    check_hand_mjcf(hand_spec, hand)
+    if hand.model == spec.name:
+        hand_spec.refuse("model", f"the MJCF model is named {hand.model!r} like the object: rename one")
     obj = mjcf.from_path(str(object_model_path(spec)))
 
     hand_frame = arena.attach(hand)
@@ -214,30 +218,41 @@ def _add_site_actuators(
         arena.actuator.add("general", name=name, site=site, refsite=refsite, gear=gear, **attributes)
 
 
-def _compile(object_name: str) -> mujoco.MjModel:
-    root = build_mjcf(object_name)
+def _compile(object_name: str, hand: HandSpec) -> mujoco.MjModel:
+    root = build_mjcf(object_name, hand)
     return mujoco.MjModel.from_xml_string(root.to_xml_string(), assets=root.get_assets())
 
 
-@functools.lru_cache(maxsize=None)
-def load_scene(object_name: str) -> Scene:
-    """Compile (once per process, cached) the hand + ``object_name`` grasp-test scene.
+def load_scene(object_name: str, hand: HandSpec | str = DEFAULT_HAND) -> Scene:
+    """Compile (once per process and hand, cached) the ``hand`` + ``object_name`` grasp-test scene.
 
     Parameters
     ----------
     object_name : str or path-like
         A key of ``sim.objects.OBJECTS`` or an imported object's folder; unknown names raise
         ``ValueError`` listing them.
+    hand : HandSpec, str or path-like
+        The hand (:func:`sim.hand_contract.get_hand`), default the human-like hand; a hand
+        whose description does not hold in its model raises ``InputError`` naming the field.
 
     Returns
     -------
     Scene
     """
+    return _load_scene(object_name, get_hand(hand))
+
+
+@functools.lru_cache(maxsize=None)
+def _load_scene(object_name: str, hand: HandSpec) -> Scene:
     obj_spec = get_object(object_name)
     name = obj_spec.name
-    model = _compile(object_name)
-    # dm_control names an attachment frame "<model>/" and its joint "<model>/<joint>/".
-    hand_jnt = model.joint(int(model.body(f"{HAND_NAME}/").jntadr[0]))
+    model = _compile(object_name, hand)
+    # dm_control names an attachment frame "<model>/" and its joint "<model>/<joint>/"; the
+    # hand's frame is the body its mocap weld holds, and its name is the prefix of the hand's.
+    hand_root = int(model.eq_obj2id[model.equality("hand_weld").id])
+    prefix = model.body(hand_root).name
+    check_hand_model(hand, model, prefix, hand_root)
+    hand_jnt = model.joint(int(model.body_jntadr[hand_root]))
     obj_jnt = model.joint(int(model.body(f"{name}/").jntadr[0]))
     obj_body = model.body(f"{name}/{name}")
     # Site "com" sits at the object body's centre of mass (known only after compiling).
@@ -255,7 +270,6 @@ def load_scene(object_name: str) -> Scene:
     hold = np.array([model.actuator(a).id for a in HOLD_ACTUATORS], dtype=np.int64)
     model.actuator_gainprm[hold, :3] = _hold_gains(model, obj_body.id)
 
-    hand_root = model.jnt_bodyid[hand_jnt.id]
     hand_bodies = np.array(
         [b for b in range(model.nbody) if _is_descendant(model, b, hand_root)], dtype=np.int64
     )
@@ -267,12 +281,12 @@ def load_scene(object_name: str) -> Scene:
     hand_geoms = np.isin(model.geom_bodyid, hand_bodies) & collide
     obj_geoms = np.isin(model.geom_bodyid, obj_bodies) & collide
 
-    prefix = f"{HAND_NAME}/"
     hand_act = [a for a in range(model.nu) if model.actuator(a).name.startswith(prefix)]
     perturb = [model.actuator(a).id for a in PERTURB_ACTUATORS]
 
     return Scene(
         name=name,
+        hand=hand,
         model=model,
         hand_qpos_adr=int(model.jnt_qposadr[hand_jnt.id]),
         obj_qpos_adr=int(model.jnt_qposadr[obj_jnt.id]),
@@ -287,7 +301,7 @@ def load_scene(object_name: str) -> Scene:
         obj_body_id=int(obj_root),
         obj_geom_mask=obj_geoms,
         hand_geom_mask=hand_geoms,
-        palm_geom=int(model.geom(f"{prefix}palm").id),
+        palm_geom=int(model.geom(prefix + hand.palm_geom).id),
         obj_mass=float(model.body_subtreemass[obj_root]),
         obj_com=obj_com,
         obj_friction=float(obj_spec.friction),

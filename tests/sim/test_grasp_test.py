@@ -307,7 +307,7 @@ def test_auto_closes_teacher_postures_with_their_types_synergy():
     from sim.teacher import demonstrate
 
     # seed 3's hammer pinches include the ones near the head: with the palm rays inset 5 mm
-    # from the palm's sides instead of 15 (PALM_RAY_INSET), 17 of its 200 close as wraps
+    # from the palm's sides instead of 15 (the hand's palm_ray_inset), 17 of its 200 close as wraps
     for obj in ("hammer", "plate", "spoon", "spray_bottle"):
         d = demonstrate(obj, n_per_type=200, noise=False, seed=3)
         clearance = sim.palm_clearance(obj, d.obj_p_hand, d.obj_q_hand)

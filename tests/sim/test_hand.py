@@ -6,9 +6,14 @@ import mujoco
 import numpy as np
 import pytest
 
-from sim.hand import AUTO_PINCH_CLEARANCE, JOINTS, SYNERGIES, auto_synergy, synergy_vector
+from sim.hand import auto_synergy, synergy_vector
+from sim.hand_contract import SYNERGY_NAMES, get_hand
 from sim.objects import HAMMER, HAMMER_HANDLE
 from sim.scene import MODELS_DIR, load_scene, model_path
+
+HAND = get_hand("human")
+JOINTS = HAND.actuators
+AUTO_PINCH_CLEARANCE = HAND.auto_pinch_clearance
 
 
 @pytest.fixture(scope="module")
@@ -79,7 +84,7 @@ def test_synergies_shape_the_hand():
     assert np.all(power[flex] > prec[flex] - 1e-12) and np.all(power[flex] >= 1.2)
     with pytest.raises(ValueError, match="synergy"):
         synergy_vector("fist")
-    assert set(SYNERGIES) == {"open", "precision", "power"}
+    assert {name for name, _ in HAND.synergies} == set(SYNERGY_NAMES) == {"open", "precision", "power"}
 
 
 def _tips(m: mujoco.MjModel, qpos: np.ndarray) -> dict[str, np.ndarray]:
