@@ -96,10 +96,15 @@ def _profiled_fit(model: AffordanceMixture, train, val, clock) -> tuple[float, d
     total = clock() - t0
     stats = pstats.Stats(profile).stats  # (file, line, name) -> (cc, nc, tottime, cumtime, callers)
     package = Path(graspaff.__file__).parent
-    totals = {}
+    totals, missing = {}, []
     for label, module, name in STAGES:
         where = str(package / f"{module}.py")
-        totals[label] = sum(v[3] for (file, _, fn), v in stats.items() if file == where and fn == name)
+        found = [v[3] for (file, _, fn), v in stats.items() if file == where and fn == name]
+        if not found:  # a renamed or moved stage would otherwise print as 0 ms
+            missing.append(f"{module}.{name} ({label})")
+        totals[label] = sum(found)
+    if missing:
+        raise KeyError(f"stages that one fit never called (renamed or moved?): {', '.join(missing)}")
     return total, totals
 
 

@@ -13,14 +13,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 
 from threadpoolctl import threadpool_limits
 
 from graspaff.algorithms import ALGORITHMS
-from graspaff.exceptions import InputError
 from graspaff.files import read_jsonl
-from graspaff.pipeline.arguments import csv_list
+from graspaff.pipeline.arguments import csv_list, script_status
 from graspaff.pipeline.config import ExperimentConfig
 from graspaff.pipeline.racing import race_record, summary_table
 from graspaff.pipeline.seeds import stage_seed
@@ -46,11 +44,8 @@ def main(argv: list[str] | None = None) -> int:
         print("\n".join(summary_table(read_jsonl(args.summary))))
         return 0
     config = ExperimentConfig(objects=(args.object,), algorithms=tuple(args.algorithms), seed=args.seed)
-    try:
-        config.validate()
-    except InputError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    if status := script_status(config.validate):
+        return status
     from sim.teacher import demonstrate
 
     demos = demonstrate(args.object, config.n_per_type, seed=stage_seed(config.seed, args.object, "demonstrations"))

@@ -184,10 +184,15 @@ class HandSpec:
 
     def synergy(self, name: str) -> Mapping[str, float]:
         """Servo targets of synergy ``name``: actuator -> target (rad)."""
-        found = dict(self.synergies)
-        if name not in found:
-            raise ValueError(f"synergy: unknown synergy {name!r}; known: {sorted(found)}")
-        return MappingProxyType(dict(zip(self.actuators, found[name])))
+        if name not in self._synergy_targets:
+            raise ValueError(f"synergy: unknown synergy {name!r}; known: {sorted(self._synergy_targets)}")
+        return self._synergy_targets[name]
+
+    @functools.cached_property
+    def _synergy_targets(self) -> Mapping[str, Mapping[str, float]]:
+        # built once per description: every trial's closing targets are read through it
+        return MappingProxyType({name: MappingProxyType(dict(zip(self.actuators, values)))
+                                 for name, values in self.synergies})
 
     @property
     def fingertips(self) -> tuple[str, ...]:

@@ -28,8 +28,8 @@ import numpy as np
 from graspaff.demonstrations import Demonstrations
 from graspaff.exceptions import InputError
 from graspaff.mixture import AffordanceMixture
-from graspaff.pipeline.layout import demonstrations_path, read_bounds, read_results
-from graspaff.pipeline.records import ResultsRecord
+from graspaff.pipeline.layout import demonstrations_path
+from graspaff.pipeline.records import ResultsRecord, ResultsStore
 from graspaff.rotations import quat_to_matrix
 
 CASES = ("teacher", "teacher, shuffled", "model c, teacher q", "teacher c, model q", "model")
@@ -86,7 +86,7 @@ def component_types(records: Iterable[ResultsRecord], object_name: str, run: int
     Parameters
     ----------
     records : iterable of graspaff.pipeline.records.ResultsRecord
-        An experiment's records (:func:`graspaff.pipeline.layout.read_results`).
+        An experiment's records (:class:`graspaff.pipeline.records.ResultsStore`).
     object_name, run
         Whose learned model.
     path : path-like
@@ -108,8 +108,8 @@ def decompose(results_dir: str | os.PathLike, object_name: str, run: int, n: int
               n_threads: int = 1) -> Iterator[str]:
     """The decomposition table of one learned model, line by line as each row is measured.
 
-    A component no test sample was assigned to has no grasp type to compare with: its row is
-    empty (``—``).
+    A component without a majority grasp type (no test sample assigned to it, or none of its
+    types holding more than half of them) has no type to compare with: its row is empty (``—``).
 
     Raises
     ------
@@ -120,7 +120,9 @@ def decompose(results_dir: str | os.PathLike, object_name: str, run: int, n: int
     from sim.grasp_test import evaluate_postures
 
     results_dir = Path(results_dir)
-    records = read_results(results_dir, read_bounds(results_dir))
+    # the table needs the model's path and each component's majority type, not the physical
+    # judgement, so the bounds are not read
+    records = ResultsStore(results_dir / "results.jsonl").records()
     model_path, types = component_types(records, object_name, run, results_dir / "results.jsonl")
     model = AffordanceMixture.load(results_dir / model_path)
     demos = Demonstrations.load(demonstrations_path(results_dir, object_name))

@@ -43,6 +43,7 @@ from graspaff.exceptions import InputError
 from graspaff.files import atomic_write_text, read_jsonl, to_jsonable
 from graspaff.matching import MatchResult, judge_physically
 from graspaff.orientation import KINDS
+from graspaff.statistics import wilson_interval
 
 #: The former name of each renamed field of a results line (lines written before the success
 #: count was stored under one name from the grasp test to the report).
@@ -273,6 +274,15 @@ class ResultsRecord:
         if (kw["success"] is None) != (fraction is None) or (
                 fraction is not None and not math.isclose(kw["success"], fraction, rel_tol=1e-12, abs_tol=1e-15)):
             raise InputError(f"must be successes / trials ({fraction!r}), got {kw['success']!r}", field="success")
+        # the interval is stored for readers of the file, but it follows from the counts: a line
+        # whose interval is not theirs was edited or mixed up
+        wilson = wilson_interval(kw["successes"], kw["trials"]) if kw["trials"] else None
+        ci = kw["success_ci"]
+        if (wilson is None) != (ci is None or all(v is None for v in ci)) or (
+                wilson is not None and not all(math.isclose(a, b, rel_tol=1e-12, abs_tol=1e-15)
+                                               for a, b in zip(ci, wilson))):
+            raise InputError(f"must be the Wilson interval of successes / trials ({wilson!r}), got {ci!r}",
+                             field="success_ci")
         m = kw["n_watson"] + kw["n_girdle"]
         try:
             kw["match"] = MatchResult.from_dict(line["match"])
@@ -302,9 +312,13 @@ class ResultsStore:
     def __init__(self, path: str | os.PathLike):
         self.path = Path(path)
         self._records: list[ResultsRecord] = []
+        # the file's lines as they will be written again, so an append serialises one record
+        self._lines: list[str] = []
 
         def keep(line: dict) -> None:  # read_jsonl names the line of a refused record
-            self._records.append(ResultsRecord.from_dict(line))
+            record = ResultsRecord.from_dict(line)
+            self._records.append(record)
+            self._lines.append(_line(record))
 
         read_jsonl(self.path, check=keep)
 
@@ -328,9 +342,11 @@ class ResultsStore:
         """
         if record.key in self.finished():
             raise ValueError(f"record: {record.key} is already in {self.path}")
-        new = self._records + [ResultsRecord.from_dict(json.loads(_line(record)))]
-        atomic_write_text(self.path, "".join(_line(r) + "\n" for r in new))
-        self._records = new
+        line = _line(record)
+        kept = ResultsRecord.from_dict(json.loads(line))
+        atomic_write_text(self.path, "".join(s + "\n" for s in [*self._lines, line]))
+        self._records.append(kept)
+        self._lines.append(line)
 
 
 def _line(record: ResultsRecord) -> str:

@@ -321,7 +321,7 @@ def run_experiment(
     finally:
         log.end(n_done, finished=n_done == total)
     keys = {(o, r, a) for o in config.objects for r in range(config.runs) for a in config.algorithms}
-    return [rec for rec in ResultsStore(out / "results.jsonl").records() if rec.key in keys]
+    return [rec for rec in store.records() if rec.key in keys]
 
 
 def _describe(task: dict, res: ResultsRecord | dict) -> str:

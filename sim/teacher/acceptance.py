@@ -20,7 +20,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from sim.grasp_protocol import GraspProtocol
+from sim.grasp_protocol import GRAVITY, GraspProtocol
 from sim.objects import get_object
 from sim.teacher.calibration import physics_calibration
 
@@ -61,7 +61,6 @@ def calibrate_object(object_name: str, n_per_type: int, *, seed: int = 0, n_thre
         ``noise_off`` and ``noise_on`` (:func:`~sim.teacher.calibration.physics_calibration`),
         ``pass`` (holding), ``grip_pass`` and ``grip_limit`` (N) of :func:`judge`.
     """
-    from sim.grasp_protocol import GRAVITY
 
     runs = {key: physics_calibration(object_name, n_per_type, noise=noise, seed=seed, n_threads=n_threads,
                                      grasp_protocol=grasp_protocol)
@@ -117,7 +116,7 @@ def markdown(results: dict) -> str:
     lines += [
         "",
         f"Criteria (noise off): type-true overall >= {OVERALL_MIN:.0%}, every type >= {PER_TYPE_MIN:.0%}; median grip "
-        "force over the successes <= 10 m g + 10 N. The auto column: of the type's postures, how many the test's "
+        f"force over the successes <= {GRIP_LIMIT_WEIGHTS:g} m g + {GRIP_LIMIT_FLOOR:g} N. The auto column: of the type's postures, how many the test's "
         "type-blind \"auto\" closes with the type's synergy, and how many it holds as their type.",
     ]
     for name, r in results["objects"].items():

@@ -21,10 +21,14 @@ def _match():
                                                ["girdle"] * 2), _SLAB, _OK)
 
 
+#: The Wilson interval of the records' 5 successes in 8 trials.
+CI = wilson_interval(5, 8)
+
+
 def _record(obj="hammer", run=0, alg="learned", **extra):
     """A record as the run task builds it (numpy values included: the store normalises them)."""
     fields = dict(object=obj, run=run, algorithm=alg, tpr=np.float64(0.5), prc=1.0, test_cll=np.nan,
-                  n_watson=np.int64(0), n_girdle=2, success=0.625, success_ci=(0.6, 0.8), model_path="models/x.json",
+                  n_watson=np.int64(0), n_girdle=2, success=0.625, success_ci=CI, model_path="models/x.json",
                   seed=3, code_version="v", params={"attempts": 2, "draw": [3, 1, 1, 6]}, trials=8, successes=5,
                   match=_match(), weights=[0.5, 0.5], stage_seeds={"draw": 1},
                   timing={"select_s": 1.0, "sim_s": 1.0, "total_s": 2.0},
@@ -42,7 +46,7 @@ def test_append_resume_and_types(tmp_path):
     assert again.finished() == {("hammer", 0, "learned"), ("hammer", 0, "fixed")}
     rec = again.records()[0]
     assert rec.tpr == 0.5 and rec.n_watson == 0 and rec.test_cll is None
-    assert rec.success_ci == [0.6, 0.8]
+    assert rec.success_ci == list(CI)
     assert again.records() == store.records()  # the store keeps what a reader of the file sees
     # every line is standard JSON
     for line in path.read_text().splitlines():
@@ -91,7 +95,7 @@ def _old_line():
     for name in ("trials", "successes", "success", "success_ci", "failure_reasons", "per_component",
                  "physical_tpr", "physical_prc"):
         del line[name]
-    return line | {"sim_success": 0.625, "sim_success_ci": [0.6, 0.8], "sim_n": 8, "sim_reasons": {"slip": 3},
+    return line | {"sim_success": 0.625, "sim_success_ci": list(CI), "sim_n": 8, "sim_reasons": {"slip": 3},
                    "sim_per_component": [{"component": 0, "n": 4, "successes": 4, "success": 1.0},
                                          {"component": 1, "n": 4, "successes": 1, "success": 0.25}],
                    "physical_tpr": None, "physical_prc": None}
@@ -100,7 +104,7 @@ def _old_line():
 def test_a_former_line_is_read_through_the_mapping():
     rec = ResultsRecord.from_dict(_old_line())
     assert set(OLD_FIELD_NAMES.values()) <= set(rec.to_dict())
-    assert (rec.trials, rec.successes, rec.success, rec.success_ci) == (8, 5, 0.625, [0.6, 0.8])
+    assert (rec.trials, rec.successes, rec.success, rec.success_ci) == (8, 5, 0.625, list(CI))
     assert rec.failure_reasons == {"slip": 3}
     assert [(c["trials"], c["successes"]) for c in rec.per_component] == [(4, 4), (4, 1)]
     assert not set(OLD_FIELD_NAMES) & set(rec.to_dict())  # written back under the present names only
@@ -125,6 +129,7 @@ def test_a_former_line_is_judged_on_reading_with_the_ceilings():
     (lambda d: d.__setitem__("trials", -1), "trials: must be an integer >= 0"),
     (lambda d: d["per_component"][0].pop("trials"), "per_component: must be a list of per-component summaries"),
     (lambda d: d.__setitem__("weights", [1.0]), "weights: must be 2 weights"),
+    (lambda d: d.__setitem__("success_ci", [0.6, 0.8]), "success_ci: must be the Wilson interval of successes / trials"),
 ])
 def test_a_malformed_line_is_refused_naming_the_field(edit, match):
     line = _record().to_dict()

@@ -46,13 +46,14 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 
 def run(args: argparse.Namespace) -> int:
+    from graspaff.files import read_json
     from sim.mesh_import import object_from_mesh
     from sim.objects import OBJECT_FILE
 
     start = time.perf_counter()
     out = object_from_mesh(args.mesh, out=args.out, mass=args.mass, density=args.density, name=args.name,
                            scale=args.scale, repair=args.repair, threshold=args.threshold, seed=args.seed)
-    meta = json.loads((out / OBJECT_FILE).read_text())
+    meta = read_json(out / OBJECT_FILE)
     d = meta["decomposition"]
     print(f"{meta['name']}: {meta['mass']:.4g} kg, {meta['volume'] * 1e6:.4g} cm³ ({meta['density']:.4g} kg/m³), "
           f"extent {' x '.join(f'{e * 100:.3g}' for e in meta['extent'])} cm")
