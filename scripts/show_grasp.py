@@ -71,15 +71,15 @@ def load_fixture_posture(object_name: str, grasp: str | None, index: int, path: 
 
 def render(object_name: str, obj_p_hand, obj_q_hand, synergy: str, out: Path, *, width: int = 800,
            height: int = 600, azimuth: float = 135.0, elevation: float = -20.0, distance: float = 0.45,
-           collision: bool = False) -> Path:
-    """Close the hand on one posture and write the picture to ``out`` (PNG)."""
+           collision: bool = False, hand: str = "human") -> Path:
+    """Close ``hand`` on one posture and write the picture to ``out`` (PNG)."""
     import mujoco
     import numpy as np
     from PIL import Image
 
     from sim.grasp_test import close_hand
 
-    scene, data = close_hand(object_name, obj_p_hand, obj_q_hand, synergy)
+    scene, data = close_hand(object_name, obj_p_hand, obj_q_hand, synergy, hand=hand)
     model = scene.model
     hand_origin = data.xpos[scene.hand_body_ids[0]]
     obj_com = data.xipos[model.body(f"{object_name}/{object_name}").id]
@@ -117,12 +117,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--elevation", type=float, default=-20.0, help="camera elevation (deg)")
     parser.add_argument("--distance", type=float, default=0.45, help="camera distance (m)")
     parser.add_argument("--collision", action="store_true", help="draw collision geoms instead of visuals")
+    parser.add_argument("--hand", default="human", help="a built-in hand (human, shadow) or a hand folder")
     args = parser.parse_args(argv)
 
     try:
+        from sim.hand_contract import get_hand
         from sim.objects import get_object
 
         get_object(args.object)
+        get_hand(args.hand)
         if (args.p is None) != (args.q is None):
             raise ValueError("p/q: give both --p and --q, or neither (then a fixture posture is used)")
         if args.p is not None:
@@ -130,7 +133,7 @@ def main(argv: list[str] | None = None) -> int:
                        "synergy": "auto"}
         else:
             posture = load_fixture_posture(args.object, args.grasp, args.index, args.fixture)
-    except ValueError as err:
+    except ValueError as err:  # InputError, a bad object or hand, is one
         print(f"show_grasp: {err}", file=sys.stderr)
         return 2
 
@@ -152,7 +155,7 @@ def main(argv: list[str] | None = None) -> int:
     synergy = args.synergy or posture.get("synergy", "auto")
     render(args.object, posture["obj_p_hand"], posture["obj_q_hand"], synergy, out, width=args.width,
            height=args.height, azimuth=args.azimuth, elevation=args.elevation, distance=args.distance,
-           collision=args.collision)
+           collision=args.collision, hand=args.hand)
     print(f"wrote {out} ({backend}, synergy {synergy})")
     return 0
 

@@ -11,7 +11,8 @@ evaluate_postures(object_name, obj_p_hand, obj_q_hand, *, synergy="auto", seed=0
 HandSpec, get_hand, HANDS
     The hand contract (docs/hands.md): a hand's checked description, the resolution of a hand
     argument (a built-in hand's name, a hand folder, a description), the built-in hands
-    (``sim.hand_contract``); every ``hand=`` takes what ``get_hand`` does.
+    (``sim.hand_contract``: ``"human"``, and ``"shadow"``, the Shadow Hand of the
+    gymnasium-robotics wheel, ``sim.shadow_hand``); every ``hand=`` takes what ``get_hand`` does.
 GraspProtocol, DEFAULT_PROTOCOL, REFERENCE_PROTOCOL, FORMER_PROTOCOL, PROTOCOLS
     Its durations, limits and loads as a value (the default that stops failed trials, the
     reference that runs every step to its end, the former test, all by name;

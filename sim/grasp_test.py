@@ -379,6 +379,7 @@ def _results(
         approach_offset=np.array([o.approach_offset for o in outcomes], dtype=np.float64),
         records=records,
         meta={
+            "object": scene.object_argument,
             "protocol": dataclasses.asdict(grasp_protocol),
             "steps": dataclasses.asdict(steps),
             "timestep": dt,
@@ -426,7 +427,9 @@ def as_auto(results: GraspResults, obj_p_hand: ArrayLike, obj_q_hand: ArrayLike,
     other = auto != results.closed_with
     merged = results
     if other.any():
-        rerun = evaluate_postures(results.object_name, p[other], q[other], synergy="auto", seed=results.meta["seed"],
+        # an imported object is named by its folder (results of before the key: by its name)
+        rerun = evaluate_postures(results.meta.get("object", results.object_name), p[other], q[other], synergy="auto",
+                                  seed=results.meta["seed"],
                                   n_threads=n_threads, grasp_protocol=GraspProtocol(**results.meta["protocol"]),
                                   hand=hand)  # fmt: skip
         merged = results.with_rows(other, rerun)
@@ -519,7 +522,7 @@ def _run_chunk(
         for k in range(n):
             out[k].samples.append((np.zeros(1), ["close"], reference[k : k + 1]))
     grip, closing, bad = _close(batch, init, p, q, synergy, through_settle=not grasp_protocol.human_grip)
-    settled = closing[:, -1]
+    settled = closing[:, -1].copy()  # a copy: the grip writes the settled state here, not into the close's record
     parts = [[(0, traj)] for traj in closing]
     del closing
     ok = np.flatnonzero(~bad)

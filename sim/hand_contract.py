@@ -32,6 +32,7 @@ actuators' ``forcerange`` in the MJCF, their one source; the contract checks the
 from __future__ import annotations
 
 import functools
+import importlib.util
 import json
 import math
 import os
@@ -63,12 +64,23 @@ CLOSING_SYNERGIES = ("precision", "power")
 SYNERGY_NAMES = (OPEN, *CLOSING_SYNERGIES)
 """The synergies a hand must provide, no more."""
 
-HANDS: Mapping[str, Path] = MappingProxyType({"human": MODELS_DIR / "hand"})
+HANDS: Mapping[str, Path] = MappingProxyType({"human": MODELS_DIR / "hand", "shadow": MODELS_DIR / "shadow_hand"})
 """Built-in hands: name -> folder holding its :data:`HAND_FILE`."""
 DEFAULT_HAND = "human"
 """The hand every entry point uses unless told otherwise: the project's human-like hand."""
 
 HAND_NAME = re.compile(r"[a-z][a-z0-9_]*")
+MAX_SATURATION_ERROR = 0.1
+"""Largest joint error (rad) at which a finger servo may reach its force limit (max |forcerange| /
+kp). The grasp test holds the settled posture with targets ``q + tau / kp`` clipped to the
+control range (``sim.controls.hold_posture``): a softer servo's target lies outside the range,
+is clipped, and the grip falls when the hold begins (the Shadow Hand of gymnasium-robotics as
+shipped, kp = 1: 0.72-2.37 rad, the hammer moved 7-10 mm at every push's start with no load).
+The human-like hand's servos saturate at 0.033-0.06 rad."""
+MODEL_BUILDER = re.compile(r"[A-Za-z_][\w.]*:[A-Za-z_]\w*")
+"""A ``model`` of the form ``module:function``: a function returning the hand's dm_control MJCF
+tree, for a hand composed from files of an installed package (the Shadow Hand,
+``sim.shadow_hand``) rather than kept as one MJCF file."""
 #: A frame site closer than this (m, and in rotation-matrix entries) to the model's origin
 #: counts as on it: the scene puts the model's origin at the posture.
 FRAME_TOLERANCE = 1e-9
@@ -84,8 +96,10 @@ class HandSpec:
     ----------
     name : str
         The hand's name (``[a-z][a-z0-9_]*``).
-    model : pathlib.Path
-        Its MJCF file. The model's ``model`` attribute prefixes its names in the scene.
+    model : pathlib.Path or str
+        Its MJCF file, or ``"module:function"`` (:data:`MODEL_BUILDER`) naming a function that
+        returns its dm_control MJCF tree. The model's ``model`` attribute prefixes its names in
+        the scene.
     frame_site : str
         The site postures are expressed in (the hand frame); it must sit at the model's origin,
         unrotated, since the scene puts that origin at the posture.
@@ -113,7 +127,7 @@ class HandSpec:
     """
 
     name: str
-    model: Path
+    model: Path | str
     frame_site: str
     palm_geom: str
     palm_rays: int
@@ -129,7 +143,7 @@ class HandSpec:
     def __post_init__(self) -> None:
         # lists and a string path, as a description built in code may give them, become the
         # tuples and Path that make a description hashable (the scene cache's key)
-        if isinstance(self.model, str):
+        if isinstance(self.model, str) and not MODEL_BUILDER.fullmatch(self.model):
             object.__setattr__(self, "model", Path(self.model))
         for name in ("palm_ray_inset", "actuators", "palm_parts", "thumb_parts", "synergies", "fingers"):
             if isinstance(getattr(self, name), list):
@@ -139,7 +153,11 @@ class HandSpec:
                                                  for k, v in getattr(self, name)))  # fmt: skip
         if not isinstance(self.name, str) or not HAND_NAME.fullmatch(self.name):
             self.refuse("name", f"must match [a-z][a-z0-9_]*, got {self.name!r}")
-        if not isinstance(self.model, Path) or not self.model.is_file():
+        if isinstance(self.model, str):
+            module = self.model.split(":")[0]
+            if importlib.util.find_spec(module.split(".")[0]) is None:
+                self.refuse("model", f"no module {module!r} to build the model with")
+        elif not isinstance(self.model, Path) or not self.model.is_file():
             self.refuse("model", f"no MJCF file at {self.model}")
         for name in ("frame_site", "palm_geom"):
             if not _is_name(getattr(self, name)):
@@ -172,6 +190,11 @@ class HandSpec:
                 if body in seen:
                     self.refuse(where, f"body {body!r} is already a part of {seen[body]}")
                 seen[body] = where
+
+    @property
+    def model_name(self) -> str:
+        """How messages name the model: its file's name, or its builder."""
+        return self.model.name if isinstance(self.model, Path) else self.model
 
     @property
     def label(self) -> str:
@@ -288,11 +311,11 @@ def read_hand_file(path: Path) -> HandSpec:
             raise InputError(f"must be an object, got {type(meta[key]).__name__}", path=path, field=key)
     model = meta["model"]
     if not _is_name(model):
-        raise InputError(f"must be the MJCF file's path, got {model!r}", path=path, field="model")
+        raise InputError(f"must be the MJCF file's path or module:function, got {model!r}", path=path, field="model")
     inset = names("palm_ray_inset")
     return HandSpec(
         name=meta["name"],
-        model=(Path(path).parent / model).resolve(),
+        model=model if MODEL_BUILDER.fullmatch(model) else (Path(path).parent / model).resolve(),
         frame_site=meta["frame_site"],
         palm_geom=meta["palm_geom"],
         palm_rays=meta["palm_rays"],
@@ -328,7 +351,7 @@ def check_hand_model(hand: HandSpec, model: mujoco.MjModel, prefix: str, root_bo
     def find(kind: mujoco.mjtObj, name: str, field_name: str, what: str) -> int:
         index = mujoco.mj_name2id(model, kind, prefix + name)
         if index < 0:
-            hand.refuse(field_name, f"no {what} {name!r} in {hand.model.name}")
+            hand.refuse(field_name, f"no {what} {name!r} in {hand.model_name}")
         return int(index)
 
     site = find(mujoco.mjtObj.mjOBJ_SITE, hand.frame_site, "frame_site", "site")
@@ -360,6 +383,11 @@ def check_hand_model(hand: HandSpec, model: mujoco.MjModel, prefix: str, root_bo
         if not model.actuator_forcelimited[a] or not low < 0.0 < high:
             hand.refuse("actuators", f"actuator {name!r} needs force limits with forcerange lower < 0 < upper "
                                      f"(the grip scales them), got {[float(low), float(high)]}")
+        error = max(-low, high) / model.actuator_gainprm[a, 0]
+        if error > MAX_SATURATION_ERROR:
+            hand.refuse("actuators", f"actuator {name!r} reaches its force limit only {error:.3g} rad from its "
+                                     f"target (kp {model.actuator_gainprm[a, 0]:.3g}); at most "
+                                     f"{MAX_SATURATION_ERROR} rad, or the held posture is clipped and the grip falls")
     low, high = model.actuator_ctrlrange[ids].T
     for synergy, values in hand.synergies:
         outside = [n for n, v, lo, hi in zip(hand.actuators, values, low, high) if not lo <= v <= hi]

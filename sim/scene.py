@@ -29,6 +29,7 @@ Compiled scenes are cached per object and hand.
 from __future__ import annotations
 
 import functools
+import importlib
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -75,6 +76,8 @@ class Scene:
     ----------
     name : str
         Object name (a key of ``sim.objects.OBJECTS``, or an imported object's own name).
+    object_argument : str
+        What rebuilds this scene's object: ``name``, or an imported object's folder.
     hand : HandSpec
         The hand's description (docs/hands.md), checked against ``model``.
     model : mujoco.MjModel
@@ -115,6 +118,7 @@ class Scene:
     """
 
     name: str
+    object_argument: str
     hand: HandSpec
     model: mujoco.MjModel
     hand_qpos_adr: int
@@ -165,7 +169,7 @@ def build_mjcf(object_name: str, hand: HandSpec | str = DEFAULT_HAND) -> mjcf.Ro
     spec = get_object(object_name)
     hand_spec = get_hand(hand)
     arena = mjcf.from_xml_string(_ARENA_XML, model_dir=str(MODELS_DIR))
-    hand = mjcf.from_path(str(hand_spec.model))
+    hand = hand_mjcf(hand_spec)
     check_hand_mjcf(hand_spec, hand)
     if hand.model == spec.name:
         hand_spec.refuse("model", f"the MJCF model is named {hand.model!r} like the object: rename one")
@@ -205,6 +209,17 @@ def build_mjcf(object_name: str, hand: HandSpec | str = DEFAULT_HAND) -> mjcf.Ro
     _add_site_actuators(arena, HOLD_ACTUATORS, com, arena.find("site", "hold_ref"), gaintype="affine",
                         gainprm=[0.0, -1.0, -1.0], ctrllimited="true", ctrlrange=[0.0, 1.0])  # fmt: skip
     return arena
+
+
+def hand_mjcf(hand: HandSpec) -> mjcf.RootElement:
+    """The hand's uncompiled dm_control tree: its MJCF file, or what its builder returns."""
+    if isinstance(hand.model, Path):
+        return mjcf.from_path(str(hand.model))
+    module, function = hand.model.split(":")
+    root = getattr(importlib.import_module(module), function, None)
+    if root is None:
+        hand.refuse("model", f"module {module!r} has no function {function!r}")
+    return root()
 
 
 def _add_site_actuators(
@@ -286,6 +301,7 @@ def _load_scene(object_name: str, hand: HandSpec) -> Scene:
 
     return Scene(
         name=name,
+        object_argument=name if obj_spec.folder is None else str(obj_spec.folder),
         hand=hand,
         model=model,
         hand_qpos_adr=int(model.jnt_qposadr[hand_jnt.id]),

@@ -57,11 +57,11 @@ def demonstrations_task(task: dict) -> str:
 
 
 def _evaluate(object_name: str, p: np.ndarray, q: np.ndarray, synergy, seed: int, n_threads: int = 1,
-              grasp_protocol: str = "default"):
+              grasp_protocol: str = "default", hand: str = "human"):
     from sim.grasp_test import evaluate_postures
 
     return evaluate_postures(object_name, p, q, synergy=synergy, seed=seed, n_threads=n_threads,
-                             grasp_protocol=grasp_protocol)
+                             grasp_protocol=grasp_protocol, hand=hand)
 
 
 #: Postures simulated per call of the grasp test in :func:`sample_back`: bounds the memory of
@@ -72,13 +72,16 @@ SIM_CHUNK = 256
 
 def sample_back(model, object_name: str, n: int, sample_seed: int, sim_seed: int, *,
                 synergy: str = "auto", n_threads: int | None = 1, chunk: int = SIM_CHUNK,
-                progress: bool = False, grasp_protocol: str = "default") -> tuple[dict[str, Any], np.ndarray, np.ndarray]:
+                progress: bool = False, grasp_protocol: str = "default",
+                hand: str = "human") -> tuple[dict[str, Any], np.ndarray, np.ndarray]:
     """Sample ``n`` postures from ``model`` and run the physical grasp test on them.
 
     The postures are drawn at once (7 doubles each) and simulated ``chunk`` at a time; the
     outcome of a posture does not depend on which others share its call, so the numbers are
     those of one call with all of them. With ``progress`` every chunk reports a line on stderr.
-    ``grasp_protocol`` names the grasp test's protocol (``sim.grasp_protocol.PROTOCOLS``).
+    ``grasp_protocol`` names the grasp test's protocol (``sim.grasp_protocol.PROTOCOLS``);
+    ``hand`` the hand that grasps (a built-in hand's name or a hand folder / ``hand.json`` path,
+    ``sim.hand_contract.get_hand``; docs/hands.md), default the human-like hand.
 
     Returns
     -------
@@ -102,7 +105,8 @@ def sample_back(model, object_name: str, n: int, sample_seed: int, sim_seed: int
     parts = []
     for start in starts:
         stop = min(start + int(chunk), int(n))
-        parts.append(_evaluate(object_name, p[start:stop], q[start:stop], synergy, sim_seed, n_threads, grasp_protocol))
+        parts.append(_evaluate(object_name, p[start:stop], q[start:stop], synergy, sim_seed, n_threads, grasp_protocol,
+                               hand))
         bar.advance(f"postures {stop}/{n}")
     res = GraspResults.concatenate(parts)
     return _sim_summary(res, labels, len(model.kinds_)), labels, np.asarray(res.success, dtype=bool)

@@ -222,6 +222,63 @@ cli_case("evaluate-threads-0", "`evaluate --threads 0`", r"threads: must be >= 1
          lambda c: ["evaluate", c.model, "--object", "hammer", "--threads", "0"])
 
 
+def _hand_folder(c: Ctx, edit: Callable[[dict], None]) -> Path:
+    """A hand folder under ``case``: the human hand's hand.json, its ``model`` the absolute path of
+    the human hand's MJCF, changed by ``edit``."""
+    from sim.hand_contract import HAND_FILE, HANDS
+
+    d = json.loads((HANDS["human"] / HAND_FILE).read_text())
+    d["model"] = str((HANDS["human"] / d["model"]).resolve())
+    edit(d)
+    folder = c.case / "hand"
+    folder.mkdir()
+    (folder / HAND_FILE).write_text(json.dumps(d, indent=2))
+    return folder
+
+
+def _hand_error(c: Ctx, hand: Path | str) -> str:
+    """``evaluate --hand HAND``: refused, and nothing written."""
+    out = c.case / "eval.json"
+    msg = cli_error(["evaluate", c.model, "--object", "hammer", "--samples", "1", "--hand", hand, "--out", out])
+    assert not out.exists()
+    return msg
+
+
+@case("evaluate-hand-unknown", "`evaluate --hand robot`",
+      r"^graspaff evaluate: error: hand: unknown hand 'robot'; known hands: human, shadow, or a hand folder")
+def _(c):
+    return _hand_error(c, "robot")
+
+
+@case("evaluate-hand-not-a-hand-folder", "`evaluate --hand DIR` (a folder without hand.json)",
+      r"<tmp>/case/robot: hand: is a folder but not a hand folder \(no hand.json")
+def _(c):
+    (c.case / "robot").mkdir()
+    (c.case / "robot" / "hand.xml").write_text("<mujoco/>")
+    return _hand_error(c, c.case / "robot")
+
+
+@case("evaluate-hand-missing-field", "`evaluate --hand DIR` (its hand.json lacks `frame_site`)",
+      r"<tmp>/case/hand/hand.json: frame_site: missing$")
+def _(c):
+    return _hand_error(c, _hand_folder(c, lambda d: d.pop("frame_site")))
+
+
+@case("evaluate-hand-no-model", "`evaluate --hand DIR/hand.json` (its `model` file is missing)",
+      r"<tmp>/case/hand/hand.json: model: no MJCF file at <tmp>/case/hand/missing.xml$")
+def _(c):
+    return _hand_error(c, _hand_folder(c, lambda d: d.__setitem__("model", "missing.xml")) / "hand.json")
+
+
+@case("evaluate-hand-actuator", "`evaluate --hand DIR` (hand.json names an actuator the MJCF lacks: refused "
+      "when the scene is built)", r"<tmp>/case/hand/hand.json: actuators: no actuator 'index_twist' in hand.xml$")
+def _(c):
+    def rename(d: dict) -> None:
+        d["actuators"][d["actuators"].index("index_abd")] = "index_twist"
+
+    return _hand_error(c, _hand_folder(c, rename))
+
+
 cli_case("demonstrate-n-per-type-0", "`demonstrate --n-per-type 0`", r"n_per_type: must be >= 1",
          lambda c: ["demonstrate", "--object", "hammer", "--out", c.case / "d.npz", "--n-per-type", "0"])
 

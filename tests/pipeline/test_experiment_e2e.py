@@ -231,6 +231,29 @@ def test_fit_and_evaluate_commands(full_run, tmp_path, capsys):
     assert json.loads(model.read_text())["object"] == "hammer"
 
 
+def test_evaluate_takes_a_hand(full_run, tmp_path, capsys):
+    """``evaluate --hand``: the Shadow Hand runs and is recorded; the human hand, by name or by its
+    folder, gives what no ``--hand`` gives, output included."""
+    from sim.hand_contract import HANDS
+
+    model = full_run / "models" / "hammer" / "run000_learned.json"
+    base = ["evaluate", str(model), "--object", "hammer", "--samples", "4", "--threads", "1", "--quiet"]
+    shadow = tmp_path / "shadow.json"
+    assert cli([*base, "--hand", "shadow", "--out", str(shadow)]) == 0
+    res = json.loads(shadow.read_text())
+    assert res["hand"] == "shadow" and res["trials"] == 4 and sum(c["trials"] for c in res["per_group"]) == 4
+    assert capsys.readouterr().out.startswith(f"hammer (shadow hand): {res['successes']}/4 succeed")
+
+    runs = {}
+    for name, hand in [("default", []), ("human", ["--hand", "human"]), ("folder", ["--hand", str(HANDS["human"])])]:
+        out = tmp_path / f"{name}.json"
+        assert cli([*base, *hand, "--out", str(out)]) == 0
+        runs[name] = (json.loads(out.read_text()), capsys.readouterr().out.replace(str(out), "OUT"))
+    summary, printed = runs["default"]
+    assert summary["hand"] == "human" and printed.startswith(f"hammer: {summary['successes']}/4 succeed")
+    assert runs["human"] == runs["folder"] == runs["default"]
+
+
 def test_every_file_records_the_library_versions(full_run, tmp_path, capsys):
     from graspaff.provenance import format_versions, library_versions
 

@@ -19,8 +19,8 @@ def _run(name: str, *args: str) -> subprocess.CompletedProcess:
 
 
 #: The scripts that take ``--objects`` (their test below starts them too).
-TAKE_OBJECTS = ("calibrate_teacher", "family_fixtures", "fixed_best_offsets", "random_floor", "robustness_sweep",
-                "verdict_agreement")
+TAKE_OBJECTS = ("calibrate_teacher", "compare_hands", "family_fixtures", "fixed_best_offsets", "random_floor",
+                "robustness_sweep", "shadow_levers", "tune_synergies", "verdict_agreement")
 
 
 @pytest.mark.parametrize("name", sorted(p.stem for p in SCRIPTS.glob("*.py") if p.stem not in TAKE_OBJECTS))
@@ -44,3 +44,12 @@ def test_a_grasp_protocol_override_is_refused_by_its_field(tmp_path):
     proc = _run("verdict_agreement", "--candidate", "reference:push_lod=0", "--out", str(tmp_path / "never"))
     assert proc.returncode == 2 and "--candidate: 'push_lod=0' is not field=value" in proc.stderr, proc.stderr
     assert not (tmp_path / "never").exists()
+
+
+def test_the_synergy_search_refuses_a_bad_protocol_and_a_bad_hand(tmp_path):
+    proc = _run("tune_synergies", "--grasp-protocol", "default:push_lod=0", "--out", str(tmp_path / "never"))
+    assert proc.returncode == 2 and "--grasp-protocol: 'push_lod=0' is not field=value" in proc.stderr, proc.stderr
+    proc = _run("tune_synergies", "--hand", "robot", "--objects", "hammer_handle", "--per-type", "1",
+                "--iterations", "1", "--out", str(tmp_path / "out"))
+    assert proc.returncode == 2 and "error: hand: unknown hand 'robot'" in proc.stderr, proc.stderr
+    assert not (tmp_path / "out").exists()

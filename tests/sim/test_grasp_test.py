@@ -365,3 +365,35 @@ def test_as_auto_equals_a_full_auto_run_and_simulates_only_what_auto_closes_othe
     _assert_same_results(derived, full)
     with pytest.raises(ValueError, match="obj_p_hand"):
         grasp_test.as_auto(res, p[:-1], q[:-1])
+
+
+def test_the_last_closing_sample_of_a_record_is_the_pose_at_the_end_of_the_close():
+    """The close's last sample (t = close time) is where the close left the object, not the
+    settled pose the grip and release arrived at afterwards (they are written to another array)."""
+    import mujoco
+    from mujoco import rollout
+
+    from sim.grasp_protocol import DEFAULT_PROTOCOL
+    from sim.kinematics import hand_pose_of_object
+    from sim.scene import load_scene
+
+    fixture = json.loads((FIXTURES / "hammer.json").read_text())["postures"][0]
+    p, q = np.array([fixture["obj_p_hand"]]), np.array([fixture["obj_q_hand"]])
+    res = sim.evaluate_postures("hammer", p, q, synergy=fixture["synergy"], record=True, n_threads=1)
+    rec = res.records[0]
+    scene = load_scene("hammer")
+    steps = PhaseSteps.of(DEFAULT_PROTOCOL, scene.model.opt.timestep)
+    data = mujoco.MjData(scene.model)
+    runner = rollout.Rollout(nthread=0)
+    try:
+        batch = grasp_test._BatchContext(scene, runner, (data,), DEFAULT_PROTOCOL, steps)
+        _, states, _ = grasp_test._close(batch, initial_states(scene, p, q, data), p, q,
+                                         np.array([fixture["synergy"]]), through_settle=False)
+    finally:
+        runner.close()
+    end_of_close = hand_pose_of_object(scene, states[0, -1, 1 : 1 + scene.model.nq])
+    last = np.flatnonzero(np.asarray(rec.phase) == "close")[-1]
+    assert rec.time[last] == pytest.approx(steps.close * scene.model.opt.timestep)
+    assert np.array_equal(np.concatenate([rec.hand_p_obj[last], rec.hand_q_obj[last]]), end_of_close)
+    settled = np.flatnonzero(np.asarray(rec.phase) == "settle")[-1]
+    assert not np.allclose(rec.hand_p_obj[settled], rec.hand_p_obj[last], atol=1e-6)  # the test can tell them apart

@@ -158,6 +158,14 @@ def test_a_hand_built_in_code_is_named_by_its_name():
         ('<position kp="40" forcerange="-1.8 1.8" inheritrange="1"/>',
          '<position kp="40" forcerange="-1.8 0" inheritrange="1"/>', "actuators",
          r"actuator 'index_mcp' needs force limits with forcerange lower < 0 < upper .*got \[-1.8, 0.0\]"),
+        # a soft servo (the Shadow Hand of gymnasium-robotics as shipped): its held posture would be clipped
+        ('<position kp="40" forcerange="-1.8 1.8" inheritrange="1"/>',
+         '<position kp="1" forcerange="-1.8 1.8" inheritrange="1"/>', "actuators",
+         r"actuator 'index_mcp' reaches its force limit only 1.8 rad from its target \(kp 1\); at most 0.1 rad"),
+        # the bound's edge: 0.1 rad is accepted, 0.1 rad and a little more is not
+        ('<position kp="40" forcerange="-1.8 1.8" inheritrange="1"/>',
+         '<position kp="17.9" forcerange="-1.8 1.8" inheritrange="1"/>', "actuators",
+         r"actuator 'index_mcp' reaches its force limit only 0.101 rad"),
         ('<body name="palm">', '<body name="palm">\n      <freejoint name="loose"/>', "model",
          "joint 'loose' is free: the scene adds the hand's free joint"),
         ('<body name="palm">', '<body name="palm" mocap="true">', "model",
@@ -195,3 +203,19 @@ def test_a_bad_description_file_is_refused_naming_its_field(tmp_path, edit, fiel
 def test_an_unreadable_description_file_is_refused(tmp_path):
     (tmp_path / HAND_FILE).write_text("{not json")
     _refused(rf"^{tmp_path / HAND_FILE}: cannot be read \(JSONDecodeError", get_hand, tmp_path)
+
+
+def test_a_model_built_by_a_function_is_resolved_and_refused_by_name():
+    shadow = get_hand("shadow")
+    assert shadow.model == "sim.shadow_hand:shadow_hand_mjcf" and shadow.model_name == shadow.model
+    _refused(r"hand.json: model: no module 'nowhere_at_all.hands' to build the model with",
+             dataclasses.replace, HAND, model="nowhere_at_all.hands:build")
+    missing = dataclasses.replace(HAND, model="sim.shadow_hand:no_such_builder")
+    _refused(r"hand.json: model: module 'sim.shadow_hand' has no function 'no_such_builder'",
+             load_scene, "hammer", hand=missing)
+
+
+def test_a_servo_saturating_at_the_bound_is_accepted(tmp_path):
+    model = _copy_model(tmp_path, '<position kp="40" forcerange="-1.8 1.8" inheritrange="1"/>',
+                        '<position kp="18" forcerange="-1.8 1.8" inheritrange="1"/>')
+    load_scene("hammer", dataclasses.replace(HAND, model=model, source=None))   # 0.1 rad exactly

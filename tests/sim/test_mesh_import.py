@@ -1,6 +1,6 @@
 """Any mesh as an object (sim.mesh_import, docs/own_object.md): a cup generated here, not one of
 the five objects, imported and run through the random floor and hand-made postures with the
-human-like hand.
+human-like hand and the Shadow Hand.
 
 The cup is a solid of revolution of a 48-sided polygon, so its mass properties have closed
 forms (a regular 48-gon prism minus another): the import must reproduce them.
@@ -8,6 +8,7 @@ forms (a regular 48-gon prism minus another): the import must reproduce them.
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import json
 from contextlib import redirect_stdout
@@ -20,6 +21,7 @@ import trimesh
 from graspaff.exceptions import InputError
 from graspaff.rotations import matrix_to_quat
 from sim.floor import object_aabb, sample_postures
+from sim.grasp_protocol import DEFAULT_PROTOCOL
 from sim.grasp_test import evaluate_postures
 from sim.mesh_import import object_from_mesh
 from sim.objects import OBJECT_FILE, get_object
@@ -117,11 +119,29 @@ def test_hand_made_postures_give_their_verdicts(cup):
     assert results.object_name == "cup"
 
 
-def test_random_floor_runs_on_the_imported_object(cup):
+def test_the_robot_hand_closes_on_the_imported_object_from_the_same_postures(cup):
+    """The Shadow Hand's thumb base stands 11 mm proud of its palm (models/mjcf/shadow_hand/README.md):
+    the human-like hand's wrap penetrates the cup with it, and so does the wrap 3 cm deeper; the
+    approach backs both off until clear (1 cm, 4 cm) and closes; 15 cm away nothing is touched.
+    (Whether the robot then holds is measured in docs/hands.md, not asserted here.)"""
+    postures = [_wrap(), _wrap(-0.15), _wrap(0.03)]
+    p = np.array([x[0] for x in postures])
+    q = np.array([x[1] for x in postures])
+    placed = evaluate_postures(cup, p, q, synergy="power", hand="shadow")
+    assert list(placed.reason) == ["penetration", "no_contact", "penetration"]
+    approach = dataclasses.replace(DEFAULT_PROTOCOL, approach=True)
+    backed = evaluate_postures(cup, p, q, synergy="power", hand="shadow", grasp_protocol=approach)
+    assert backed.approach_offset.tolist() == pytest.approx([0.01, 0.0, 0.04])
+    assert backed.reason[1] == "no_contact" and "penetration" not in backed.reason
+    assert (backed.n_contact_bodies[[0, 2]] > 0).all()
+
+
+@pytest.mark.parametrize("hand", ["human", "shadow"])
+def test_random_floor_runs_on_the_imported_object(cup, hand):
     p, q = sample_postures(cup, 24, np.random.default_rng(0))
     lo, hi = object_aabb(cup)
     assert np.all(p >= lo - 0.1) and np.all(p <= hi + 0.1)
-    summary = evaluate_postures(cup, p, q, synergy="auto").summary()
+    summary = evaluate_postures(cup, p, q, synergy="auto", hand=hand).summary()
     assert summary["trials"] == 24
     assert summary["reasons"]["unstable"] == 0
     assert summary["reasons"]["no_contact"] + summary["reasons"]["penetration"] >= 12  # most random hands miss
@@ -195,3 +215,17 @@ def test_evaluate_command_takes_the_folder(cup, tmp_path):
                      "--synergy", "power", "--quiet", "--out", str(tmp_path / "summary.json")]) == 0
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["object"] == str(cup) and summary["trials"] == 20 and summary["successes"] >= 5
+
+
+def test_as_auto_reruns_an_imported_object_from_its_folder(cup):
+    from sim.grasp_test import as_auto
+
+    postures = [_wrap(), _wrap(-0.15), _wrap(-0.06)]
+    p = np.array([x[0] for x in postures])
+    q = np.array([x[1] for x in postures])
+    pinched = evaluate_postures(cup, p, q, synergy="power")
+    assert pinched.meta["object"] == str(cup.resolve())
+    derived = as_auto(pinched, p, q)
+    direct = evaluate_postures(cup, p, q, synergy="auto")
+    assert list(derived.reason) == list(direct.reason) and list(derived.closed_with) == list(direct.closed_with)
+    assert (derived.closed_with != pinched.closed_with).any()       # something was simulated again

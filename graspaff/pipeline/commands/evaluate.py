@@ -18,6 +18,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     from graspaff.pipeline.config import ExperimentConfig
     from sim.grasp_protocol import PROTOCOLS
     from sim.hand import CLOSING_STRATEGIES
+    from sim.hand_contract import DEFAULT_HAND, HANDS
     from sim.objects import OBJECTS
 
     p = add_command(subparsers, NAME, HELP, run, description="Sample postures from MODEL and run each "
@@ -27,6 +28,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--object", required=True, help=f"object the model was learned for ({', '.join(OBJECTS)}, or "
                    "a folder of graspaff import-object; the model file must name it)")
     p.add_argument("--samples", type=int, default=ExperimentConfig.samples_back, help="postures to sample")
+    p.add_argument("--hand", default=DEFAULT_HAND,
+                   help=f"the hand that grasps: {', '.join(HANDS)}, or a hand folder / hand.json "
+                   "(docs/hands.md)")
     p.add_argument("--synergy", default=CLOSING_STRATEGIES[0],
                    help=f"closing strategy: {', '.join(CLOSING_STRATEGIES)}")
     p.add_argument("--seed", type=int, default=0, help="seed of the samples")
@@ -45,7 +49,9 @@ def run(args: argparse.Namespace) -> int:
     from graspaff.files import atomic_write_json, check_output_file, to_jsonable
     from graspaff.provenance import library_versions
     from sim.hand import CLOSING_STRATEGIES
+    from sim.hand_contract import DEFAULT_HAND, get_hand
     from sim.objects import get_object
+    from sim.scene import load_scene
 
     spec = get_object(args.object)
     check_at_least(args, 1, "samples", "threads")
@@ -55,13 +61,18 @@ def run(args: argparse.Namespace) -> int:
                          field="synergy")
     if args.out is not None:
         check_output_file(args.out, "out")
+    # the hand is refused before the model is loaded or anything simulated: its description
+    # (get_hand), then whether it holds in its MJCF (the scene, compiled once and cached)
+    hand = get_hand(args.hand)
+    load_scene(args.object, hand)
     model = AffordanceMixture.load(args.model, object_name=spec.name)
     seeds = np.random.SeedSequence(args.seed).generate_state(2)
     summary, _, _ = sample_back(model, args.object, args.samples, int(seeds[0]), int(seeds[1]),
                                 synergy=args.synergy, n_threads=args.threads, progress=not args.quiet,
-                                grasp_protocol=args.grasp_protocol)
+                                grasp_protocol=args.grasp_protocol, hand=args.hand)
     lo, hi = summary["ci"]
-    print(f"{args.object}: {summary['successes']}/{summary['trials']} succeed = {summary['success']:.3f} "
+    with_hand = "" if hand == get_hand(DEFAULT_HAND) else f" ({hand.name} hand)"
+    print(f"{args.object}{with_hand}: {summary['successes']}/{summary['trials']} succeed = {summary['success']:.3f} "
           f"[{lo:.3f}, {hi:.3f}] (Wilson 95%)")
     for c in summary["per_group"]:
         j = c["component"]
@@ -71,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
     print("failure reasons: " + (", ".join(f"{k} {v}" for k, v in summary["reasons"].items()) or "none"))
     if args.out is not None:
         atomic_write_json(args.out, to_jsonable({"model": str(args.model), "object": args.object,
-                                                 "synergy": args.synergy, "seed": args.seed,
+                                                 "hand": hand.name, "synergy": args.synergy, "seed": args.seed,
                                                  "grasp_protocol": args.grasp_protocol,
                                                  "versions": library_versions(), **summary}))
         print(json.dumps({"written": str(args.out)}))
