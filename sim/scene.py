@@ -216,10 +216,13 @@ def hand_mjcf(hand: HandSpec) -> mjcf.RootElement:
     if isinstance(hand.model, Path):
         return mjcf.from_path(str(hand.model))
     module, function = hand.model.split(":")
-    root = getattr(importlib.import_module(module), function, None)
-    if root is None:
+    try:
+        build = getattr(importlib.import_module(module), function, None)
+    except ImportError as exc:
+        hand.refuse("model", f"module {module!r} cannot be imported ({type(exc).__name__}: {exc})")
+    if build is None:
         hand.refuse("model", f"module {module!r} has no function {function!r}")
-    return root()
+    return build()
 
 
 def _add_site_actuators(

@@ -32,6 +32,7 @@ import numpy as np
 
 from graspaff.exceptions import InputError
 from graspaff.files import atomic_write_text, read_jsonl
+from graspaff.pipeline.layout import model_relpath
 from sim.objects import OBJECTS
 
 SOURCES = ("teacher", "teacher_approach", "floor", "model")
@@ -40,8 +41,9 @@ SOURCES = ("teacher", "teacher_approach", "floor", "model")
 
 @dataclasses.dataclass(frozen=True)
 class Comparison:
-    """What to compare: objects, hands (names or folders), posture counts, the models folder
-    (``None``: no model rows), the seed, the rollout threads and the output folder."""
+    """What to compare: objects, hands (names or folders), posture counts, the models (a folder
+    of ``OBJECT.json``, or an experiment's folder with the ``run`` and ``algorithm`` whose models
+    are taken; ``None``: no model rows), the seed, the rollout threads and the output folder."""
 
     out: Path
     objects: tuple[str, ...] = tuple(OBJECTS)
@@ -57,8 +59,6 @@ class Comparison:
 
     def model_path(self, name: str) -> Path:
         """The learned model of ``name`` that the ``model`` rows sample from."""
-        from graspaff.pipeline.layout import model_relpath
-
         if (self.models / "config.json").is_file():
             return self.models / model_relpath(name, self.run, self.algorithm)
         return self.models / f"{name}.json"

@@ -210,6 +210,8 @@ def test_a_model_built_by_a_function_is_resolved_and_refused_by_name():
     assert shadow.model == "sim.shadow_hand:shadow_hand_mjcf" and shadow.model_name == shadow.model
     _refused(r"hand.json: model: no module 'nowhere_at_all.hands' to build the model with",
              dataclasses.replace, HAND, model="nowhere_at_all.hands:build")
+    _refused(r"hand.json: model: module 'sim.no_such_module' cannot be imported \(ModuleNotFoundError",
+             load_scene, "hammer", hand=dataclasses.replace(HAND, model="sim.no_such_module:build"))
     missing = dataclasses.replace(HAND, model="sim.shadow_hand:no_such_builder")
     _refused(r"hand.json: model: module 'sim.shadow_hand' has no function 'no_such_builder'",
              load_scene, "hammer", hand=missing)
