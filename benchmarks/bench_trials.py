@@ -13,7 +13,10 @@ Shadow hand), on that hand's hammer scene:
   threads (its grip uses one model per trial and its pushes start from targets read after the
   settle, which a bare loop would have to rebuild, so it is compared per step).
 
-Every ratio is against the bare loop of the same hand, measured in the same run.
+Every ratio is against the bare loop of the same hand, measured in the same run. Then, for the
+human-like hand at the default settings, what a user can compare on their own machine: trials
+per second per core of holding and of failing postures, and the cost (postures, seconds) of one
+model's physical judgement (``--judgement-samples``, the experiment's 500 samples back).
 
 The postures are the hammer's known-good fixtures (half precision, half power), the same for
 every hand (all hands share the project's hand frame). They are known-good for the human-like
@@ -54,7 +57,10 @@ from sim.hand_contract import get_hand
 from sim.results import GraspResults
 from sim.scene import load_scene
 
-FIXTURE = Path(__file__).resolve().parent.parent / "tests" / "sim" / "fixtures" / "known_good" / "hammer.json"
+REPO = Path(__file__).resolve().parent.parent
+FIXTURE = REPO / "tests" / "sim" / "fixtures" / "known_good" / "hammer.json"
+JUDGED_MODEL = REPO / "docs" / "results" / "hands" / "models" / "hammer.json"
+"""The full study's run-0 learned model of the hammer (regenerated, docs/results/hands/README.md)."""
 KNOWN_GOOD_HAND = "human"
 """The hand the fixtures are known-good for: every one of its trials must pass."""
 
@@ -265,6 +271,39 @@ def measure(hand: str, p: np.ndarray, q: np.ndarray, syn: list[str], repeats: in
     return figures, lines
 
 
+def judgement(trials: int, samples: int, repeats: int) -> tuple[dict, list[str]]:
+    """What a user can compare: trials per second per core (1 rollout thread) of holding postures
+    (the hammer's fixtures) and of failing ones (random postures of the floor: most touch nothing
+    or start inside the object), and the cost of one model's physical judgement at the default
+    settings: ``samples`` postures sampled from the full study's run-0 learned model of the
+    hammer (:data:`JUDGED_MODEL`) through the default grasp protocol at 1 and 2 threads."""
+    from graspaff.mixture import AffordanceMixture
+    from sim.floor import sample_postures
+
+    def best(p, q, synergy, n_threads) -> tuple[float, GraspResults]:
+        runs = [_run("human", p, q, synergy, n_threads, DEFAULT_PROTOCOL) for _ in range(repeats)]
+        return min(r[0] for r in runs), runs[0][1]
+
+    hp, hq, hsyn = _postures(trials)
+    fp, fq = sample_postures("hammer", trials, np.random.default_rng(0))
+    model = AffordanceMixture.load(JUDGED_MODEL, object_name="hammer")
+    mp, mq, _ = model.sample(samples, random_state=0)
+    holding, _ = best(hp, hq, hsyn, 1)
+    failing, failed = best(fp, fq, ["auto"] * trials, 1)
+    one, judged = best(mp, mq, ["auto"] * samples, 1)
+    two, _ = best(mp, mq, ["auto"] * samples, 2)
+    figures = {"holding_trials_per_s_per_core": trials / holding, "failing_trials_per_s_per_core": trials / failing,
+               "failing_verdicts": _verdicts(failed), "judgement_samples": samples,
+               "judgement_seconds_1_thread": one, "judgement_seconds_2_threads": two,
+               "judgement_successes": int(judged.success.sum())}
+    lines = [f"throughput, human-like hand, default protocol, 1 rollout thread = one core (best of {repeats}):",
+             f"  holding postures (hammer fixtures)   {trials / holding:8.2f} trials/s per core",
+             f"  failing postures (random, {_verdicts(failed)})   {trials / failing:8.2f} trials/s per core",
+             f"one model's judgement: {samples} postures sampled from {JUDGED_MODEL.relative_to(REPO)} "
+             f"({int(judged.success.sum())} hold): {one:.1f} s on 1 thread, {two:.1f} s on 2 threads"]
+    return figures, lines
+
+
 def _hands(text: str) -> list[str]:
     names = [h.strip() for h in text.split(",")]
     if not names or any(not h for h in names):
@@ -282,10 +321,12 @@ def main() -> None:
     ap.add_argument("--hands", default="human,shadow",
                     help="comma-separated hands (built-in names or hand folders), each measured against "
                          "its own bare loop (default: human,shadow)")  # fmt: skip
+    ap.add_argument("--judgement-samples", type=int, default=500,
+                    help="postures of the one-model judgement (the experiment's samples back; 0: skip it)")
     ap.add_argument("--out", type=Path, help="also write the figures as JSON (atomically)")
     args = ap.parse_args()
-    if args.trials < 1 or args.repeats < 1:
-        raise ValueError("--trials and --repeats must be positive")
+    if args.trials < 1 or args.repeats < 1 or args.judgement_samples < 0:
+        raise ValueError("--trials and --repeats must be positive, --judgement-samples >= 0")
     hands = _hands(args.hands)
     p, q, syn = _postures(args.trials)
     for hand in hands:
@@ -298,11 +339,23 @@ def main() -> None:
         if k:
             print()
         print("\n".join(lines), flush=True)
+    judged = None
+    if args.judgement_samples:
+        judged, lines = judgement(args.trials, args.judgement_samples, args.repeats)
+        human = per_hand.get(get_hand("human").name)
+        if human is not None:  # the bare loop of the same holding postures, measured above
+            bare = human["trials"] / human["bare_mj_step_s"]
+            lines.insert(2, f"  the bare mj_step loop of those       {bare:8.2f} trials/s per core "
+                            f"({human['steps'] // human['trials']} steps each, the default protocol "
+                            f"{human['default_steps'] // human['trials']})")
+        print()
+        print("\n".join(lines), flush=True)
     if args.out:
         atomic_write_json(args.out, {
             "trials": args.trials,
             "repeats": args.repeats,
             "hands": per_hand,
+            "judgement": judged,
             "cpus": os.cpu_count(),
             "machine": platform.processor() or platform.machine(),
             "mujoco": mujoco.__version__,
