@@ -62,7 +62,7 @@ def _coverage_cases():
             yield pytest.param(name, grasp, marks=marks, id=f"{name}-{grasp}")
 
 
-@pytest.mark.parametrize("name,grasp", _coverage_cases())
+@pytest.mark.parametrize("name,grasp", list(_coverage_cases()))  # pytest 10 takes collections only
 def test_every_grasp_type_has_a_reference_posture(name: str, grasp: str) -> None:
     assert any(p["grasp_type"] == grasp and "reference" in p["protocols"] for p in _load(name))
 
