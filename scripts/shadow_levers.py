@@ -38,22 +38,21 @@ VARIANTS = {
 
 
 def _variant_hand(index: int, saturation, strength: float):
-    """The Shadow Hand with its servos' gains and force limits changed (built in code, checked
-    by the contract except for the saturation bound the wheel's own servos break)."""
+    """The Shadow Hand with its servos' gains and force limits changed (checked by the contract
+    except for the saturation bound that the wheel's own servos break)."""
+    import functools
+
     from dm_control import mjcf
 
     import sim.hand_contract
     import sim.shadow_hand as shadow
 
-    def build() -> mjcf.RootElement:
-        text, meshes = shadow.shadow_hand_xml()
-        root = mjcf.from_xml_string(text, assets=meshes)
-        for servo in root.find_all("actuator"):
-            servo.forcerange = [v * strength for v in servo.forcerange]
-            servo.kp = 1.0 if saturation == "wheel" else max(abs(v) for v in servo.forcerange) / saturation
-        return root
+    def build(saturation_error, strength) -> mjcf.RootElement:
+        text, meshes = shadow.shadow_hand_xml(saturation_error, strength)
+        return mjcf.from_xml_string(text, assets=meshes)
 
-    shadow.lever_variant = build
+    # the contract resolves a model builder by name: this variant's is registered for the run
+    shadow.lever_variant = functools.partial(build, None if saturation == "wheel" else saturation, strength)
     if saturation == "wheel":
         sim.hand_contract.MAX_SATURATION_ERROR = float("inf")
     return dataclasses.replace(sim.hand_contract.get_hand("shadow"), model="sim.shadow_hand:lever_variant",

@@ -28,12 +28,15 @@ from scipy.optimize import minimize
 from sim.hand_contract import CLOSING_SYNERGIES, OPEN, HandSpec, get_hand
 from sim.scene import Scene, load_scene
 
+_ANY_OBJECT = "hammer_handle"
+"""The scene the pads are computed in needs an object; only the hand's kinematics are read."""
 COUPLING_WIDTH = 0.01
 """A fixed tendon of two joints whose range is at most this wide (m or rad) couples them."""
 
 
-def _couplings(scene: Scene) -> list[tuple[int, int, float]]:
-    """(driven qpos index, driving qpos index, ratio) of every tendon coupling of the hand."""
+def _couplings(scene: Scene) -> list[tuple[int, int, float, np.ndarray]]:
+    """(driven qpos index, driving qpos index, ratio, the driven joint's range) of every tendon
+    coupling of the hand."""
     model = scene.model
     actuated = set(scene.finger_qpos_adr.tolist())
     out = []
@@ -49,7 +52,8 @@ def _couplings(scene: Scene) -> list[tuple[int, int, float]]:
         qpos = [int(model.jnt_qposadr[j]) for j in joints]
         for driven, driving in ((0, 1), (1, 0)):
             if qpos[driving] in actuated and qpos[driven] not in actuated:
-                out.append((qpos[driven], qpos[driving], -coefs[driving] / coefs[driven]))
+                out.append((qpos[driven], qpos[driving], -coefs[driving] / coefs[driven],
+                            model.jnt_range[joints[driven]].copy()))
     return out
 
 
@@ -79,14 +83,10 @@ class _Pads:
         model, data = self.scene.model, self.data
         data.qpos[:] = model.qpos0
         data.qpos[self.scene.finger_qpos_adr] = targets
-        for driven, driving, ratio in self.couplings:
-            j = int(np.flatnonzero(model.jnt_qposadr == driven)[0])
-            data.qpos[driven] = np.clip(ratio * data.qpos[driving], *model.jnt_range[j])
+        for driven, driving, ratio, limits in self.couplings:
+            data.qpos[driven] = np.clip(ratio * data.qpos[driving], *limits)
         mujoco.mj_kinematics(model, data)
         return np.array([data.geom_xpos[g].mean(axis=0) for g in self.geoms])
-
-
-_ANY_OBJECT = "hammer_handle"  # the scene needs an object; at qpos0 it lies away from nothing the pads touch
 
 
 def retarget(source: HandSpec | str, target: HandSpec | str, *, middle_weight: float = 0.5, starts: int = 8,

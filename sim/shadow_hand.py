@@ -78,8 +78,6 @@ PREFIX = "robot0:"
 MODEL_NAME = "shadow_hand"
 
 PALM_BOX = "C_palm0"
-PALM_BOX_HALF_SIZE = np.array([0.032, 0.0111, 0.049])
-"""Half sizes (m) of the wheel's ``C_palm0`` along the palm body's x, y, z."""
 
 PALM_R_HAND = np.array([[0.0, -1.0, 0.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0]])
 """The hand frame's axes (columns) in the wheel's palm body: x = palm +z (toward the fingers),
@@ -136,8 +134,14 @@ def _uses_wrist(element: ET.Element) -> bool:
     return any(node.get("joint", "").removeprefix(PREFIX) in _WRIST for node in element.iter())
 
 
-def shadow_hand_xml() -> tuple[str, dict[str, bytes]]:
-    """The composed model's MJCF text and its mesh files (name -> bytes), read from the wheel."""
+def shadow_hand_xml(saturation_error: float | None = SATURATION_ERROR,
+                    strength: float = 1.0) -> tuple[str, dict[str, bytes]]:
+    """The composed model's MJCF text and its mesh files (name -> bytes), read from the wheel.
+
+    ``saturation_error`` (rad) sets every servo's kp to reach its force limit that far from its
+    target (``None``: the wheel's own gains, which the hand contract refuses); ``strength``
+    scales the wheel's force limits. The defaults are the published hand; the others are for
+    measuring what each lever does (``scripts/shadow_levers.py``)."""
     root_dir = package_folder()
     shared = _read(root_dir / MODEL_FOLDER / "shared.xml")
     shared_asset = _read(root_dir / MODEL_FOLDER / "shared_asset.xml")
@@ -187,7 +191,8 @@ def shadow_hand_xml() -> tuple[str, dict[str, bytes]]:
             geom.set("conaffinity", "0")
     box = palm.find(f"geom[@name='{PREFIX}{PALM_BOX}']")
     box.set("quat", " ".join(f"{v:.17g}" for v in Rotation.from_matrix(PALM_R_HAND).as_quat(scalar_first=True)))
-    box.set("size", " ".join(f"{v:.17g}" for v in np.abs(HAND_R_PALM @ PALM_BOX_HALF_SIZE)))
+    half_size = np.array(box.get("size").split(), dtype=float)  # along the palm body's x, y, z
+    box.set("size", " ".join(f"{v:.17g}" for v in np.abs(HAND_R_PALM @ half_size)))
     worldbody.append(palm)
 
     for section in ("contact", "tendon", "actuator"):
@@ -196,8 +201,11 @@ def shadow_hand_xml() -> tuple[str, dict[str, bytes]]:
             if not _uses_wrist(item):
                 out.append(copy.deepcopy(item))
     for servo in model.find("actuator"):
-        strength = max(abs(float(v)) for v in servo.get("forcerange").split())
-        servo.set("kp", f"{strength / SATURATION_ERROR:.17g}")
+        limits = [strength * float(v) for v in servo.get("forcerange").split()]
+        if strength != 1.0:
+            servo.set("forcerange", " ".join(f"{v:.17g}" for v in limits))
+        if saturation_error is not None:
+            servo.set("kp", f"{max(abs(v) for v in limits) / saturation_error:.17g}")
     return ET.tostring(_clean(model), encoding="unicode"), meshes
 
 

@@ -90,13 +90,14 @@ def _postures(name: str, source: str, plan: Comparison):
     return p, q, np.asarray(labels), [f"component {j} ({k})" for j, k in enumerate(model.kinds_)]
 
 
-def run_one(name: str, hand: str, source: str, plan: Comparison) -> dict:
-    """The grasp test of one object, hand and source, summarised per group (grasp type or component)."""
+def run_one(name: str, hand: str, source: str, plan: Comparison, postures: tuple) -> dict:
+    """The grasp test of one object, hand and source on ``postures`` (:func:`_postures`),
+    summarised per group (grasp type or component)."""
     from sim.grasp_protocol import DEFAULT_PROTOCOL
     from sim.grasp_test import evaluate_postures
 
     protocol = dataclasses.replace(DEFAULT_PROTOCOL, approach=source == "teacher_approach")
-    p, q, labels, groups = _postures(name, source, plan)
+    p, q, labels, groups = postures
     start = time.perf_counter()
     res = evaluate_postures(name, p, q, synergy="auto", seed=plan.seed, n_threads=plan.threads,
                             grasp_protocol=protocol, hand=hand)
@@ -170,10 +171,11 @@ def compare(plan: Comparison) -> list[dict]:
     done = {(line["object"], line["hand"], line["source"]) for line in lines}
     for name in plan.objects:
         for source in sources:
-            for hand in hands:
-                if (name, hand, source) in done:
-                    continue
-                line = run_one(name, hand, source, plan)
+            missing = [hand for hand in hands if (name, hand, source) not in done]
+            # drawn once for every hand: the same postures, and the teacher or model read once
+            postures = _postures(name, source, plan) if missing else None
+            for hand in missing:
+                line = run_one(name, hand, source, plan, postures)
                 lines.append(line)
                 atomic_write_text(path, "".join(json.dumps(x) + "\n" for x in lines))
                 print(f"{name:13s} {source:16s} {hand:8s} {line['successes']}/{line['trials']} "

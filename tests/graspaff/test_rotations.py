@@ -11,6 +11,7 @@ from graspaff.rotations import (
     canonicalize,
     check_finite_array,
     geodesic_angle,
+    hamilton_product,
     matrix_to_quat,
     quat_conjugate,
     quat_multiply,
@@ -20,18 +21,9 @@ from graspaff.rotations import (
 
 
 def hamilton(p, q):
-    """Hamilton product written out component by component (scalar first)."""
-    w1, x1, y1, z1 = np.moveaxis(np.asarray(p), -1, 0)
-    w2, x2, y2, z2 = np.moveaxis(np.asarray(q), -1, 0)
-    return np.stack(
-        [
-            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
-            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
-            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
-        ],
-        axis=-1,
-    )
+    """The Hamilton product written out component by component (``graspaff.rotations.
+    hamilton_product``): an implementation independent of scipy's, which ``quat_multiply`` uses."""
+    return hamilton_product(np.asarray(p, dtype=float), np.asarray(q, dtype=float))
 
 
 def matrix_formula(q):

@@ -50,5 +50,5 @@ def test_the_shadow_hands_distal_joints_follow_their_tendon():
     scene = load_scene("hammer_handle", "shadow")
     couplings = _couplings(scene)
     assert len(couplings) == 4                                  # FF, MF, RF, LF: J0 follows J1
-    for driven, driving, ratio in couplings:
+    for driven, driving, ratio, _ in couplings:
         assert ratio == pytest.approx(0.00805 / 0.00705)

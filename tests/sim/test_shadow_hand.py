@@ -129,7 +129,7 @@ def test_a_posture_places_the_same_hand_frame_in_both_hands():
     assert np.allclose(frames[1][1][:, 2], quat_rotate(q[0], np.array([0.0, 0.0, 1.0])))
 
 
-def test_every_colliding_body_is_a_part_and_the_markers_do_not_collide(scene):
+def test_the_marker_boxes_do_not_collide_and_the_wrist_servos_are_gone(scene):
     model = scene.model
     for name in shadow_hand._MARKERS:
         g = model.geom(PRE + name).id
