@@ -51,6 +51,15 @@ MUTATIONS: tuple[tuple[str, str, str, str], ...] = (
      'elif grasp_protocol.stop_failed and grasp_protocol.reference == "placement" and False and beyond_limits('),
     ("a push that broke a limit does not stop the trial", "sim/grasp_test.py",
      "        if grasp_protocol.stop_failed:\n", "        if False:\n"),
+    ("rest speed 1 -> 1.5 mm/s", "sim/grasp_protocol.py", "REST_SPEED = 0.001  #", "REST_SPEED = 0.0015  #"),
+    ("rest turn rate 0.01 -> 0.02 rad/s", "sim/grasp_protocol.py", "REST_TURN_RATE = 0.01  #",
+     "REST_TURN_RATE = 0.02  #"),
+    ("rest time 0.1 -> 0.05 s", "sim/grasp_protocol.py", "REST_TIME = 0.1\n", "REST_TIME = 0.05\n"),
+    ("rest margin 0.75 -> 1 of the limits", "sim/grasp_protocol.py", "REST_MARGIN = 0.75", "REST_MARGIN = 1.0"),
+    ("a rest's creep not carried on to the end of the push (displacement)", "sim/rest.py",
+     "displacement + grasp_protocol.rest_speed * left", "displacement + 0.0 * left"),
+    ("a rest's creep not carried on to the end of the push (rotation)", "sim/rest.py",
+     "rotation + grasp_protocol.rest_turn_rate * left", "rotation + 0.0 * left"),
 )  # fmt: skip
 """(name, file, original line fragment, weakened fragment)."""
 
@@ -78,7 +87,7 @@ def _run_tests(where: Path, tests: list[str]) -> bool:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--tests", nargs="+", default=[
-        "tests/sim/test_grading.py", "tests/sim/test_hand.py", "tests/sim/test_stopping.py",
+        "tests/sim/test_grading.py", "tests/sim/test_hand.py", "tests/sim/test_stopping.py", "tests/sim/test_rest.py",
         "tests/sim/test_grasp_test.py::test_auto_closes_teacher_postures_with_their_types_synergy"])
     args = ap.parse_args()
     with tempfile.TemporaryDirectory(prefix="graspaff-mutation-") as tmp:

@@ -3,7 +3,8 @@
 :func:`grade` judges a trial that ran its six pushes stably (``ok``, ``slip`` or
 ``lost_contact``) from its worst motion (:func:`worst_motion`); :func:`beyond_limits` is the
 motion test alone, with which the default protocol stops a trial that can no longer pass;
-:func:`unstable_trajectories` flags rollouts whose simulation diverged (graded ``unstable``).
+:func:`unstable_trajectories` flags rollouts whose simulation diverged (graded ``unstable``),
+:func:`unstable_steps` the steps at which it had.
 """
 
 from __future__ import annotations
@@ -61,14 +62,21 @@ def beyond_limits(motion: Sequence[float] | np.ndarray, grasp_protocol: GraspPro
 
 def unstable_trajectories(scene: Scene, states: np.ndarray, t0: np.ndarray, max_speed: float = MAX_SPEED) -> np.ndarray:
     """Per trajectory of rollout ``states`` (batch, nstep, nstate) started at times ``t0``, whether
-    it diverged: non-finite values, a MuJoCo reset (time not advancing) or a material point
-    faster than ``max_speed`` (``|qvel|`` times :func:`sim.kinematics.dof_lever_arms`)."""
+    it diverged at some step (:func:`unstable_steps`)."""
+    return unstable_steps(scene, states, t0, max_speed).any(axis=1)
+
+
+def unstable_steps(scene: Scene, states: np.ndarray, t0: np.ndarray, max_speed: float = MAX_SPEED) -> np.ndarray:
+    """Per step (batch, nstep) of rollout ``states`` (batch, nstep, nstate) started at times ``t0``,
+    whether the simulation has diverged there: non-finite values, a MuJoCo reset (time not
+    advancing) or a material point faster than ``max_speed`` (``|qvel|`` times
+    :func:`sim.kinematics.dof_lever_arms`)."""
     model = scene.model
     nstep = states.shape[1]
     expected = t0[:, None] + model.opt.timestep * np.arange(1, nstep + 1)[None, :]
-    time_ok = np.abs(states[:, :, 0] - expected).max(axis=1) < 0.5 * model.opt.timestep
-    finite = np.isfinite(states).all(axis=(1, 2))
+    time_ok = np.abs(states[:, :, 0] - expected) < 0.5 * model.opt.timestep
+    finite = np.isfinite(states).all(axis=2)
     qvel = states[:, :, 1 + model.nq : 1 + model.nq + model.nv]
     with np.errstate(invalid="ignore"):
-        slow = (np.abs(qvel) * dof_lever_arms(model)).max(axis=(1, 2)) < max_speed
+        slow = (np.abs(qvel) * dof_lever_arms(model)).max(axis=2) < max_speed
     return ~(time_ok & finite & slow)

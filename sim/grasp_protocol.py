@@ -7,7 +7,7 @@ below, docs/spec.md §7 made precise. Three protocols are named (:data:`PROTOCOL
 
 * :data:`REFERENCE_PROTOCOL` (``"reference"``) runs every step to its end;
 * :data:`DEFAULT_PROTOCOL` (``"default"``) establishes the same criteria more cheaply, stopping
-  a trial once it has failed: every figure of the project rests on it;
+  a trial once it has failed and a push once it is decided: every figure of the project rests on it;
 * :data:`FORMER_PROTOCOL` (``"former"``) is the test the project used before the reference,
   kept for comparison: weld hold dropped at once after the close, no grip phase, the actuators'
   full squeeze, motion judged from the post-settle pose.
@@ -43,6 +43,13 @@ RECORD_RATE = 50.0  # Hz of the recorded hand_p_obj / hand_q_obj
 APPROACH_STEP = 0.001
 APPROACH_MAX = 0.05
 MAX_SPEED = 50.0  # m/s of any material point: far beyond any grasping motion (a flung spoon: 3 m/s)
+# A push is decided once the object has rested in the hand for REST_TIME and its motion, carried on at
+# the rest rates to the end of the push, stays within REST_MARGIN of the limits; the values are those
+# of the sweep in docs/sim.md ("Ending a push that is decided") that keep the verdicts
+REST_SPEED = 0.001  # m/s of the centre of mass relative to the hand
+REST_TURN_RATE = 0.01  # rad/s relative to the hand: the binding one (held grasps turn slowly to the end)
+REST_TIME = 0.1
+REST_MARGIN = 0.75
 GRAVITY = 9.81
 
 PUSH_DIRECTIONS = np.array(
@@ -110,6 +117,15 @@ class GraspProtocol:
         which a push did or the simulation went unstable. The verdict is that of the trial
         run to its end (the motion limits are over the running maximum, so a trial that broke
         one cannot pass later); its motion measures cover the steps run.
+    stop_at_rest : bool
+        End a push at the first step at which the object has been at rest relative to the
+        hand for ``rest_time`` (every step's centre-of-mass speed at most ``rest_speed`` and
+        turn rate at most ``rest_turn_rate``) and its motion, carried on at those rates for the
+        rest of the push, stays within ``rest_margin`` times both motion limits
+        (:func:`sim.rest.rest_stops`). The push is judged on the steps run; its contacts are
+        counted where it ended.
+    rest_speed, rest_turn_rate, rest_time, rest_margin : float
+        The rest criterion of ``stop_at_rest``: m/s, rad/s, s, and a fraction in (0, 1].
     """
 
     close_time: float = CLOSE_TIME
@@ -137,10 +153,16 @@ class GraspProtocol:
     timestep: float | None = None
     segment_time: float = 0.0
     stop_failed: bool = False
+    stop_at_rest: bool = False
+    rest_speed: float = REST_SPEED
+    rest_turn_rate: float = REST_TURN_RATE
+    rest_time: float = REST_TIME
+    rest_margin: float = REST_MARGIN
 
     def __post_init__(self) -> None:
         for name in ("close_time", "settle_time", "push_time", "max_displacement", "max_rotation",
-                     "friction_scale", "approach_step", "record_rate", "max_speed"):  # fmt: skip
+                     "friction_scale", "approach_step", "record_rate", "max_speed", "rest_speed", "rest_turn_rate",
+                     "rest_time", "rest_margin"):  # fmt: skip
             _check_number(self, name, positive=True)
         for name in ("grip_time", "release_time", "penetration_limit", "push_load", "grip_margin", "grip_floor",
                      "grip_load", "approach_max", "segment_time"):  # fmt: skip
@@ -156,7 +178,9 @@ class GraspProtocol:
             raise ValueError("release_time must be positive for the 'ramp' release")
         if self.reference not in REFERENCES:
             raise ValueError(f"reference must be one of {list(REFERENCES)}, got {self.reference!r}")
-        for name in ("human_grip", "approach", "stop_failed"):
+        if self.rest_margin > 1:
+            raise ValueError(f"rest_margin must be a fraction of the limits in (0, 1], got {self.rest_margin!r}")
+        for name in ("human_grip", "approach", "stop_failed", "stop_at_rest"):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 raise ValueError(f"{name} must be a bool, got {getattr(self, name)!r}")
 
@@ -183,17 +207,19 @@ down, motion judged from the pose at placement, so that the test judges the gras
 placed (the former test let the jump at the release and a squeeze of 30-400 x m g pass). The
 verdicts of :data:`DEFAULT_PROTOCOL` are judged against it (``scripts/verdict_agreement.py``)."""
 
-# s: a quarter of a push; each boundary restarts the solver's warm start, and shorter segments
-# stop no sooner in CPU terms (0.1 s: 27.1 s against 27.5 s on 300 hammer postures)
-PUSH_SEGMENT_TIME = 0.25
+# s: the pushes run in rollouts this long, after each of which the trials that failed and the pushes that
+# are decided leave; each boundary restarts the solver's warm start (docs/sim.md, "Ending a push that is
+# decided": the segment sweep)
+PUSH_SEGMENT_TIME = 0.05
 
-DEFAULT_PROTOCOL = dataclasses.replace(REFERENCE_PROTOCOL, segment_time=PUSH_SEGMENT_TIME, stop_failed=True)
-"""The reference's criteria, its durations and its physics, with the trials that have failed
-stopped: after the settle when the release already moved the object too far, and after each
-quarter of a push that moved it too far. Every step a passing trial needs is still simulated
-(the pushes may not be shortened: grasps creep out for up to a second, ``docs/sim.md``). Every
-figure of the project rests on it; ``docs/sim.md`` reports its verdict agreement with the
-reference."""
+DEFAULT_PROTOCOL = dataclasses.replace(REFERENCE_PROTOCOL, segment_time=PUSH_SEGMENT_TIME, stop_failed=True,
+                                       stop_at_rest=True)
+"""The reference's criteria, its durations and its physics, with what is decided not simulated
+further: a trial that failed stops (after the settle when the release already moved the object
+too far, after the push segment that moved it too far), and a push ends at the step at which
+the object has rested in the hand for :data:`REST_TIME` with its remaining motion bounded well
+inside the limits (:func:`sim.rest.rest_stops`). Every figure of the project rests on it;
+``docs/sim.md`` reports its verdict agreement with the reference."""
 
 FORMER_PROTOCOL = GraspProtocol(
     grip_time=0.0, release_time=0.0, release="drop", human_grip=False, reference="settle"
@@ -266,6 +292,8 @@ class PhaseSteps:
         Steps of each phase (settle and push at least one).
     segment : int
         Steps of one push segment (:attr:`GraspProtocol.segment_time`; the whole push when 0).
+    rest : int
+        Steps the object must rest before a push may end (:attr:`GraspProtocol.rest_time`).
     stride : int
         Steps between two recorded samples (:attr:`GraspProtocol.record_rate`).
     """
@@ -276,6 +304,7 @@ class PhaseSteps:
     settle: int
     push: int
     segment: int
+    rest: int
     stride: int
 
     @classmethod
@@ -293,5 +322,6 @@ class PhaseSteps:
             push=max(1, n(grasp_protocol.push_time)),
             segment=max(1, n(grasp_protocol.segment_time)) if grasp_protocol.segment_time > 0
             else max(1, n(grasp_protocol.push_time)),
+            rest=max(1, n(grasp_protocol.rest_time)),
             stride=max(1, n(1.0 / grasp_protocol.record_rate)),
         )

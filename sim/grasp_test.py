@@ -5,7 +5,7 @@ with the durations, limits and loads of a :class:`~sim.grasp_protocol.GraspProto
 (defaults: the constants of :mod:`sim.grasp_protocol`). ``REFERENCE_PROTOCOL`` (by name
 ``"reference"``) runs all the steps below, docs/spec.md §7 made precise so that the test judges
 the grasp that was placed; ``DEFAULT_PROTOCOL`` (``"default"``) establishes the same criteria
-more cheaply, stopping a trial once it has failed, so that the full study runs in minutes;
+more cheaply, stopping a trial once it has failed and a push once it is decided;
 ``FORMER_PROTOCOL`` (``"former"``) is the test the project used before the reference, kept for
 comparison: weld hold dropped at once after the close, no grip phase, the actuators' full
 squeeze, motion judged from the post-settle pose.
@@ -58,6 +58,13 @@ trial that broke a limit in any push leaves (``slip``). The motion limits hold o
 maximum, so such a trial could not have passed; only its failure reason can differ from the
 reference's, when it would have gone ``unstable`` later. Its motion measures cover the steps run.
 
+*Ending decided pushes* (``stop_at_rest``, the default protocol): a push ends at the first step at
+which the object has rested relative to the hand for ``rest_time`` and its motion, carried on at
+the rest rates to the end of the push, stays within ``rest_margin`` of the limits
+(:func:`sim.rest.rest_stops`); it is judged on the steps it ran, its contacts counted where it
+ended, and ``GraspResults.push_time`` says how long it ran. The criterion is evaluated at every
+step, so where a push ends does not depend on the segments.
+
 Per trial the results also hold the motion of the release + settle and of each push
 separately, the total normal force after the settle (``grip_force``), the final contact set
 (after the settle) as digits and pads and its class (:func:`sim.contacts.contact_class`), and with
@@ -99,7 +106,7 @@ from sim.controls import (
     release_control,
     set_state,
 )
-from sim.grading import GRADED, beyond_limits, grade, unstable_trajectories, worst_motion
+from sim.grading import GRADED, beyond_limits, grade, unstable_steps, unstable_trajectories, worst_motion
 from sim.grasp_protocol import (
     DEFAULT_PROTOCOL,
     PHASES,
@@ -114,6 +121,7 @@ from sim.hand_contract import DEFAULT_HAND, HandSpec, get_hand
 from sim.kinematics import hand_pose_of_object, motion_from
 from sim.objects import get_object
 from sim.placement import approach, check_postures, palm_clearance_in, placement_report
+from sim.rest import rest_stops
 from sim.results import GraspResults, TrialRecord
 from sim.scene import Scene, load_scene
 
@@ -232,6 +240,7 @@ class _Outcome:
     grip_target: float = float("nan")
     settle_motion: tuple[float, float] = (float("nan"), float("nan"))
     push_motion: np.ndarray = dataclasses.field(default_factory=lambda: np.full((len(PUSH_DIRECTIONS), 2), np.nan))
+    push_time: np.ndarray = dataclasses.field(default_factory=lambda: np.full(len(PUSH_DIRECTIONS), np.nan))
     samples: list[tuple[np.ndarray, list[str], np.ndarray]] = dataclasses.field(default_factory=list)
 
 
@@ -268,6 +277,10 @@ class _BatchContext:
     def unstable(self, states: np.ndarray, t0: np.ndarray) -> np.ndarray:
         """:func:`sim.grading.unstable_trajectories` at the protocol's speed limit."""
         return unstable_trajectories(self.scene, states, t0, self.grasp_protocol.max_speed)
+
+    def unstable_steps(self, states: np.ndarray, t0: np.ndarray) -> np.ndarray:
+        """:func:`sim.grading.unstable_steps` at the protocol's speed limit."""
+        return unstable_steps(self.scene, states, t0, self.grasp_protocol.max_speed)
 
 
 def run_trials(
@@ -372,6 +385,7 @@ def _results(
         settle_rotation=settle[:, 1],
         push_displacement=push[:, :, 0],
         push_rotation=push[:, :, 1],
+        push_time=np.array([o.push_time for o in outcomes], dtype=np.float64).reshape(-1, len(PUSH_DIRECTIONS)),
         grip_force=np.array([o.grip_force for o in outcomes], dtype=np.float64),
         grip_force_target=np.array([o.grip_target for o in outcomes], dtype=np.float64),
         contact_set=tuple(o.contact_set for o in outcomes),
@@ -591,7 +605,8 @@ def _push(
     in segments of ``steps.segment``; grades each trial into ``out``.
 
     With ``grasp_protocol.stop_failed`` a trial leaves after the segment in which a push broke
-    the motion limits or went unstable; the others run every segment to the end.
+    the motion limits or went unstable; with ``stop_at_rest`` a push ends at the step at which
+    it is decided (:func:`sim.rest.rest_stops`); the others run every segment to the end.
     """
     scene, steps, grasp_protocol, record = batch.scene, batch.steps, batch.grasp_protocol, batch.record
     p, q = obj_p_hand, obj_q_hand
@@ -603,43 +618,57 @@ def _push(
     if grasp_protocol.reference == "settle":
         push_ref = hand_pose_of_object(scene, settled[:, 1 : 1 + nq])
     state = {int(k): np.repeat(settled[k][None], n6, axis=0) for k in held}
+    pose = {int(k): np.repeat(hand_pose_of_object(scene, settled[k, 1 : 1 + nq])[None], n6, axis=0) for k in held}
+    rested = {int(k): np.zeros(n6, dtype=np.int64) for k in held}
     t_push = steps.close + steps.grip + steps.release + steps.settle
-    live = [int(k) for k in held]
-    pieces = {k: [[] for _ in range(n6)] for k in live} if record else {}
+    live = [(int(k), d) for k in held for d in range(n6)]  # pushes still running
+    pieces = {int(k): [[] for _ in range(n6)] for k in held} if record else {}
     for start in range(0, steps.push, steps.segment):
         nstep = min(steps.segment, steps.push - start)
-        init = np.concatenate([state[k] for k in live])
-        trajs = batch.rollout(init, np.concatenate([push_ctrl[k] for k in live])[:, None], nstep)
-        bad = batch.unstable(trajs, init[:, 0]).reshape(len(live), n6)
-        refs = np.repeat(push_ref[live], n6, axis=0)[:, None]
+        init = np.stack([state[k][d] for k, d in live])
+        trajs = batch.rollout(init, np.stack([push_ctrl[k][d] for k, d in live])[:, None], nstep)
+        poses = hand_pose_of_object(scene, trajs[:, :, 1 : 1 + nq])
         with np.errstate(invalid="ignore"):
-            disp, ang = motion_from(scene, refs, hand_pose_of_object(scene, trajs[:, :, 1 : 1 + nq]))
-        worst = np.stack([disp.max(axis=1), ang.max(axis=1)], axis=-1).reshape(len(live), n6, 2)
-        for j, k in enumerate(live):
-            o = out[k]
-            for d in range(n6):
-                if record:
-                    pieces[k][d].append(trajs[j * n6 + d])
-                state[k][d] = trajs[j * n6 + d, -1]
-            o.push_motion = np.where(bad[j][:, None], o.push_motion, np.fmax(o.push_motion, worst[j]))
-            if bad[j].any():
+            disp, ang = motion_from(scene, push_ref[[k for k, _ in live]][:, None], poses)
+        kept, decided = np.full(len(live), nstep), np.zeros(len(live), dtype=bool)
+        if grasp_protocol.stop_at_rest:
+            kept, run, decided = rest_stops(scene, poses, np.stack([pose[k][d] for k, d in live]), disp, ang,
+                                   np.array([rested[k][d] for k, d in live]), start, steps, grasp_protocol)  # fmt: skip
+        bad_steps = batch.unstable_steps(trajs, init[:, 0])
+        ended = set()
+        for j, (k, d) in enumerate(live):
+            o, last = out[k], kept[j] - 1
+            if record:
+                pieces[k][d].append(trajs[j, : kept[j]])
+            state[k][d], pose[k][d] = trajs[j, last], poses[j, last]
+            o.push_time[d] = (start + kept[j]) * model.opt.timestep
+            if bad_steps[j, : kept[j]].any():
                 o.reason = "unstable"
+                continue
+            o.push_motion[d] = np.fmax(o.push_motion[d], [disp[j, : kept[j]].max(), ang[j, : kept[j]].max()])
+            if grasp_protocol.stop_at_rest:
+                rested[k][d] = run[j]
+                if decided[j]:
+                    ended.add((k, d))
         if grasp_protocol.stop_failed:
-            for k in live:
+            for k in {k for k, _ in live}:
                 if out[k].reason == "ok" and beyond_limits(
                         worst_motion(out[k].settle_motion, out[k].push_motion, grasp_protocol), grasp_protocol):
                     out[k].reason = "slip"
         # an unstable trial's verdict is final; with stop_failed so is a slip
-        live = [k for k in live if out[k].reason == "ok"]
-        del trajs
+        live = [(k, d) for k, d in live if out[k].reason == "ok" and (k, d) not in ended]
+        del trajs, poses
         if not live:
             break
     for k, per_push in pieces.items():
         for d in range(n6):
-            sample(k, t_push, np.concatenate(per_push[d]), PUSH_PHASES[d])
+            if per_push[d]:
+                sample(k, t_push, np.concatenate(per_push[d]), PUSH_PHASES[d])
     data = batch.datas[0]
-    for k in live:
+    for k in (int(k) for k in held):
         o = out[k]
+        if o.reason != "ok":
+            continue
         counts = []
         for d in range(n6):
             set_state(scene, data, state[k][d], push_ctrl[k][d])

@@ -100,6 +100,10 @@ class GraspResults:
     push_displacement, push_rotation : numpy.ndarray of float, shape (N, 6)
         The same measures over each push alone (+x, −x, +y, −y, +z, −z; NaN when not run; over
         the steps run for a trial stopped once it failed).
+    push_time : numpy.ndarray of float, shape (N, 6)
+        How long each push ran, s: the protocol's push time, or less where the protocol stopped
+        it (a failed trial, ``stop_failed``; a decided push, ``stop_at_rest``); NaN when not
+        run (and in results written before the field existed).
     grip_force : numpy.ndarray of float
         Total normal force of the hand on the object after the settle, N (NaN when not run).
     grip_force_target : numpy.ndarray of float
@@ -130,6 +134,7 @@ class GraspResults:
     settle_rotation: np.ndarray
     push_displacement: np.ndarray
     push_rotation: np.ndarray
+    push_time: np.ndarray
     grip_force: np.ndarray
     grip_force_target: np.ndarray
     contact_set: tuple[tuple[str, ...], ...]
@@ -210,7 +215,7 @@ class GraspResults:
             f: np.concatenate([getattr(r, f) for r in parts])
             for f in ("success", "reason", "displacement", "rotation", "n_contact_bodies", "penetration", "synergy",
                       "closed_with", "palm_clearance",
-                      "settle_displacement", "settle_rotation", "push_displacement", "push_rotation", "grip_force",
+                      "settle_displacement", "settle_rotation", "push_displacement", "push_rotation", "push_time", "grip_force",
                       "grip_force_target", "contact_class", "approach_offset")  # fmt: skip
         }
         records = None
@@ -262,6 +267,7 @@ class GraspResults:
             "settle_rotation": self.settle_rotation.tolist(),
             "push_displacement": self.push_displacement.tolist(),
             "push_rotation": self.push_rotation.tolist(),
+            "push_time": self.push_time.tolist(),
             "grip_force": self.grip_force.tolist(),
             "grip_force_target": self.grip_force_target.tolist(),
             "contact_set": [list(s) for s in self.contact_set],
@@ -300,6 +306,8 @@ class GraspResults:
             settle_rotation=np.asarray(d["settle_rotation"], dtype=np.float64),
             push_displacement=np.asarray(d["push_displacement"], dtype=np.float64).reshape(-1, 6),
             push_rotation=np.asarray(d["push_rotation"], dtype=np.float64).reshape(-1, 6),
+            push_time=np.asarray(d.get("push_time", np.full((len(d["success"]), 6), np.nan)),
+                                 dtype=np.float64).reshape(-1, 6),
             grip_force=np.asarray(d["grip_force"], dtype=np.float64),
             grip_force_target=np.asarray(d["grip_force_target"], dtype=np.float64),
             contact_set=tuple(tuple(str(x) for x in s) for s in d["contact_set"]),

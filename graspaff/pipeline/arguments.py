@@ -43,6 +43,27 @@ def csv_floats(text: str) -> tuple[float, ...]:
     return values
 
 
+#: What ``--race`` takes for the exact model selection (no race).
+RACE_OFF = "off"
+
+
+def race_schedule(text: str) -> tuple[int, int] | None:
+    """``"3,10"`` -> ``(3, 10)``, the ``(steps, keep)`` of a race; ``"off"`` -> ``None``.
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        For anything but ``off`` or two comma-separated integers (their ranges are the
+        configuration's to check, :meth:`graspaff.pipeline.config.ExperimentConfig.validate`).
+    """
+    if text.strip().lower() == RACE_OFF:
+        return None
+    values = csv_ints(text)
+    if len(values) != 2:
+        raise argparse.ArgumentTypeError(f"expected STEPS,KEEP (two integers) or {RACE_OFF!r}, got {text!r}")
+    return values  # type: ignore[return-value]
+
+
 def object_list(text: str) -> tuple[str, ...]:
     """``"hammer,spoon"`` -> ``("hammer", "spoon")``, each a name of ``sim.objects.OBJECTS``.
 

@@ -12,7 +12,7 @@ from graspaff.exceptions import InputError
 from graspaff.matching import MATCHING_RULES
 from graspaff.algorithms import ALGORITHMS
 from graspaff.files import to_jsonable
-from graspaff.pipeline.defaults import estimator_default
+from graspaff.pipeline.defaults import DEFAULT_RACE, estimator_default
 from sim.objects import OBJECTS, get_object
 
 DEFAULT_DRAW = (1000, 250, 250, 250)
@@ -51,6 +51,15 @@ class ExperimentConfig:
     grasp_protocol : str
         The grasp test's protocol by name (``sim.grasp_protocol.PROTOCOLS``): ``"default"`` (the
         reference's verdicts, trials that failed stopped), ``"reference"`` (every step run).
+    race : (int, int) or None
+        Model selection's race ``(steps, keep)`` (``select_model(race=...)``): after ``steps`` EM
+        steps only the ``keep`` attempts of each combination with the highest training
+        log-likelihood go on. The default, :data:`~graspaff.pipeline.defaults.DEFAULT_RACE` =
+        ``(4, 5)``, costs 2.6x less CPU and chose the exact selection's combination in all 100
+        measured selections, its optimum within the 20 steps' own convergence (docs/mixture.md,
+        "Racing"). ``None``: the exact selection, every attempt run to the end, the paper's
+        schedule and what every folder made before this setting holds. A race that keeps all the
+        attempts or starts after the last step is the exact selection (:meth:`selection_race`).
     """
 
     objects: tuple[str, ...] = tuple(OBJECTS)
@@ -66,6 +75,7 @@ class ExperimentConfig:
     n_per_type: int | None = None
     matching: str = MATCHING_RULES[0]
     grasp_protocol: str = "default"
+    race: tuple[int, int] | None = DEFAULT_RACE
 
     def validate(self) -> None:
         """Check every value; bad ones raise ``InputError`` naming the argument (no work done)."""
@@ -98,6 +108,12 @@ class ExperimentConfig:
             raise InputError(f"n_per_type: must be >= 1, got {self.n_per_type!r}")
         if self.matching not in MATCHING_RULES:
             raise InputError(f"matching: unknown rule {self.matching!r}; expected one of {MATCHING_RULES}")
+        if self.race is not None and not (
+            isinstance(self.race, (tuple, list)) and len(self.race) == 2
+            and all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) and v >= 1 for v in self.race)
+        ):
+            raise InputError(f"race: must be (steps, keep), two integers >= 1, or None (--race off: the exact "
+                             f"selection), got {self.race!r}")
         from sim.grasp_protocol import PROTOCOLS
 
         if self.grasp_protocol not in PROTOCOLS:
@@ -124,8 +140,27 @@ class ExperimentConfig:
         """B for ``object_name``: ``max_components`` or the object's own bound."""
         return self.max_components if self.max_components is not None else get_object(object_name).max_components
 
+    def selection_race(self) -> tuple[int, int] | None:
+        """The race model selection runs (``select_model(race=...)``): ``race``, or ``None``
+        (the exact selection) also where the race would change nothing, keeping every attempt
+        (``keep >= attempts``) or starting no earlier than the last EM step would end
+        (``race[0] >= steps``: :meth:`graspaff.mixture.AffordanceMixture.fit` never starts it)."""
+        if self.race is None:
+            return None
+        steps, keep = (int(v) for v in self.race)
+        return None if keep >= int(self.attempts) or steps >= int(self.steps) else (steps, keep)
+
     def fingerprint(self) -> dict[str, Any]:
-        """Everything that changes a task's numbers (objects, algorithms and runs only add tasks)."""
+        """Everything that changes a task's numbers (objects, algorithms and runs only add tasks).
+
+        ``race`` is the race model selection runs (:meth:`selection_race`), and only where there
+        is one: an exact selection's fingerprint is the one every folder made before racing
+        recorded, so those folders resume (and configurations whose race changes nothing share
+        the exact one's fingerprint, as they share its numbers).
+        """
         d = to_jsonable(dataclasses.asdict(self))
-        del d["objects"], d["algorithms"], d["runs"]
+        del d["objects"], d["algorithms"], d["runs"], d["race"]
+        race = self.selection_race()
+        if race is not None:
+            d["race"] = list(race)
         return d

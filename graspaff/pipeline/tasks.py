@@ -170,8 +170,11 @@ def run_task(task: dict) -> ResultsRecord:
     idx, offset = draw.indices, draw.offset
     sets = draw.sets(demos)
     train_labels = demos.labels[idx["train"]]
+    # the configuration's race is in its fingerprint only where there is one (an exact
+    # selection's fingerprint is that of the folders made before racing)
+    race = tuple(cfg["race"]) if cfg.get("race") is not None else None
     model, table = select_model(
-        sets["train"], sets["val_a"], sets["val_b"], task["max_components"],
+        sets["train"], sets["val_a"], sets["val_b"], task["max_components"], race=race,
         **draw.select_params(cfg["attempts"], cfg["steps"], cfg["zeta"]),
     )
     t_select = time.perf_counter() - t0

@@ -23,8 +23,8 @@ only if it gives the same verdicts on the postures the experiment meets. For eve
 Both grasp protocols test the same postures; :func:`agreement` gives the agreement of the
 verdicts (success or not) overall, per object and per source, each protocol's success fraction
 per object and source, and the confusion of the failure reasons per object, and checks
-:data:`CRITERIA`: ≥ 98.5 % agreement overall, ≥ 97 % per object, success fractions within 2
-percentage points per object and source.
+:data:`CRITERIA`: ≥ 99.5 % agreement overall, ≥ 99 % per object, every object's success fraction
+within 0.5 percentage points (a cheaper test may not be biased) and every source's within 2.
 
 Every stage of :func:`measure` is one file in its output folder, written atomically: the
 posture mix per object (``mix-OBJECT.npz``), each grasp protocol's results per object
@@ -62,7 +62,7 @@ if TYPE_CHECKING:
 
 SOURCES = ("teacher", "teacher_noisy", "learned", "fixed", "perturbed", "random")
 SHARES = {"teacher": 0.2, "teacher_noisy": 0.15, "learned": 0.2, "fixed": 0.2, "perturbed": 0.2, "random": 0.05}
-CRITERIA = {"overall": 0.985, "per_object": 0.97, "success_gap": 0.02}
+CRITERIA = {"overall": 0.995, "per_object": 0.99, "object_success_gap": 0.005, "success_gap": 0.02}
 FIT_ATTEMPTS = 10
 SHIFT_RANGE = (0.005, 0.040)  # m
 TURN_RANGE = (5.0, 30.0)  # degrees
@@ -227,6 +227,9 @@ def agreement(sources: Mapping[str, np.ndarray], reference: Mapping[str, GraspRe
                        "candidate_success": float(cand.success[m].mean()), "success_gap": gap}
             if abs(gap) > CRITERIA["success_gap"] + 1e-12:
                 failures.append(f"{name}/{s}: success differs by {100 * gap:+.1f} points")
+        gap = float(cand.success.mean() - ref.success.mean())
+        if abs(gap) > CRITERIA["object_success_gap"] + 1e-12:
+            failures.append(f"{name}: success differs by {100 * gap:+.1f} points")
         confusion = Counter(zip(ref.reason.tolist(), cand.reason.tolist()))
         per_object[name] = {
             "n": int(same.size), "agreement": float(same.mean()), "sources": rows,

@@ -167,6 +167,11 @@ cli_case("experiment-max-components-0", "`experiment --max-components 0`", r"max
          lambda c: ["experiment", *TINY_EXPERIMENT, "--max-components", "0", "--out", c.case / "exp"])
 
 
+cli_case("experiment-race-keep-0", "`experiment --race 3,0`",
+         r"race: must be \(steps, keep\), two integers >= 1, or None \(--race off: the exact selection\), got \(3, 0\)",
+         lambda c: ["experiment", *TINY_EXPERIMENT, "--race", "3,0", "--out", c.case / "exp"])
+
+
 @case("fit-max-components-0", "`fit --max-components 0` (was: exit 0, B = 5)", r"max_components: must be >= 1")
 def _(c):
     out = c.case / "m.json"

@@ -28,31 +28,35 @@ def _results(success, reason=None) -> GraspResults:
         object_name="hammer", success=success, reason=reason, displacement=nan, rotation=nan,
         n_contact_bodies=np.zeros(n, dtype=np.int64), penetration=np.zeros(n), synergy=np.full(n, "auto"),
         closed_with=np.full(n, "power"), palm_clearance=nan, settle_displacement=nan, settle_rotation=nan,
-        push_displacement=np.full((n, 6), np.nan), push_rotation=np.full((n, 6), np.nan), grip_force=nan,
+        push_displacement=np.full((n, 6), np.nan), push_rotation=np.full((n, 6), np.nan), push_time=np.full((n, 6), np.nan), grip_force=nan,
         grip_force_target=nan, contact_set=((),) * n, contact_class=np.full(n, "other"), approach_offset=np.zeros(n),
     )
 
 
 def test_agreement_counts_verdicts_per_object_and_source_and_applies_every_criterion():
-    src = np.array(["teacher"] * 50 + ["random"] * 50)
-    ref = np.r_[np.ones(50, bool), np.zeros(50, bool)]
-    same = va.agreement({"hammer": src}, {"hammer": _results(ref)}, {"hammer": _results(ref)})
+    src = np.array(["teacher"] * 500 + ["random"] * 500)
+    ref = np.r_[np.ones(500, bool), np.zeros(500, bool)]
+
+    def judged(flips_to_fail: int = 0, flips_to_pass: int = 0) -> dict:
+        cand = ref.copy()
+        cand[:flips_to_fail] = False
+        cand[500 : 500 + flips_to_pass] = True
+        return va.agreement({"hammer": src}, {"hammer": _results(ref)}, {"hammer": _results(cand)})
+
+    same = judged()
     assert same["passed"] and same["agreement"] == 1.0
     assert same["objects"]["hammer"]["sources"]["teacher"]["reference_success"] == 1.0
-    # one flip in 100 postures: 99 % agreement and 2.0 points off within teacher, at the edges
-    flipped = ref.copy()
-    flipped[0] = False
-    one = va.agreement({"hammer": src}, {"hammer": _results(ref)}, {"hammer": _results(flipped)})
-    assert one["agreement"] == 0.99 and one["passed"]
-    assert one["objects"]["hammer"]["reasons"]["ok -> slip"] == 1
-    flipped[1] = False
-    two = va.agreement({"hammer": src}, {"hammer": _results(ref)}, {"hammer": _results(flipped)})
-    assert two["failures"] == ["hammer/teacher: success differs by -4.0 points", "overall agreement 98.00 % < 98.5 %"]
+    # five flips in 1000 postures: 99.5 % agreement and the object 0.5 points off, at the edges
+    five = judged(5)
+    assert five["agreement"] == 0.995 and five["passed"], five["failures"]
+    assert five["objects"]["hammer"]["reasons"]["ok -> slip"] == 5
+    assert judged(6)["failures"] == ["hammer: success differs by -0.6 points", "overall agreement 99.40 % < 99.5 %"]
     # flips that cancel in the success fraction still count against the agreement
-    swapped = ref.copy()
-    swapped[:2], swapped[50:52] = False, True
-    cancel = va.agreement({"hammer": src}, {"hammer": _results(ref)}, {"hammer": _results(swapped)})
-    assert cancel["agreement"] == 0.96 and "hammer: agreement 96.00 % < 97 %" in cancel["failures"]
+    cancel = judged(6, 6)
+    assert cancel["failures"] == ["hammer: agreement 98.80 % < 99 %", "overall agreement 98.80 % < 99.5 %"]
+    # a source more than 2 points off fails even where the object as a whole does not
+    assert judged(11, 11)["failures"][:2] == ["hammer/teacher: success differs by -2.2 points",
+                                              "hammer/random: success differs by +2.2 points"]
 
 
 def _measure(out, n_threads=None):

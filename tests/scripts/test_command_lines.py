@@ -19,8 +19,8 @@ def _run(name: str, *args: str) -> subprocess.CompletedProcess:
 
 
 #: The scripts that take ``--objects`` (their test below starts them too).
-TAKE_OBJECTS = ("calibrate_teacher", "compare_hands", "family_fixtures", "fixed_best_offsets", "random_floor",
-                "robustness_sweep", "shadow_levers", "tune_synergies", "verdict_agreement")
+TAKE_OBJECTS = ("calibrate_teacher", "compare_hands", "family_fixtures", "fixed_best_offsets", "race_agreement",
+                "random_floor", "robustness_sweep", "shadow_levers", "tune_synergies", "verdict_agreement")
 
 
 @pytest.mark.parametrize("name", sorted(p.stem for p in SCRIPTS.glob("*.py") if p.stem not in TAKE_OBJECTS))

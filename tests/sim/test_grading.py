@@ -275,11 +275,13 @@ def test_record_starts_at_placement_and_follows_every_phase(hammer):
                         and not (ph == "release" and steps.release == 0)]  # fmt: skip
             assert order == expected
             t_settle = (steps.close + steps.grip + steps.release + steps.settle) * 0.002
-            for ph in gp.PUSH_PHASES:
+            for d, ph in enumerate(gp.PUSH_PHASES):
                 t = rec.time[rec.phase == ph]
-                assert t.size == steps.push // steps.stride  # >= 50 Hz through the push
+                # >= 50 Hz through the push, to its end (1 s, or where the default ended it at rest)
+                ran = int(round(res.push_time[i, d] / 0.002))
+                assert t.size == ran // steps.stride and (proto.stop_at_rest or ran == steps.push)
                 np.testing.assert_allclose(np.diff(t), 0.02)
-                assert t[0] == pytest.approx(t_settle + 0.02) and t[-1] == pytest.approx(t_settle + 1.0)
+                assert t[0] == pytest.approx(t_settle + 0.02) and t[-1] == pytest.approx(t_settle + 0.02 * t.size)
             pre = rec.time[~np.isin(rec.phase, gp.PUSH_PHASES)]
             assert np.diff(pre).max() <= 0.02 + 1e-12 and pre[-1] == pytest.approx(t_settle)
             # the verdict's motion, recomputed from the record (sampled: never above the exact)
@@ -326,7 +328,9 @@ def test_fixtures_slip_under_loads_their_grip_was_not_set_for(hammer):
         "hammer", p, q, synergy=syn, n_threads=2, grasp_protocol=dataclasses.replace(DEFAULT_PROTOCOL, push_load=2.0)
     )
     assert list(human.reason) == ["slip", "slip"]
-    assert (human.push_displacement.max(axis=1) > MAX_DISPLACEMENT).all()
+    # each stopped once beyond a limit (the first fixture by its turn, the second by its displacement)
+    assert ((human.push_displacement.max(axis=1) > MAX_DISPLACEMENT)
+            | (human.push_rotation.max(axis=1) > MAX_ROTATION)).all()
     assert (human.settle_displacement < MAX_DISPLACEMENT).all() and (human.settle_rotation < MAX_ROTATION).all()
     np.testing.assert_allclose(human.grip_force_target, evaluate_postures(
         "hammer", p, q, synergy=syn, n_threads=2, grasp_protocol=DEFAULT_PROTOCOL).grip_force_target)  # fmt: skip

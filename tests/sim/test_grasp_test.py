@@ -266,6 +266,7 @@ def test_results_summary_and_json_round_trip():
         settle_rotation=np.array([0.01, 0.1, np.nan]),
         push_displacement=np.array([[0.001] * 6, [0.05] * 6, [np.nan] * 6]),
         push_rotation=np.array([[0.01] * 6, [0.5] * 6, [np.nan] * 6]),
+        push_time=np.array([[1.0] * 6, [0.25] * 6, [np.nan] * 6]),
         grip_force=np.array([20.0, 30.0, np.nan]),
         grip_force_target=np.array([21.0, 21.0, np.nan]),
         contact_set=(("index_distal", "thumb_distal"), ("palm",), ()),

@@ -14,7 +14,9 @@ from sim.grasp_protocol import DEFAULT_PROTOCOL, PROTOCOLS, REFERENCE_PROTOCOL
 from sim.grasp_test import evaluate_postures
 
 FIXTURE = Path(__file__).parent / "fixtures" / "stopping_hammer.json"
-RUN_TO_END = dataclasses.replace(DEFAULT_PROTOCOL, stop_failed=False)
+# failed trials stopped after quarters of a push (the fixture names the quarter); decided pushes: test_rest.py
+STOPPED = dataclasses.replace(DEFAULT_PROTOCOL, stop_at_rest=False, segment_time=0.25)
+RUN_TO_END = dataclasses.replace(STOPPED, stop_failed=False)
 
 
 @pytest.fixture(scope="module")
@@ -29,14 +31,15 @@ def postures():
 def runs(postures):
     p, q, synergy, _, _ = postures
     return {name: evaluate_postures("hammer", p, q, synergy=synergy, grasp_protocol=proto, n_threads=2, record=True)
-            for name, proto in (("stopped", DEFAULT_PROTOCOL), ("to_end", RUN_TO_END),
+            for name, proto in (("stopped", STOPPED), ("to_end", RUN_TO_END),
                                 ("reference", REFERENCE_PROTOCOL))}  # fmt: skip
 
 
 def test_the_default_is_the_reference_with_failed_trials_stopped_in_segments():
     assert PROTOCOLS["default"] is DEFAULT_PROTOCOL and PROTOCOLS["reference"] is REFERENCE_PROTOCOL
     assert DEFAULT_PROTOCOL.stop_failed and 0 < DEFAULT_PROTOCOL.segment_time < DEFAULT_PROTOCOL.push_time
-    assert dataclasses.replace(DEFAULT_PROTOCOL, stop_failed=False, segment_time=0.0) == REFERENCE_PROTOCOL
+    assert dataclasses.replace(DEFAULT_PROTOCOL, stop_failed=False, stop_at_rest=False,
+                               segment_time=0.0) == REFERENCE_PROTOCOL
     assert not REFERENCE_PROTOCOL.stop_failed and REFERENCE_PROTOCOL.segment_time == 0.0
 
 
@@ -56,7 +59,7 @@ def test_a_trial_stopped_early_has_the_verdict_and_reason_of_the_trial_run_to_it
 def test_stopped_trials_end_where_they_failed_and_pay_no_further_steps(postures, runs):
     _, _, _, _, when = postures
     stopped, to_end = runs["stopped"], runs["to_end"]
-    seg = DEFAULT_PROTOCOL.segment_time
+    seg = STOPPED.segment_time
     stride = 1.0 / DEFAULT_PROTOCOL.record_rate  # the record keeps one step in this many seconds
     full_end = max(r.time.max() for r in to_end.records)
     pushed = stopped.meta["steps"]

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from graspaff.pipeline.arguments import csv_ints, csv_list
+from graspaff.pipeline.arguments import RACE_OFF, csv_ints, csv_list, race_schedule
 from graspaff.pipeline.commands._args import add_command
 
 NAME = "experiment"
@@ -52,6 +52,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                    help="the grasp test's protocol: 'default' (the reference's verdicts, trials that "
                    "failed stopped early), 'reference' (every step of docs/spec.md §7 run), 'former' (the "
                    "test used before the reference, for comparison)")
+    p.add_argument("--race", type=race_schedule, metavar="STEPS,KEEP",
+                   default=RACE_OFF if default.race is None else ",".join(map(str, default.race)),
+                   help=f"model selection's race: after STEPS EM steps only the KEEP attempts of each "
+                   f"combination with the highest training log-likelihood go on; '{RACE_OFF}': the exact "
+                   "selection, every attempt run to the end (what folders made before this flag hold). "
+                   "4,5 costs 2.6x less CPU and chose the exact selection's combination in every measured "
+                   "selection, its very same optimum in 92 %% (docs/mixture.md, 'Racing')")
     p.add_argument("--workers", type=int, default=None,
                    help="worker processes of the local executor or of a local Ray instance "
                    "(default: all cores)")
@@ -78,7 +85,7 @@ def config_from_args(args: argparse.Namespace):
         objects=tuple(args.objects), algorithms=tuple(args.algorithms), runs=args.runs, attempts=args.attempts, steps=args.steps,
         samples_back=args.samples_back, max_components=args.max_components, seed=args.seed,
         zeta=args.zeta, draw=tuple(args.draw), n_per_type=args.n_per_type, matching=args.matching,
-        grasp_protocol=args.grasp_protocol,
+        grasp_protocol=args.grasp_protocol, race=args.race,
     )
 
 

@@ -15,6 +15,8 @@ from typing import Any, Sequence
 import numpy as np
 
 from graspaff.matching import CEILING_FRACTION, MIN_COVERAGE, MIN_PURITY
+from graspaff.pipeline.arguments import RACE_OFF
+from graspaff.pipeline.defaults import DEFAULT_RACE
 from graspaff.pipeline.layout import type_ceilings
 from graspaff.pipeline.records import ResultsRecord
 from graspaff.pipeline.report.analysis import (
@@ -104,7 +106,13 @@ def reproduce_command(fingerprint: dict, objects: list[str], algorithms: list[st
     (``tests/pipeline/test_reproduce_command.py`` parses the command back to the configuration).
     """
     argv = ["graspaff", "experiment"]
-    for key, value in {"objects": objects, "algorithms": algorithms, "runs": runs, **fingerprint}.items():
+    settings = {"objects": objects, "algorithms": algorithms, "runs": runs, **fingerprint}
+    if "race" not in fingerprint and DEFAULT_RACE is not None:
+        # A fingerprint without a race selected exactly (as every folder made before racing
+        # did): spelled out where the default races. Not otherwise, so that the command of an
+        # old folder runs with its own code, which has no --race.
+        settings["race"] = RACE_OFF
+    for key, value in settings.items():
         if value is not None:
             argv += ["--" + key.replace("_", "-"),
                      ",".join(map(str, value)) if isinstance(value, (list, tuple)) else str(value)]
@@ -142,12 +150,16 @@ def header_section(src: Path, records: list[ResultsRecord], config: dict[str, An
         "",
         "Parameters: "
         + ", ".join(f"`{k}={'default' if v is None else v}`"
-                    for k, v in sorted(fingerprint.items()))
-        + " (`max_components=default`: B of the object; `n_per_type=default`: the docs/spec.md §5 counts)",
+                    for k, v in sorted({"race": RACE_OFF, **fingerprint}.items()))
+        + " (`max_components=default`: B of the object; `n_per_type=default`: the docs/spec.md §5 counts"
+        + (f"; `race={RACE_OFF}`: the exact model selection, every EM attempt run to the end)"
+           if "race" not in fingerprint else "; `race=[steps, keep]`: model selection raced, docs/mixture.md)"),
         "",
         f"Regenerate the folder, models and demonstrations included (the same numbers, every seed "
         f"follows from the master seed), with the code at {', '.join(f'`{v}`' for v in versions)} "
-        f"installed from its lock: `{command}` (DIR: an empty folder, or this one to resume it).",
+        f"installed from its lock: `{command}` (DIR: an empty folder, or this one to resume it"
+        + (f"; code older than the `--race` flag has no `--race {RACE_OFF}` and always selects exactly)"
+           if f"--race {RACE_OFF}" in command else ")") + ".",
         "",
         "Log-likelihoods are w.r.t. Lebesgue measure on positions (m³) times the uniform probability "
         "measure on S³ for orientations; test CLL is the sum over the test draw.",
