@@ -10,8 +10,9 @@ Shadow hand), on that hand's hammer scene:
   ``FORMER_PROTOCOL`` (close + settle, then six 1 s pushes = 3500 steps of 2 ms), whose controls
   are fixed in advance, from the grasp test's own state and control builders (``sim.controls``);
 * the default protocol's cost per simulated step relative to that bare loop, at 1 and 2
-  threads (its grip uses one model per trial and its pushes start from targets read after the
-  settle, which a bare loop would have to rebuild, so it is compared per step).
+  threads (its grip uses one model per trial, its pushes start from targets read after the
+  settle and end once decided, which a bare loop would have to rebuild, so it is compared per
+  step it simulated).
 
 Every ratio is against the bare loop of the same hand, measured in the same run. Then, for the
 human-like hand at the default settings, what a user can compare on their own machine: trials
@@ -20,7 +21,8 @@ model's physical judgement (``--judgement-samples``, the experiment's 500 sample
 
 The postures are the hammer's known-good fixtures (half precision, half power), the same for
 every hand (all hands share the project's hand frame). They are known-good for the human-like
-hand, so there every trial runs all its steps (and the benchmark fails if one does not). Another
+hand, so there every trial passes (and the benchmark fails if one does not); under the former
+protocol every one runs all its steps, under the default its pushes end once decided. Another
 hand may reject some at placement (``penetration``: nothing simulated), drop or miss the object
 (``no_contact``: close and settle only), or slip; the bare loop then replays exactly the steps
 the grasp test simulated for each trial under the former protocol (read from an untimed run's
@@ -52,7 +54,7 @@ from mujoco import rollout
 from graspaff.files import atomic_write_json
 from sim import evaluate_postures
 from sim.controls import STATE_SPEC, closing_targets, hold_control, initial_states, push_control, release_control
-from sim.grasp_protocol import DEFAULT_PROTOCOL, FORMER_PROTOCOL, GraspProtocol, PhaseSteps
+from sim.grasp_protocol import DEFAULT_PROTOCOL, FORMER_PROTOCOL, PUSH_PHASES, GraspProtocol, PhaseSteps
 from sim.hand_contract import get_hand
 from sim.results import GraspResults
 from sim.scene import load_scene
@@ -214,12 +216,11 @@ def measure(hand: str, p: np.ndarray, q: np.ndarray, syn: list[str], repeats: in
         if not former.success.all():
             raise RuntimeError(f"known-good postures failed: {former.summary()}")
         if not default.success.all():
-            # A failed trial stops early under this protocol; the figures assume none did.
             raise RuntimeError(f"known-good postures failed under the default protocol: {default.summary()}")
-        n = default.meta["steps"]
-        pre = n["close"] + n["grip"] + n["release"] + n["settle"]
-        if steps_p != trials * (pre + default.push_displacement.shape[1] * n["push"]):
-            raise RuntimeError(f"default protocol: {steps_p} steps counted, not all of every trial's")
+    # the default ends decided pushes: its cost is compared per step it simulated (counted at the
+    # rollouts, so the steps of a segment run past a push's decision and dropped count too)
+    n = default.meta["steps"]
+    full_steps = trials * (n["close"] + n["grip"] + n["release"] + n["settle"] + len(PUSH_PHASES) * n["push"])
     closes, pushes = former_plan(former)
 
     runs = [bare_loop(hand, p, q, syn, closes, pushes) for _ in range(repeats)]
@@ -248,6 +249,7 @@ def measure(hand: str, p: np.ndarray, q: np.ndarray, syn: list[str], repeats: in
         "default_1thread_s": tp,
         "default_2thread_s": tp2,
         "default_steps": steps_p,
+        "default_steps_of_all": steps_p / full_steps,
         "default_step_cost_vs_bare": step_cost,
         "default_speedup_2thread": tp / tp2,
         "verdicts_former": dict(collections.Counter(former.reason.tolist())),
@@ -264,7 +266,8 @@ def measure(hand: str, p: np.ndarray, q: np.ndarray, syn: list[str], repeats: in
         f"{'evaluate_postures 2 threads':28s}{t2:10.2f}{trials / t2:10.2f}{steps / t2:12.0f}",
         f"overhead (1 thread / bare) = {_ratio(t1, bare):.3f}  (required <= 1.25)",
         f"2-thread speed-up          = {t1 / t2:.3f}  (required >= 1.6)",
-        f"default protocol: {tp:.2f} s (1 thread), {tp2:.2f} s (2 threads) for {steps_p} steps; "
+        f"default protocol: {tp:.2f} s (1 thread), {tp2:.2f} s (2 threads) for {steps_p} steps "
+        f"({100 * steps_p / full_steps:.0f} % of the steps of every trial run to its end); "
         f"cost per step / bare = {step_cost:.3f}  (required <= 1.25), "
         f"2-thread speed-up = {tp / tp2:.3f}  (required >= 1.6)",
     ]
