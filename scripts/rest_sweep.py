@@ -1,20 +1,13 @@
 #!/usr/bin/env python
 """Sweep the rest criterion that ends a decided push, on the verdict-agreement mix.
 
-Runs the reference grasp protocol once per object on the kept mix of
-``scripts/verdict_agreement.py`` (``--mix-dir``, drawn there when missing), recording the
-object's pose at every push step, and keeps per push the steps' increments and the motion from
-placement (``--out``/``steps-OBJECT.npz``; a rerun reuses them). Every candidate rest criterion
-is then applied to those records by :func:`sim.rest.decided_steps`, the function the grasp test
-itself uses, and judged against the reference run to its end: verdict agreement, the success
-fraction's change per object, and the push steps left. Contacts are not recorded: a push ended
-early is assumed to keep the contacts of its end (the confirming run, ``verdict_agreement.py
---candidate``, counts them).
-
-``--fixture PATH`` also writes the postures at the edges of the default protocol's criterion:
-for each weakening of :data:`WEAKENINGS`, the first posture whose verdict the default gets right
-and the weakened criterion gets wrong (``tests/sim/fixtures/rest_edges.json``, which
-``tests/sim/test_rest.py`` replays in the simulator).
+The measure and its records are :mod:`graspaff.pipeline.rest_sweep`'s: the reference grasp
+protocol runs once per object on the kept mix of ``scripts/verdict_agreement.py`` (``--mix-dir``,
+drawn there when missing) with every push step recorded (``--out``/``steps-OBJECT.npz``; a rerun
+reuses them), and every criterion of the grid is applied to those records. This prints the table
+and writes it to ``--out``/``sweep.md`` and ``sweep.json``. ``--fixture PATH`` also writes the
+postures at the edges of the default protocol's criterion (``tests/sim/fixtures/rest_edges.json``,
+which ``tests/sim/test_rest.py`` replays in the simulator).
 
     .venv/bin/python scripts/rest_sweep.py --mix-dir runs/verdict_agreement --out runs/rest_sweep
 """
@@ -22,125 +15,19 @@ and the weakened criterion gets wrong (``tests/sim/fixtures/rest_edges.json``, w
 from __future__ import annotations
 
 import argparse
-import dataclasses
-import io
-import itertools
 import json
 from pathlib import Path
 
-import numpy as np
-
-from graspaff.files import atomic_write_bytes, atomic_write_text
+from graspaff.files import atomic_write_text
 from graspaff.pipeline.arguments import object_list
+from graspaff.pipeline.rest_sweep import edge_postures, load_or_record, sweep
 from graspaff.pipeline.verdict_agreement import load_or_make_mix
-from sim.grading import GRADED, beyond_limits
-from sim.grasp_protocol import DEFAULT_PROTOCOL, PUSH_PHASES, REFERENCE_PROTOCOL, PhaseSteps
-from sim.grasp_test import evaluate_postures
-from sim.kinematics import motion_from
 from sim.objects import OBJECTS
-from sim.rest import decided_steps
 from sim.scene import load_scene
 
-CHUNK = 100  # postures per recorded run: bounds the memory of the every-step records
-WEAKENINGS = {
-    "rest_time": {"rest_time": 0.5},
-    "rest_margin": {"rest_margin": 1.0 / DEFAULT_PROTOCOL.rest_margin},
-    "rest_turn_rate": {"rest_turn_rate": 2.0},
-    "rest_speed and rest_turn_rate": {"rest_speed": 1.5, "rest_turn_rate": 1.5},
-}
-"""Factors on the default protocol's rest criterion, each of which lets some verdict of the mix flip."""
 
-
-def _records(obj: str, mix: dict[str, np.ndarray], n_threads: int | None) -> dict[str, np.ndarray]:
-    """Per posture the reference's reason and settle motion, and per push and step the
-    increments (``moved``, ``turned``) and the motion from placement (``displacement``,
-    ``rotation``); NaN for a push that did not run."""
-    scene = load_scene(obj)
-    dt = scene.model.opt.timestep
-    recording = dataclasses.replace(REFERENCE_PROTOCOL, record_rate=1.0 / dt)
-    steps = PhaseSteps.of(recording, dt)
-    n = mix["obj_p_hand"].shape[0]
-    arrays = {k: np.full((n, len(PUSH_PHASES), steps.push), np.nan) for k in ("moved", "turned", "displacement",
-                                                                             "rotation")}  # fmt: skip
-    reason, settle = np.empty(n, dtype="<U16"), np.full((n, 2), np.nan)
-    for first in range(0, n, CHUNK):
-        rows = slice(first, min(first + CHUNK, n))
-        res = evaluate_postures(obj, mix["obj_p_hand"][rows], mix["obj_q_hand"][rows], synergy=list(mix["synergy"][rows]),
-                                grasp_protocol=recording, record=True, n_threads=n_threads)  # fmt: skip
-        reason[rows] = res.reason
-        settle[rows] = np.stack([res.settle_displacement, res.settle_rotation], axis=1)
-        for i, record in zip(range(rows.start, rows.stop), res.records):
-            pose = np.concatenate([record.hand_p_obj, record.hand_q_obj], axis=1)
-            at_settle = np.flatnonzero(record.phase == "settle")
-            if res.reason[i - first] not in GRADED or at_settle.size == 0:
-                continue
-            for d, phase in enumerate(PUSH_PHASES):
-                push = pose[record.phase == phase]
-                before = np.concatenate([pose[at_settle[-1]][None], push[:-1]])
-                arrays["moved"][i, d], arrays["turned"][i, d] = motion_from(scene, before, push)
-                arrays["displacement"][i, d], arrays["rotation"][i, d] = motion_from(scene, pose[0], push)
-    return {"reason": reason, "settle": settle, **arrays}
-
-
-def _load_or_record(out: Path, obj: str, mix: dict[str, np.ndarray], n_threads: int | None) -> dict[str, np.ndarray]:
-    path = out / f"steps-{obj}.npz"
-    if path.exists():
-        with np.load(path) as z:
-            return {k: z[k] for k in z.files}
-    arrays = _records(obj, mix, n_threads)
-    buf = io.BytesIO()
-    np.savez(buf, **arrays)
-    atomic_write_bytes(path, buf.getvalue())
-    return arrays
-
-
-def judge(arrays: dict[str, np.ndarray], speed: float, turn_rate: float, rest_time: float, margin: float,
-          dt: float) -> dict[str, np.ndarray]:
-    """Verdicts and push steps with pushes ended by one rest criterion."""
-    grasp_protocol = dataclasses.replace(REFERENCE_PROTOCOL, stop_at_rest=True, rest_speed=speed,
-                                         rest_turn_rate=turn_rate, rest_time=rest_time, rest_margin=margin)
-    steps = PhaseSteps.of(grasp_protocol, dt)
-    n, n6, t = arrays["moved"].shape
-    flat = {k: arrays[k].reshape(n * n6, t) for k in ("moved", "turned", "displacement", "rotation")}
-    kept, _, _ = decided_steps(flat["moved"], flat["turned"], flat["displacement"], flat["rotation"],
-                            np.zeros(n * n6, dtype=np.int64), 0, steps, grasp_protocol, dt)  # fmt: skip
-    kept = kept.reshape(n, n6)
-    upto = np.arange(t)[None, None, :] < kept[:, :, None]
-    worst = [np.where(upto, arrays[k], -np.inf).max(axis=(1, 2)) for k in ("displacement", "rotation")]
-    judged = np.isin(arrays["reason"], GRADED)
-    reason = arrays["reason"].copy()
-    for i in np.flatnonzero(judged):
-        motion = (max(worst[0][i], arrays["settle"][i, 0]), max(worst[1][i], arrays["settle"][i, 1]))
-        if beyond_limits(motion, REFERENCE_PROTOCOL):
-            reason[i] = "slip"
-        elif reason[i] == "slip":
-            reason[i] = "ok"
-    return {"reason": reason, "kept": np.where(judged[:, None], kept, 0)}
-
-
-def edge_postures(data: dict[str, dict[str, np.ndarray]], mixes: dict[str, dict[str, np.ndarray]],
-                  dt: float) -> list[dict]:
-    """Per weakening of :data:`WEAKENINGS` the first posture (objects in order) the default's
-    criterion judges as the reference does and the weakened one does not."""
-    default = {"speed": DEFAULT_PROTOCOL.rest_speed, "turn_rate": DEFAULT_PROTOCOL.rest_turn_rate,
-               "rest_time": DEFAULT_PROTOCOL.rest_time, "margin": DEFAULT_PROTOCOL.rest_margin}
-    names = {"rest_speed": "speed", "rest_turn_rate": "turn_rate", "rest_time": "rest_time", "rest_margin": "margin"}
-    edges = []
-    for lever, factors in WEAKENINGS.items():
-        weakened = {field: getattr(DEFAULT_PROTOCOL, field) * f for field, f in factors.items()}
-        for obj, arrays in data.items():
-            right = judge(arrays, **default, dt=dt)["reason"] == arrays["reason"]
-            wrong = judge(arrays, **{**default, **{names[f]: v for f, v in weakened.items()}}, dt=dt)["reason"]
-            flips = np.flatnonzero(right & (wrong != arrays["reason"]))
-            if flips.size:
-                i = int(flips[0])
-                edges.append({"lever": lever, "object": obj, "index": i, "weakened": weakened,
-                              "obj_p_hand": mixes[obj]["obj_p_hand"][i].tolist(),
-                              "obj_q_hand": mixes[obj]["obj_q_hand"][i].tolist(),
-                              "synergy": str(mixes[obj]["synergy"][i]), "reason": str(arrays["reason"][i]),
-                              "weakened_reason": str(wrong[i])})
-                break
-    return edges
+def _numbers(text: str) -> list[float]:
+    return [float(x) for x in text.split(",")]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -150,53 +37,27 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--objects", type=object_list, default=tuple(OBJECTS), metavar="A,B,...")
     ap.add_argument("--n", type=int, default=800, help="postures per object of the mix (default 800)")
     ap.add_argument("--seed", type=int, default=0, help="the mix's seed")
-    ap.add_argument("--speeds", default="0.0005,0.001,0.002,0.001,0.002,0.01", help="rest speeds, m/s")
-    ap.add_argument("--turn-rates", default="0.005,0.01,0.01,0.02,0.02,0.01",
+    ap.add_argument("--speeds", type=_numbers, default="0.0005,0.001,0.002,0.001,0.002,0.01", help="rest speeds, m/s")
+    ap.add_argument("--turn-rates", type=_numbers, default="0.005,0.01,0.01,0.02,0.02,0.01",
                     help="rest turn rates, rad/s, one per rest speed")
-    ap.add_argument("--rest-times", default="0.05,0.1,0.2", help="s")
-    ap.add_argument("--margins", default="0.5,0.75,1", help="fractions of the motion limits")
+    ap.add_argument("--rest-times", type=_numbers, default="0.05,0.1,0.2", help="s")
+    ap.add_argument("--margins", type=_numbers, default="0.5,0.75,1", help="fractions of the motion limits")
     ap.add_argument("--threads", type=int, default=None)
     ap.add_argument("--fixture", type=Path, default=None, help="write the criterion's edge postures here")
     args = ap.parse_args(argv)
+    if len(args.speeds) != len(args.turn_rates):
+        ap.error(f"--turn-rates: one per rest speed ({len(args.speeds)}), got {len(args.turn_rates)}")
     args.out.mkdir(parents=True, exist_ok=True)
     data, mixes = {}, {}
     for obj in args.objects:
         mixes[obj] = load_or_make_mix(args.mix_dir, obj, args.n, args.seed)
-        data[obj] = _load_or_record(args.out, obj, mixes[obj], args.threads)
+        data[obj] = load_or_record(args.out, obj, mixes[obj], args.threads)
     dt = load_scene(args.objects[0]).model.opt.timestep
     if args.fixture is not None:
         edges = edge_postures(data, mixes, dt)
         atomic_write_text(args.fixture, json.dumps({"format": "graspaff-rest-edges/1", "mix": {"n": args.n,
                           "seed": args.seed}, "postures": edges}, indent=1) + "\n")  # fmt: skip
-    speeds, turn_rates = args.speeds.split(","), args.turn_rates.split(",")
-    if len(speeds) != len(turn_rates):
-        ap.error(f"--turn-rates: one per rest speed ({len(speeds)}), got {len(turn_rates)}")
-    rates = list(zip(map(float, speeds), map(float, turn_rates)))
-    lines = ["| rest speed (mm/s) | turn rate (rad/s) | rest (s) | margin | agreement | worst object | largest "
-             "success change (points) | push steps run |", "| --- | --- | --- | --- | --- | --- | --- | --- |"]
-    rows = []
-    for (speed, turn), rest_time, margin in itertools.product(rates, map(float, args.rest_times.split(",")),
-                                                               map(float, args.margins.split(","))):  # fmt: skip
-        same = n = steps_left = steps_all = 0
-        per_object = {}
-        for obj, arrays in data.items():
-            verdict = judge(arrays, speed, turn, rest_time, margin, dt)
-            ref_ok, cand_ok = arrays["reason"] == "ok", verdict["reason"] == "ok"
-            run = np.isin(arrays["reason"], GRADED)
-            per_object[obj] = {"agreement": float((ref_ok == cand_ok).mean()),
-                               "success_change": float(cand_ok.mean() - ref_ok.mean()),
-                               "flips": int((ref_ok != cand_ok).sum())}
-            same += int((ref_ok == cand_ok).sum())
-            n += ref_ok.size
-            steps_left += int(verdict["kept"].sum())
-            steps_all += int(run.sum()) * arrays["moved"].shape[1] * arrays["moved"].shape[2]
-        worst = min(per_object, key=lambda o: per_object[o]["agreement"])
-        change = max((per_object[o]["success_change"] for o in per_object), key=abs)
-        rows.append({"rest_speed": speed, "rest_turn_rate": turn, "rest_time": rest_time, "rest_margin": margin,
-                     "agreement": same / n, "push_steps_left": steps_left / steps_all, "objects": per_object})
-        lines.append(f"| {1000 * speed:g} | {turn:g} | {rest_time:g} | {margin:g} | {100 * same / n:.2f} % | {worst} "
-                     f"{100 * per_object[worst]['agreement']:.2f} % | {100 * change:+.2f} | "
-                     f"{100 * steps_left / steps_all:.1f} % |")
+    rows, lines = sweep(data, list(zip(args.speeds, args.turn_rates)), args.rest_times, args.margins, dt)
     atomic_write_text(args.out / "sweep.json", json.dumps(rows, indent=1))
     atomic_write_text(args.out / "sweep.md", "\n".join(lines) + "\n")
     print("\n".join(lines))
