@@ -498,6 +498,7 @@ class AffordanceMixture:
         ps = (p - self.center_) / self.scale_
         R = quat_to_matrix(q)
         N, M, K, T = len(p), self.n_components, len(seeds), int(self.max_iter)
+        race = effective_race(race, K, T)
         offset_free = self.offset == "fixed"
         phi, to_moments = self._feature_table(ps, q, R)
         phi_t = np.ascontiguousarray(phi.T)
@@ -519,8 +520,8 @@ class AffordanceMixture:
         coef = self._coefficients(st, to_moments)
         prev_ll = np.full(K, -np.inf)
         for t in range(T):
-            if race is not None and t == race[0] and race[1] < K:
-                keep = np.sort(np.argsort(-ll_hist[:, t - 1], kind="stable")[: race[1]])
+            if race is not None and t == race[0]:
+                keep = race_survivors(ll_hist[:, t - 1], race[1])
                 st = _Attempts(**{f: getattr(st, f)[keep] for f in _Attempts.__dataclass_fields__})
                 coef, n_iter, active, prev_ll = coef[keep], n_iter[keep], active[keep], prev_ll[keep]
                 ell_hist, ell_before, ll_hist = ell_hist[keep], ell_before[keep], ll_hist[keep]
@@ -941,6 +942,22 @@ class _EStep:
         """Per-attempt log-likelihood and feature sums of the responsibilities of ``coef``."""
         self.log_densities(coef)
         return self.normalise(), self.moments()
+
+
+def effective_race(race: tuple[int, int] | None, n_init: int, max_iter: int) -> tuple[int, int] | None:
+    """The race :meth:`AffordanceMixture.fit` runs for a validated ``race`` (:func:`check_race`):
+    ``race``, or ``None`` where it changes nothing, keeping every attempt (``keep >= n_init``) or
+    starting no earlier than the last EM step would end (``steps >= max_iter``)."""
+    if race is None:
+        return None
+    steps, keep = int(race[0]), int(race[1])
+    return None if keep >= n_init or steps >= max_iter else (steps, keep)
+
+
+def race_survivors(log_likelihood: np.ndarray, keep: int) -> np.ndarray:
+    """The attempts a race lets go on (seed order): the ``keep`` with the highest observed
+    log-likelihood at its last E-step (``log_likelihood``, one per attempt), ties to the first."""
+    return np.sort(np.argsort(-log_likelihood, kind="stable")[:keep])
 
 
 def check_race(race: Any, n_init: int) -> None:

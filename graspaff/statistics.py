@@ -11,7 +11,7 @@ import warnings
 from collections.abc import Iterable
 
 import numpy as np
-from scipy import stats
+from scipy import special, stats
 
 
 def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
@@ -22,6 +22,28 @@ def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[f
         return (math.nan, math.nan)
     ci = stats.binomtest(int(successes), int(n)).proportion_ci(confidence, method="wilson")
     return (float(ci.low), float(ci.high))
+
+
+def wilson_bounds(successes: np.ndarray, n: np.ndarray, confidence: float = 0.95) -> tuple[np.ndarray, np.ndarray]:
+    """Wilson score interval of ``successes / n`` elementwise: (lower, upper), nan where n == 0.
+
+    :func:`wilson_interval` on arrays: the operations of :func:`scipy.stats.binomtest`'s
+    ``proportion_ci(method="wilson")`` (which :func:`wilson_interval` calls) in the same order, so
+    the values are :func:`wilson_interval`'s to the last bit and a judgement made with them is the
+    library's (for studies that judge many counts at once: :mod:`graspaff.pipeline.samples_back`).
+    """
+    z = float(special.ndtri(0.5 + 0.5 * confidence))  # as binomtest computes it
+    k = np.asarray(successes, dtype=float)
+    n = np.asarray(n, dtype=float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        p = k / n
+        denom = 2 * (n + z**2)
+        center = (2 * n * p + z**2) / denom
+        delta = z / denom * np.sqrt(4 * n * p * (1 - p) + z**2)
+        lo = np.where(k == 0, 0.0, center - delta)
+        hi = np.where(k == n, 1.0, center + delta)
+    empty = n <= 0
+    return np.where(empty, np.nan, lo), np.where(empty, np.nan, hi)
 
 
 def summarize(values: Iterable[float | None]) -> dict[str, float]:

@@ -121,7 +121,7 @@ from sim.hand_contract import DEFAULT_HAND, HandSpec, get_hand
 from sim.kinematics import hand_pose_of_object, motion_from
 from sim.objects import get_object
 from sim.placement import approach, check_postures, palm_clearance_in, placement_report
-from sim.rest import rest_stops
+from sim.rest import rest_stops, step_increments
 from sim.results import GraspResults, TrialRecord
 from sim.scene import Scene, load_scene
 
@@ -632,8 +632,9 @@ def _push(
             disp, ang = motion_from(scene, push_ref[[k for k, _ in live]][:, None], poses)
         kept, decided = np.full(len(live), nstep), np.zeros(len(live), dtype=bool)
         if grasp_protocol.stop_at_rest:
-            kept, run, decided = rest_stops(scene, poses, np.stack([pose[k][d] for k, d in live]), disp, ang,
-                                   np.array([rested[k][d] for k, d in live]), start, steps, grasp_protocol)  # fmt: skip
+            moved, turned = step_increments(scene, np.stack([pose[k][d] for k, d in live]), poses)
+            kept, run, decided = rest_stops(moved, turned, disp, ang, np.array([rested[k][d] for k, d in live]), start,
+                                            steps, grasp_protocol, model.opt.timestep)  # fmt: skip
         bad_steps = batch.unstable_steps(trajs, init[:, 0])
         ended = set()
         for j, (k, d) in enumerate(live):

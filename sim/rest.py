@@ -2,7 +2,7 @@
 
 A grasp that holds brings the pushed object to rest relative to the hand within a fraction of
 a second, and most of a held push is then spent confirming a standstill. :func:`rest_stops`
-finds the first step at which a push can end without changing its verdict's footing:
+finds, from each step's increments (:func:`step_increments`), the first step at which a push can end without changing its verdict's footing:
 
 * the object has been *at rest* for ``rest_time``: at every one of those steps its centre of
   mass moved relative to the hand at most ``rest_speed`` and it turned at most
@@ -26,27 +26,34 @@ from sim.kinematics import motion_from
 from sim.scene import Scene
 
 
+def step_increments(scene: Scene, previous: np.ndarray, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each step's centre-of-mass displacement (m) and rotation (rad) from the step before, shape
+    (B, T), for the object's poses in the hand frame ``poses`` (B, T, 7)
+    (:func:`sim.kinematics.hand_pose_of_object`) following ``previous`` (B, 7); NaN passes through
+    (a diverged step is never at rest)."""
+    before = np.concatenate([previous[:, None], poses[:, :-1]], axis=1)
+    with np.errstate(invalid="ignore"):
+        return motion_from(scene, before, poses)
+
+
 def rest_stops(
-    scene: Scene,
-    poses: np.ndarray,
-    previous: np.ndarray,
+    moved: np.ndarray,
+    turned: np.ndarray,
     displacement: np.ndarray,
     rotation: np.ndarray,
     run: np.ndarray,
     first_step: int,
     steps: PhaseSteps,
     grasp_protocol: GraspProtocol,
+    dt: float,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Where each of a batch of pushes is decided within one rollout of them.
 
     Parameters
     ----------
-    scene : Scene
-    poses : numpy.ndarray, shape (B, T, 7)
-        The object's pose in the hand frame (:func:`sim.kinematics.hand_pose_of_object`) at
-        push steps ``first_step + 1 .. first_step + T``.
-    previous : numpy.ndarray, shape (B, 7)
-        The pose at step ``first_step`` (the post-settle pose for the first rollout).
+    moved, turned : numpy.ndarray, shape (B, T)
+        Each step's increments (:func:`step_increments`) at push steps
+        ``first_step + 1 .. first_step + T``.
     displacement, rotation : numpy.ndarray, shape (B, T)
         Motion from the protocol's reference pose at those steps (m, rad).
     run : numpy.ndarray of int, shape (B,)
@@ -57,6 +64,8 @@ def rest_stops(
         The protocol's steps (``push``, ``rest``).
     grasp_protocol : GraspProtocol
         Its rest criterion and motion limits.
+    dt : float
+        The time step (s).
 
     Returns
     -------
@@ -68,27 +77,6 @@ def rest_stops(
     ended : numpy.ndarray of bool, shape (B,)
         Whether the push is decided within this rollout (at its last kept step).
     """
-    before = np.concatenate([previous[:, None], poses[:, :-1]], axis=1)
-    with np.errstate(invalid="ignore"):
-        moved, turned = motion_from(scene, before, poses)
-    return decided_steps(moved, turned, displacement, rotation, run, first_step, steps, grasp_protocol,
-                         scene.model.opt.timestep)  # fmt: skip
-
-
-def decided_steps(
-    moved: np.ndarray,
-    turned: np.ndarray,
-    displacement: np.ndarray,
-    rotation: np.ndarray,
-    run: np.ndarray,
-    first_step: int,
-    steps: PhaseSteps,
-    grasp_protocol: GraspProtocol,
-    dt: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """:func:`rest_stops` from each step's increments: ``moved`` (m) and ``turned`` (rad), shape
-    (B, T), the centre of mass's displacement and the rotation from the step before (a study of
-    the criterion can keep these instead of the poses: ``scripts/rest_sweep.py``)."""
     n, t = moved.shape
     with np.errstate(invalid="ignore"):
         at_rest = (moved <= grasp_protocol.rest_speed * dt) & (turned <= grasp_protocol.rest_turn_rate * dt)

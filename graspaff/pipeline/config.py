@@ -10,6 +10,7 @@ import numpy as np
 
 from graspaff.exceptions import InputError
 from graspaff.matching import MATCHING_RULES
+from graspaff.mixture import effective_race
 from graspaff.algorithms import ALGORITHMS
 from graspaff.files import to_jsonable
 from graspaff.pipeline.defaults import DEFAULT_RACE, estimator_default
@@ -145,10 +146,7 @@ class ExperimentConfig:
         (the exact selection) also where the race would change nothing, keeping every attempt
         (``keep >= attempts``) or starting no earlier than the last EM step would end
         (``race[0] >= steps``: :meth:`graspaff.mixture.AffordanceMixture.fit` never starts it)."""
-        if self.race is None:
-            return None
-        steps, keep = (int(v) for v in self.race)
-        return None if keep >= int(self.attempts) or steps >= int(self.steps) else (steps, keep)
+        return effective_race(self.race, int(self.attempts), int(self.steps))
 
     def fingerprint(self) -> dict[str, Any]:
         """Everything that changes a task's numbers (objects, algorithms and runs only add tasks).

@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from graspaff.mixture import AffordanceMixture
+from graspaff.mixture import AffordanceMixture, effective_race, race_survivors
 from graspaff.pipeline.seeds import run_draw
 from graspaff.selection import combination_seed, combinations, select_model
 
@@ -148,9 +148,9 @@ def _kept(log_likelihood: np.ndarray, steps: int, keep: int) -> np.ndarray:
     where the race never starts (``keep`` no smaller than the attempts, or ``steps`` no smaller
     than the EM steps)."""
     n, t = log_likelihood.shape
-    if keep >= n or steps >= t:
+    if effective_race((steps, keep), n, t) is None:
         return np.arange(n)
-    return np.sort(np.argsort(-log_likelihood[:, steps - 1], kind="stable")[:keep])
+    return race_survivors(log_likelihood[:, steps - 1], keep)
 
 
 def replay_record(demos: Demonstrations, object_name: str, run: int, algorithm: str,

@@ -5,7 +5,7 @@ The reference grasp protocol runs once per object on the kept mix of
 :mod:`graspaff.pipeline.verdict_agreement`, recording the object's pose at every push step
 (:func:`load_or_record` keeps per push the steps' increments and the motion from placement in
 ``steps-OBJECT.npz``; a rerun reuses them). Every candidate rest criterion is then applied to
-those records by :func:`sim.rest.decided_steps`, the function the grasp test itself uses
+those records by :func:`sim.rest.rest_stops`, the function the grasp test itself uses
 (:func:`judge`), and judged against the reference run to its end (:func:`sweep`): verdict
 agreement, the success fraction's change per object, and the push steps left. Contacts are not
 recorded: a push ended early is assumed to keep the contacts of its end (the confirming run,
@@ -24,11 +24,11 @@ from pathlib import Path
 import numpy as np
 
 from graspaff.files import atomic_write_bytes
-from sim.grading import GRADED, beyond_limits
-from sim.grasp_protocol import DEFAULT_PROTOCOL, PUSH_PHASES, REFERENCE_PROTOCOL, PhaseSteps
+from sim.grading import GRADED, beyond_limits, worst_motion
+from sim.grasp_protocol import DEFAULT_PROTOCOL, PUSH_PHASES, REFERENCE_PROTOCOL, GraspProtocol, PhaseSteps
 from sim.grasp_test import evaluate_postures
 from sim.kinematics import motion_from
-from sim.rest import decided_steps
+from sim.rest import rest_stops, step_increments
 from sim.scene import load_scene
 
 CHUNK = 100  # postures per recorded run: bounds the memory of the every-step records
@@ -66,8 +66,8 @@ def _records(obj: str, mix: dict[str, np.ndarray], n_threads: int | None) -> dic
                 continue
             for d, phase in enumerate(PUSH_PHASES):
                 push = pose[record.phase == phase]
-                before = np.concatenate([pose[at_settle[-1]][None], push[:-1]])
-                arrays["moved"][i, d], arrays["turned"][i, d] = motion_from(scene, before, push)
+                (moved,), (turned,) = step_increments(scene, pose[at_settle[-1]][None], push[None])
+                arrays["moved"][i, d], arrays["turned"][i, d] = moved, turned
                 arrays["displacement"][i, d], arrays["rotation"][i, d] = motion_from(scene, pose[0], push)
     return {"reason": reason, "settle": settle, **arrays}
 
@@ -85,44 +85,46 @@ def load_or_record(out: Path, obj: str, mix: dict[str, np.ndarray], n_threads: i
     return arrays
 
 
-def judge(arrays: dict[str, np.ndarray], speed: float, turn_rate: float, rest_time: float, margin: float,
-          dt: float) -> dict[str, np.ndarray]:
-    """Verdicts and push steps with pushes ended by one rest criterion."""
-    grasp_protocol = dataclasses.replace(REFERENCE_PROTOCOL, stop_at_rest=True, rest_speed=speed,
-                                         rest_turn_rate=turn_rate, rest_time=rest_time, rest_margin=margin)
+def judge(arrays: dict[str, np.ndarray], grasp_protocol: GraspProtocol, dt: float) -> dict[str, np.ndarray]:
+    """Verdicts and push steps of the records ``arrays`` (:func:`load_or_record`) with their
+    pushes ended by ``grasp_protocol``'s rest criterion, judged on its limits."""
     steps = PhaseSteps.of(grasp_protocol, dt)
     n, n6, t = arrays["moved"].shape
     flat = {k: arrays[k].reshape(n * n6, t) for k in ("moved", "turned", "displacement", "rotation")}
-    kept, _, _ = decided_steps(flat["moved"], flat["turned"], flat["displacement"], flat["rotation"],
+    kept, _, _ = rest_stops(flat["moved"], flat["turned"], flat["displacement"], flat["rotation"],
                             np.zeros(n * n6, dtype=np.int64), 0, steps, grasp_protocol, dt)  # fmt: skip
     kept = kept.reshape(n, n6)
     upto = np.arange(t)[None, None, :] < kept[:, :, None]
-    worst = [np.where(upto, arrays[k], -np.inf).max(axis=(1, 2)) for k in ("displacement", "rotation")]
+    push_motion = np.stack([np.where(upto, arrays[k], -np.inf).max(axis=2) for k in ("displacement", "rotation")],
+                           axis=-1)  # fmt: skip
+    worst = worst_motion(arrays["settle"], push_motion, grasp_protocol)
     judged = np.isin(arrays["reason"], GRADED)
     reason = arrays["reason"].copy()
     for i in np.flatnonzero(judged):
-        motion = (max(worst[0][i], arrays["settle"][i, 0]), max(worst[1][i], arrays["settle"][i, 1]))
-        if beyond_limits(motion, REFERENCE_PROTOCOL):
+        if beyond_limits(worst[i], grasp_protocol):
             reason[i] = "slip"
         elif reason[i] == "slip":
             reason[i] = "ok"
     return {"reason": reason, "kept": np.where(judged[:, None], kept, 0)}
 
 
+def criterion(rest_speed: float, rest_turn_rate: float, rest_time: float, rest_margin: float) -> GraspProtocol:
+    """The reference protocol with its pushes ended by this rest criterion."""
+    return dataclasses.replace(REFERENCE_PROTOCOL, stop_at_rest=True, rest_speed=rest_speed,
+                               rest_turn_rate=rest_turn_rate, rest_time=rest_time, rest_margin=rest_margin)
+
+
 def edge_postures(data: dict[str, dict[str, np.ndarray]], mixes: dict[str, dict[str, np.ndarray]],
                   dt: float) -> list[dict]:
     """Per weakening of :data:`WEAKENINGS` the first posture (objects in order) the default's
     criterion judges as the reference does and the weakened one does not."""
-    default = {"speed": DEFAULT_PROTOCOL.rest_speed, "turn_rate": DEFAULT_PROTOCOL.rest_turn_rate,
-               "rest_time": DEFAULT_PROTOCOL.rest_time, "margin": DEFAULT_PROTOCOL.rest_margin}
-    names = {"rest_speed": "speed", "rest_turn_rate": "turn_rate", "rest_time": "rest_time", "rest_margin": "margin"}
+    right = {obj: judge(arrays, DEFAULT_PROTOCOL, dt)["reason"] == arrays["reason"] for obj, arrays in data.items()}
     edges = []
     for lever, factors in WEAKENINGS.items():
         weakened = {field: getattr(DEFAULT_PROTOCOL, field) * f for field, f in factors.items()}
         for obj, arrays in data.items():
-            right = judge(arrays, **default, dt=dt)["reason"] == arrays["reason"]
-            wrong = judge(arrays, **{**default, **{names[f]: v for f, v in weakened.items()}}, dt=dt)["reason"]
-            flips = np.flatnonzero(right & (wrong != arrays["reason"]))
+            wrong = judge(arrays, dataclasses.replace(DEFAULT_PROTOCOL, **weakened), dt)["reason"]
+            flips = np.flatnonzero(right[obj] & (wrong != arrays["reason"]))
             if flips.size:
                 i = int(flips[0])
                 edges.append({"lever": lever, "object": obj, "index": i, "weakened": weakened,
@@ -146,7 +148,7 @@ def sweep(data: dict[str, dict[str, np.ndarray]], rates: list[tuple[float, float
         same = n = steps_left = steps_all = 0
         per_object = {}
         for obj, arrays in data.items():
-            verdict = judge(arrays, speed, turn, rest_time, margin, dt)
+            verdict = judge(arrays, criterion(speed, turn, rest_time, margin), dt)
             ref_ok, cand_ok = arrays["reason"] == "ok", verdict["reason"] == "ok"
             run = np.isin(arrays["reason"], GRADED)
             per_object[obj] = {"agreement": float((ref_ok == cand_ok).mean()),

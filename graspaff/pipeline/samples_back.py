@@ -48,18 +48,20 @@ from __future__ import annotations
 
 import math
 import os
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from scipy import special, stats
+from scipy import stats
 
 from graspaff.algorithms import ALGORITHMS, COMPARISONS
 from graspaff.exceptions import InputError
 from graspaff.matching import CEILING_FRACTION
 from graspaff.pipeline.layout import read_bounds, read_results, type_ceilings
 from graspaff.pipeline.records import ResultsRecord
+from graspaff.statistics import wilson_bounds
 
 #: The report's measures that the sampled-back postures change (record fields).
 MEASURES = ("success", "physical_tpr", "physical_prc")
@@ -80,31 +82,6 @@ SEED = 0
 #: Replications drawn at once (each chunk has its own seeded stream, so the numbers do not
 #: depend on anything but the seed and the replications).
 CHUNK = 200
-#: z of the Wilson 95 % interval, computed as scipy's binomtest computes it.
-_Z95 = float(special.ndtri(0.5 + 0.5 * 0.95))
-
-
-def wilson_bounds(successes: np.ndarray, n: np.ndarray, confidence: float = 0.95) -> tuple[np.ndarray, np.ndarray]:
-    """Wilson score interval of ``successes / n`` elementwise: (lower, upper), nan where n == 0.
-
-    The operations of :func:`scipy.stats.binomtest`'s ``proportion_ci(method="wilson")`` (which
-    :func:`graspaff.statistics.wilson_interval` calls) in the same order, so at 95 % the values
-    are the library's to the last bit and a judgement made here is the library's.
-    """
-    z = _Z95 if confidence == 0.95 else float(special.ndtri(0.5 + 0.5 * confidence))
-    k = np.asarray(successes, dtype=float)
-    n = np.asarray(n, dtype=float)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        p = k / n
-        denom = 2 * (n + z**2)
-        center = (2 * n * p + z**2) / denom
-        delta = z / denom * np.sqrt(4 * n * p * (1 - p) + z**2)
-        lo = np.where(k == 0, 0.0, center - delta)
-        hi = np.where(k == n, 1.0, center + delta)
-    empty = n <= 0
-    return np.where(empty, np.nan, lo), np.where(empty, np.nan, hi)
-
-
 @dataclass(frozen=True)
 class StudyCounts:
     """A study reduced to what its sampled-back postures decide, one row per results record.
@@ -301,24 +278,23 @@ def read_study(study: str | os.PathLike) -> StudyCounts:
 def ttest_verdicts(a: np.ndarray, b: np.ndarray, alpha: float = ALPHA) -> tuple[np.ndarray, np.ndarray]:
     """Student two-sample t-tests of ``a`` against ``b`` along the last axis, and their winners.
 
-    :func:`graspaff.statistics.compare_algorithms` vectorised (every value finite): two
-    constant groups give p = nan when equal and p = 0 when they differ. Returns ``(pvalue,
-    winner)`` with winner +1 (``a`` significantly larger), -1 (``b``) or 0 (p >= alpha or nan).
+    :func:`graspaff.statistics.compare_algorithms` on every row at once (``scipy.stats.ttest_ind``
+    along the axis; every value finite): two constant groups give p = nan when equal and p = 0
+    when they differ. Returns ``(pvalue, winner)`` with winner +1 (``a`` significantly larger),
+    -1 (``b``) or 0 (p >= alpha or nan).
     """
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     na, nb = a.shape[-1], b.shape[-1]
     if na < 2 or nb < 2:
         raise ValueError(f"a, b: need at least 2 values each along the last axis, got {na} and {nb}")
-    ma, mb = a.mean(axis=-1), b.mean(axis=-1)
-    ss = ((a - ma[..., None]) ** 2).sum(axis=-1) + ((b - mb[..., None]) ** 2).sum(axis=-1)
-    df = na + nb - 2
     constant = (np.ptp(a, axis=-1) == 0) & (np.ptp(b, axis=-1) == 0)
     differ = a[..., 0] != b[..., 0]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        t = (ma - mb) / np.sqrt(ss / df * (1.0 / na + 1.0 / nb))
-        p = 2 * stats.t.sf(np.abs(t), df)
-        t = np.where(constant, np.where(differ, np.sign(a[..., 0] - b[..., 0]) * np.inf, np.nan), t)
-    p = np.where(constant, np.where(differ, 0.0, np.nan), p)
+    with warnings.catch_warnings(), np.errstate(invalid="ignore", divide="ignore"):
+        # as compare_algorithms: a constant group's zero variance is exact, scipy's warning is not
+        warnings.filterwarnings("ignore", message="Precision loss occurred", category=RuntimeWarning)
+        res = stats.ttest_ind(a, b, axis=-1)
+        t = np.where(constant, np.where(differ, np.sign(a[..., 0] - b[..., 0]) * np.inf, np.nan), res.statistic)
+    p = np.where(constant, np.where(differ, 0.0, np.nan), res.pvalue)
     return p, np.where(p < alpha, np.sign(t), 0).astype(int)
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from graspaff.statistics import compare_algorithms, summarize, wilson_interval
+from graspaff.statistics import compare_algorithms, summarize, wilson_bounds, wilson_interval
 
 
 def test_wilson_matches_closed_form():
@@ -38,3 +38,13 @@ def test_summary_and_ttest():
     assert math.isnan(compare_algorithms([1.0], [2.0, 3.0])["pvalue"])
     assert math.isnan(compare_algorithms([1.0, 1.0], [1.0, 1.0])["pvalue"])
     assert compare_algorithms([1.0, 1.0], [0.5, 0.5])["pvalue"] == 0.0
+
+
+@pytest.mark.parametrize("confidence", [0.95, 0.99])
+def test_the_wilson_bounds_are_the_librarys_to_the_last_bit(confidence):
+    n = np.array([n for n in (1, 2, 3, 7, 20, 61, 250) for _ in range(n + 1)])
+    k = np.concatenate([np.arange(m + 1) for m in (1, 2, 3, 7, 20, 61, 250)])
+    lo, hi = wilson_bounds(k, n, confidence)
+    expected = np.array([wilson_interval(int(a), int(b), confidence) for a, b in zip(k, n)])
+    assert np.array_equal(lo, expected[:, 0]) and np.array_equal(hi, expected[:, 1])
+    assert np.isnan(wilson_bounds(np.array([0]), np.array([0]))[1]).all()

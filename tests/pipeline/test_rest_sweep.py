@@ -4,6 +4,8 @@ and that posture is the rest time's edge."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -27,19 +29,13 @@ def _records() -> dict[str, np.ndarray]:
             "displacement": displacement, "rotation": rotation}
 
 
-def _default(**changes) -> dict[str, float]:
-    values = {"speed": DEFAULT_PROTOCOL.rest_speed, "turn_rate": DEFAULT_PROTOCOL.rest_turn_rate,
-              "rest_time": DEFAULT_PROTOCOL.rest_time, "margin": DEFAULT_PROTOCOL.rest_margin}
-    return {**values, **changes}
-
-
 def test_a_grasp_that_gives_way_after_a_short_rest_stays_a_slip_under_the_default():
     arrays = _records()
-    verdict = judge(arrays, **_default(), dt=DT)
+    verdict = judge(arrays, DEFAULT_PROTOCOL, DT)
     assert list(verdict["reason"]) == ["ok", "slip"]
     assert (verdict["kept"][0] == round(DEFAULT_PROTOCOL.rest_time / DT)).all()  # decided once rested
     assert verdict["kept"][1, 0] == STEPS  # never at rest long enough: run to its end
-    shorter = judge(arrays, **_default(rest_time=0.05), dt=DT)
+    shorter = judge(arrays, dataclasses.replace(DEFAULT_PROTOCOL, rest_time=0.05), DT)
     assert list(shorter["reason"]) == ["ok", "ok"] and shorter["kept"][1, 0] == 25
 
 

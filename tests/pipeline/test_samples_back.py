@@ -46,16 +46,6 @@ def synthetic(rates: dict[str, float], runs: int = 30, n: int = 100, ceiling: fl
                           n_components=np.ones(size, dtype=int))
 
 
-@pytest.mark.parametrize("confidence", [0.95, 0.99])
-def test_the_wilson_bounds_are_the_librarys_to_the_last_bit(confidence):
-    n = np.array([n for n in (1, 2, 3, 7, 20, 61, 250) for _ in range(n + 1)])
-    k = np.concatenate([np.arange(m + 1) for m in (1, 2, 3, 7, 20, 61, 250)])
-    lo, hi = sb.wilson_bounds(k, n, confidence)
-    expected = np.array([wilson_interval(int(a), int(b), confidence) for a, b in zip(k, n)])
-    assert np.array_equal(lo, expected[:, 0]) and np.array_equal(hi, expected[:, 1])
-    assert np.isnan(sb.wilson_bounds(np.array([0]), np.array([0]))[1]).all()
-
-
 def test_the_published_study_reduces_to_its_own_judgements_and_the_reports_winners(published):
     records, counts = published
     values = counts.published()

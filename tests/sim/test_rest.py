@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from sim.grasp_protocol import DEFAULT_PROTOCOL, REFERENCE_PROTOCOL, PhaseSteps
-from sim.rest import decided_steps
+from sim.rest import rest_stops
 
 DT = 0.002
 PROTOCOL = dataclasses.replace(REFERENCE_PROTOCOL, stop_at_rest=True)
@@ -22,7 +22,7 @@ STEPS = PhaseSteps.of(PROTOCOL, DT)
 def _decide(moved, turned, displacement=0.001, rotation=0.01, run=0, first_step=0, protocol=PROTOCOL):
     moved, turned = np.atleast_2d(moved), np.atleast_2d(turned)
     shape = moved.shape
-    kept, rested, ended = decided_steps(moved, turned, np.broadcast_to(displacement, shape),
+    kept, rested, ended = rest_stops(moved, turned, np.broadcast_to(displacement, shape),
                                         np.broadcast_to(rotation, shape), np.array([run]), first_step,
                                         PhaseSteps.of(protocol, DT), protocol, DT)  # fmt: skip
     return int(kept[0]), int(rested[0]), bool(ended[0])
