@@ -166,7 +166,7 @@ SPRAY_BOTTLE = ObjectSpec(
 PLATE = ObjectSpec(
     name="plate",
     frame="origin at the centre of the plate's underside; +z up (the plate's axis); x, y in its plane",
-    mass=0.40,
+    mass=0.018,  # a paper plate: one face of this shell, 0.0507 m^2, of heavy-duty 350 g/m^2 paperboard
     dims=_frozen(
         {
             "radius": 0.12,  # outer radius of the rim
@@ -199,7 +199,7 @@ SPOON = ObjectSpec(
         "origin at the handle's end, on its centre line; +z along the handle toward the bowl; "
         "+x out of the bowl's concave (upper) face; +y = z cross x across the handle's width"
     ),
-    mass=0.045,
+    mass=0.0105,  # a plastic spoon: the 10.0 cm^3 of this solid in polystyrene, 1.05 g/cm^3
     dims=_frozen(
         {
             "handle_length": 0.13,  # handle spans z in [0, handle_length]

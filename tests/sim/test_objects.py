@@ -104,6 +104,16 @@ def test_mass_matches_spec(name: str) -> None:
     assert model.body_mass[1] == pytest.approx(OBJECTS[name].mass, rel=1e-6)
 
 
+def test_the_plate_and_spoon_weigh_what_their_materials_make_of_their_shapes() -> None:
+    """The original study's paper plate and plastic spoon (models/mjcf/*/README.md): one face of
+    the plate's shell in 350 g/m^2 paperboard, the spoon's solid in 1.05 g/cm^3 polystyrene, to
+    the gram's tenth given in sim/objects.py."""
+    plate, spoon = meshes.mass_properties("plate"), meshes.mass_properties("spoon")
+    face = plate["volume"] / OBJECTS["plate"].dims["thickness"]
+    assert OBJECTS["plate"].mass == pytest.approx(face * 0.350, abs=5e-4)
+    assert OBJECTS["spoon"].mass == pytest.approx(spoon["volume"] * 1050.0, abs=5e-5)
+
+
 def _full_inertia(model: mujoco.MjModel, body: int) -> np.ndarray:
     rot = np.empty(9)
     mujoco.mju_quat2Mat(rot, model.body_iquat[body])

@@ -4,7 +4,7 @@
   Frame: origin at the centre of the plate's underside; +z up along the plate's axis; x, y in
   its plane. Outer radius 0.12 m, flat bottom radius 0.085 m, height 0.022 m (rim top at
   z = 0.022), shell thickness 0.005 m, rim width 0.025 m (rim inner edge at r = 0.095 m); a
-  straight sloped wall joins the bottom's edge to the rim. Mass 0.40 kg.
+  straight sloped wall joins the bottom's edge to the rim. Mass 0.018 kg (a paper plate; README.md).
 
   Collision: MuJoCo collides a mesh as its convex hull, so the dish is a compound of convex
   pieces: the flat bottom (a cylinder), 16 thin convex wall sectors and 16 thin convex rim
@@ -12,7 +12,7 @@
   no pos/quat). A finger fits under the rim and the rim can be pinched from outside.
   Visual: one smooth revolved mesh.
   Mass properties: the <inertial> below is trimesh's exact result for the visual solid at
-  uniform density scaled to 0.40 kg (printed by the inertial option of scripts/make_meshes.py; a test checks it).
+  uniform density scaled to 0.018 kg (printed by the inertial option of scripts/make_meshes.py; a test checks it).
 -->
 <mujoco model="plate">
   <include file="../common/defaults.xml"/>
@@ -55,7 +55,7 @@
 
   <worldbody>
     <body name="plate">
-      <inertial pos="0 0 0.0100587493" mass="0.4" fullinertia="0.00148431928 0.00148431928 0.00291821312 0 0 0"/>
+      <inertial pos="0 0 0.0100587493" mass="0.018" fullinertia="6.67943678e-05 6.67943678e-05 0.000131319591 0 0 0"/>
       <geom name="bottom" class="collision" type="cylinder" size="0.085 0.0025" pos="0 0 0.0025"/>
       <geom name="rim_00" class="collision" type="mesh" mesh="plate_rim_00"/>
       <geom name="wall_00" class="collision" type="mesh" mesh="plate_wall_00"/>

@@ -5,13 +5,13 @@
   +x out of the bowl's concave (upper) face; +y = z cross x across the handle's width.
   Handle: a bar 0.004 (x) x 0.012 (y) x 0.13 (z) m, z in [0, 0.13]. Bowl: an elliptic
   paraboloid shell 0.06 m long (z in [0.13, 0.19]), 0.04 m wide, 0.01 m deep and 0.002 m
-  thick, its rim at x = 0, its hollow toward +x. Mass 0.045 kg.
+  thick, its rim at x = 0, its hollow toward +x. Mass 0.0105 kg (a plastic spoon; README.md).
 
   Collision: the handle is a box; the bowl, a non-convex shell, is a central convex cap plus a
   two rings of 12 thin convex shell patches each (meshes from scripts/make_meshes.py in the object
   frame), so its hollow stays hollow. Visual: the box and a smooth closed shell mesh.
   Mass properties: the <inertial> below is trimesh's exact result for the visual solids at
-  uniform density scaled to 0.045 kg (printed by the inertial option of scripts/make_meshes.py; a test checks it).
+  uniform density scaled to 0.0105 kg (printed by the inertial option of scripts/make_meshes.py; a test checks it).
 -->
 <mujoco model="spoon">
   <include file="../common/defaults.xml"/>
@@ -47,7 +47,7 @@
 
   <worldbody>
     <body name="spoon">
-      <inertial pos="-0.00225499447 0 0.100742863" mass="0.045" fullinertia="0.000140672153 0.000139208479 2.59071701e-06 0 6.01310327e-06 0"/>
+      <inertial pos="-0.00225499447 0 0.100742863" mass="0.0105" fullinertia="3.28235024e-05 3.24819785e-05 6.04500637e-07 0 1.40305743e-06 0"/>
       <geom name="handle" class="collision" type="box" size="0.002 0.006 0.065" pos="0 0 0.065"/>
       <geom name="bowl_cap" class="collision" type="mesh" mesh="spoon_bowl_cap"/>
       <geom name="bowl_0_00" class="collision" type="mesh" mesh="spoon_bowl_0_00"/>
