@@ -175,6 +175,31 @@ def grip_model(scene: Scene, closing: mujoco.MjModel, data: mujoco.MjData, targe
     return model
 
 
+def press_posture(scene: Scene, data: mujoco.MjData, pressing: np.ndarray, toward: np.ndarray,
+                  strength: float) -> np.ndarray:
+    """Servo targets that hold the fingers' posture in ``data`` (after ``mj_forward``) and make
+    the servos ``pressing`` (bool, in the order of ``scene.hand_act``) push towards the targets
+    ``toward`` with ``strength`` (a fraction of their force limits), the others at rest there.
+
+    The servo's gain keeps the posture stiff: unlike a lowered force limit, a digit that presses
+    this way does not give way when the object pushes back, nor roll on along the object.
+    """
+    model = scene.model
+    lo, hi = model.actuator_ctrlrange[scene.hand_act].T
+    q = data.qpos[scene.finger_qpos_adr]
+    limits = model.actuator_forcerange[scene.hand_act]
+    torque = np.where(toward >= q, limits[:, 1], limits[:, 0]) * strength * pressing
+    return np.clip(q + torque / model.actuator_gainprm[scene.hand_act, 0], lo, hi)
+
+
+def yielding_hold(scene: Scene, model: mujoco.MjModel) -> mujoco.MjModel:
+    """A copy of ``model`` (one of the scene's) whose hold springs have no stiffness and keep
+    their damping: a hold that follows the object instead of pulling it back to its placed pose."""
+    model = model.__copy__()
+    model.actuator_gainprm[scene.hold_act, 1] = 0.0
+    return model
+
+
 def hold_posture(scene: Scene, data: mujoco.MjData) -> np.ndarray:
     """Servo targets that hold the fingers' posture in ``data`` (after ``mj_forward``) with the
     torques they exert there: ``q + tau / kp``.

@@ -62,6 +62,8 @@ PHASES = ("close", "grip", "release", "settle", *PUSH_PHASES)
 """Phase labels of the recorded samples, in protocol order."""
 RELEASE_MODES = ("ramp", "drop")
 REFERENCES = ("placement", "release", "settle")
+TOUCH_RESPONSES = ("yield", "stop")
+GRIP_HOLDS = ("spring", "damper")
 
 
 @dataclass(frozen=True)
@@ -85,6 +87,22 @@ class GraspProtocol:
         With ``close_strength < 1``, the close runs in rollouts of this length (s), after each
         of which the digits that touch the object are found; a digit's servos are the ones whose
         joint moves a body that touches (:func:`sim.controls.touch_model`).
+    touch_response : str
+        What a digit's servos do once it touches during a close with ``close_strength < 1``:
+        ``"yield"`` (the preload close) keeps moving towards the synergy's targets with
+        ``close_strength`` of their force limits, so a push on the digit moves it;
+        ``"stop"`` (the guarded close) stops where it touched and presses there with
+        ``close_strength`` of the torque it had, the servo's full stiffness and strength behind
+        it (:func:`sim.controls.hold_posture`), so the digit neither pushes the held object on nor
+        gives way to it. Either way the grip phase starts from ``close_strength`` of the touched
+        servos' force limits (:func:`sim.controls.touch_model`).
+    grip_hold : str
+        The hold from the start of the grip until it is released: ``"spring"`` holds the object
+        at its placed pose as during the close; ``"damper"`` lets go of the pose and keeps the
+        damping (the springs' stiffness set to zero, :func:`sim.controls.yielding_hold`), as the
+        other hand follows the object once the fingers are on it, so the grip finds its own
+        equilibrium while the motion is still damped. ``"damper"`` needs ``human_grip`` and
+        ``release="ramp"``.
     penetration_limit : float
         Deepest initial hand–object penetration accepted (m).
     max_displacement, max_rotation : float
@@ -168,6 +186,8 @@ class GraspProtocol:
     close_time: float = CLOSE_TIME
     close_strength: float = CLOSE_STRENGTH
     touch_check_time: float = TOUCH_CHECK_TIME
+    touch_response: str = "yield"
+    grip_hold: str = "spring"
     grip_time: float = GRIP_TIME
     release_time: float = RELEASE_TIME
     settle_time: float = SETTLE_TIME
@@ -231,6 +251,14 @@ class GraspProtocol:
             raise ValueError(f"release must be one of {list(RELEASE_MODES)}, got {self.release!r}")
         if self.release == "ramp" and self.release_time == 0:
             raise ValueError("release_time must be positive for the 'ramp' release")
+        if self.touch_response not in TOUCH_RESPONSES:
+            raise ValueError(f"touch_response must be one of {list(TOUCH_RESPONSES)}, got {self.touch_response!r}")
+        if self.grip_hold not in GRIP_HOLDS:
+            raise ValueError(f"grip_hold must be one of {list(GRIP_HOLDS)}, got {self.grip_hold!r}")
+        if self.grip_hold == "damper" and (self.release != "ramp" or not self.human_grip):
+            raise ValueError("grip_hold='damper' needs a grip phase (human_grip) and the 'ramp' release (the "
+                             f"drop's weld has no damper), got human_grip={self.human_grip!r}, "
+                             f"release={self.release!r}")
         if self.reference not in REFERENCES:
             raise ValueError(f"reference must be one of {list(REFERENCES)}, got {self.reference!r}")
         if self.close_strength > 1:

@@ -27,10 +27,12 @@ squeeze, motion judged from the post-settle pose.
    limits make the fingers stop on contact. With ``close_strength < 1`` (a preload close) a
    digit that touches the object keeps that fraction of its servos' force limits for the rest
    of the close (:func:`~sim.controls.touch_model`; the touching digits are found every
-   ``touch_check_time``).
+   ``touch_check_time``); with ``touch_response="stop"`` (a guarded close) it stops where it
+   touched instead, and presses there stiffly with that fraction of its force limits
+   (:func:`~sim.controls.press_posture`).
 3. *Grip* (``GRIP_TIME``, still held; ``human_grip``): the squeeze is set to a human
    range. At the end of the close the fingers press with their force limits (those the close
-   ended with); the total normal force ``N_close`` is read and the rest of the trial runs on a
+   ended with; after a guarded close every servo's at ``close_strength``); the total normal force ``N_close`` is read and the rest of the trial runs on a
    copy of the model whose finger-servo force limits are those times ``N_grip / N_close``, at
    most the hand's full strength, so the fingers keep closing
    onto the object and press with about ``N_grip``:
@@ -115,10 +117,12 @@ from sim.controls import (
     hold_control,
     hold_posture,
     initial_states,
+    press_posture,
     push_control,
     release_control,
     set_state,
     touch_model,
+    yielding_hold,
 )
 from sim.grading import GRADED, beyond_limits, grade, unstable_steps, unstable_trajectories, worst_motion
 from sim.grasp_protocol import (
@@ -507,13 +511,17 @@ def _close(
 
     With ``close_strength < 1`` the close runs in rollouts of ``steps.touch_check`` steps,
     after each of which every servo whose joint moves a body touching the object keeps
-    ``close_strength`` of its force limit from then on (:func:`sim.controls.touch_model`).
+    ``close_strength`` of its force limit from then on (:func:`sim.controls.touch_model`), or
+    with ``touch_response="stop"`` stops there, pressing with that fraction of its force limit
+    at the full stiffness of its servo (:func:`sim.controls.press_posture`).
 
-    Returns (servo targets (n, n_servos), the states of the rollout (n, steps, state), unstable
-    flags, per trial the model it ended the close with). With ``through_settle`` the rollout
-    goes on, with the same targets and models, through the grip, release and settle (the grip
-    is then not reset, so the trajectory is not cut), and its last states are the post-settle
-    ones.
+    Returns (the synergy's servo targets (n, n_servos), the states of the rollout (n, steps,
+    state), unstable flags, per trial the model the grip starts from: the one the close ended
+    with, or after a guarded close every servo at ``close_strength`` of its force limits, so
+    that the grip scales every digit alike, including one that joins only as the object moves).
+    With ``through_settle`` the rollout goes on, with the synergy's targets and those models,
+    through the grip, release and settle (the grip is then not reset, so the trajectory is not
+    cut), and its last states are the post-settle ones.
     """
     scene, steps, grasp_protocol = batch.scene, batch.steps, batch.grasp_protocol
     p, q, release, n = obj_p_hand, obj_q_hand, grasp_protocol.release, len(synergy)
@@ -527,12 +535,13 @@ def _close(
     if grasp_protocol.close_strength == 1.0:
         states, _ = batch.rollout(init, ctrl, ctrl.shape[1])
     else:
+        strength, stop = grasp_protocol.close_strength, grasp_protocol.touch_response == "stop"
         moved = actuated_bodies(scene)
         touched = np.zeros((n, scene.hand_act.size), dtype=bool)
         data, pieces, start = batch.datas[0], [], init
         for first in range(0, steps.close, steps.touch_check):
             nstep = min(steps.touch_check, steps.close - first)
-            piece, _ = batch.rollout(start, ctrl[:, first : first + nstep], nstep, models=models)
+            piece, _ = batch.rollout(start, ctrl[:, first : first + nstep], nstep, models=None if stop else models)
             pieces.append(piece)
             start = piece[:, -1]
             for k in range(n):
@@ -540,8 +549,14 @@ def _close(
                 bodies = scene.model.geom_bodyid[hand_object_contacts(scene, data)[1]]
                 now = touched[k] | moved[:, bodies].any(axis=1)
                 if (now != touched[k]).any():
+                    if stop:
+                        new = now & ~touched[k]
+                        ctrl[k, first + nstep : steps.close][:, scene.hand_act[new]] = press_posture(
+                            scene, data, new, final[k], strength)[new]
                     touched[k] = now
-                    models[k] = touch_model(scene, now, grasp_protocol.close_strength)
+                    models[k] = touch_model(scene, now, strength)
+        if stop:
+            models = [touch_model(scene, np.ones(scene.hand_act.size, dtype=bool), strength)] * n
         if through_settle:
             pieces.append(batch.rollout(start, ctrl[:, steps.close :], ctrl.shape[1] - steps.close, models=models)[0])
         states = np.concatenate(pieces, axis=1)
@@ -556,7 +571,8 @@ def _grip_and_release(
     the models ``closing``, one per trial).
 
     Returns (per trial the grip's model, :func:`sim.controls.grip_model`, for the grip, release
-    and settle; states of every step (n, steps, nstate); unstable flags; per trial the grip
+    and settle, with ``grip_hold="damper"`` rolled out with its hold yielding
+    (:func:`sim.controls.yielding_hold`); states of every step (n, steps, nstate); unstable flags; per trial the grip
     force target, N).
     """
     scene, data, grasp_protocol = batch.scene, batch.datas[0], batch.grasp_protocol
@@ -570,7 +586,8 @@ def _grip_and_release(
         models.append(grip_model(scene, closing[k], data, wanted[-1]))
     control = np.stack([release_control(scene, targets[k], p[k], q[k], batch.steps, release)
                         for k in range(len(models))])  # fmt: skip
-    states, _ = batch.rollout(closed, control, control.shape[1], models=models)
+    held = [yielding_hold(scene, m) for m in models] if grasp_protocol.grip_hold == "damper" else models
+    states, _ = batch.rollout(closed, control, control.shape[1], models=held)
     return models, states, batch.unstable(states, closed[:, 0]), np.array(wanted)
 
 

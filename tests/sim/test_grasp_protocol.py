@@ -25,6 +25,10 @@ def test_an_optional_integer_field_reads_an_integer():
     ("default:close_strength=1.5", "close_strength must be a fraction of the force limits in \\(0, 1\\], got 1.5"),
     ("default:close_strength=0", "close_strength must be finite and positive, got 0.0"),
     ("default:touch_check_time=0", "touch_check_time must be finite and positive"),
+    ("default:touch_response=hold", "touch_response must be one of \\['yield', 'stop'\\], got 'hold'"),
+    ("default:grip_hold=arm", "grip_hold must be one of \\['spring', 'damper'\\], got 'arm'"),
+    ("default:grip_hold=damper,release=drop", "grip_hold='damper' needs a grip phase .* release='drop'"),
+    ("default:grip_hold=damper,human_grip=false", "grip_hold='damper' needs a grip phase .*human_grip=False"),
     ("default:reference=grip", "reference must be one of \\['placement', 'release', 'settle'\\]"),
 ])
 def test_the_close_and_the_reference_refuse_what_they_cannot_mean(text, message):

@@ -506,6 +506,71 @@ def test_a_digit_that_touches_in_the_close_keeps_the_close_strength_and_the_grip
     assert squeeze[0.25] < 0.5 * squeeze[1.0]
 
 
+def test_a_pressing_servo_holds_the_posture_with_its_share_of_the_force_limit():
+    """press_posture: at rest, each pressing servo exerts ``strength`` of its force limit in
+    the direction of its target, the others nothing, and the targets stay in the control
+    range."""
+    from sim.controls import closing_targets, press_posture
+
+    scene = load_scene("hammer")
+    model, data = scene.model, mujoco.MjData(scene.model)
+    lo, hi = model.actuator_ctrlrange[scene.hand_act].T
+    data.qpos[scene.finger_qpos_adr] = lo + 0.4 * (hi - lo)
+    mujoco.mj_forward(model, data)
+    toward = closing_targets(scene, "power")
+    toward[0] = lo[0]  # one servo presses the other way
+    pressing = np.zeros(scene.hand_act.size, dtype=bool)
+    pressing[[0, 1, 2, 17]] = True
+    targets = press_posture(scene, data, pressing, toward, 0.3)
+    assert ((targets >= lo) & (targets <= hi)).all()
+    data.ctrl[scene.hand_act] = targets
+    mujoco.mj_forward(model, data)
+    limits = model.actuator_forcerange[scene.hand_act]
+    want = np.where(toward >= data.qpos[scene.finger_qpos_adr], limits[:, 1], limits[:, 0]) * 0.3 * pressing
+    np.testing.assert_allclose(data.actuator_force[scene.hand_act], want, atol=1e-9)
+    assert data.actuator_force[scene.hand_act[0]] < 0 < data.actuator_force[scene.hand_act[1]]
+
+
+def test_a_guarded_close_barely_moves_an_object_held_as_softly_as_by_an_arm_and_the_grip_reaches_its_target():
+    """touch_response="stop": each digit stops where it touches and presses with the close
+    strength, so against a hold of 1000 N/m the close moves the object a fraction of what the
+    full-strength close does (which shoves it); the grip starts from every servo at the close
+    strength and reaches its target."""
+    from sim.grasp_protocol import DEFAULT_PROTOCOL
+
+    fixture = json.loads((FIXTURES / "hammer.json").read_text())["postures"][0]
+    p, q = np.array([fixture["obj_p_hand"]]), np.array([fixture["obj_q_hand"]])
+    soft = dataclasses.replace(DEFAULT_PROTOCOL, hold_stiffness=1000.0, hold_damping=10.0)
+    guarded = dataclasses.replace(soft, close_strength=0.05, touch_response="stop")
+    with _batch("hammer", guarded) as (scene, batch, data):
+        _, _, bad, (model,) = grasp_test._close(batch, initial_states(scene, p, q, data), p, q,
+                                                np.array([fixture["synergy"]]), through_settle=False)
+        assert not bad[0]
+        np.testing.assert_allclose(model.actuator_forcerange[scene.hand_act],
+                                   0.05 * scene.model.actuator_forcerange[scene.hand_act])
+    results = {name: sim.evaluate_postures("hammer", p, q, synergy=fixture["synergy"], grasp_protocol=protocol,
+                                           n_threads=1)
+               for name, protocol in (("full", soft), ("yield", dataclasses.replace(guarded, touch_response="yield")),
+                                      ("guarded", guarded))}
+    assert results["guarded"].close_displacement[0] < 0.5 * results["full"].close_displacement[0]
+    assert results["guarded"].close_displacement[0] != results["yield"].close_displacement[0]
+    got = results["guarded"]
+    assert abs(got.grip_force[0] - got.grip_force_target[0]) < 0.5 * got.grip_force_target[0]
+
+
+def test_a_yielding_hold_keeps_the_damping_and_drops_the_stiffness_on_a_copy():
+    from sim.controls import yielding_hold
+
+    scene = load_scene("hammer")
+    before = scene.model.actuator_gainprm.copy()
+    model = yielding_hold(scene, scene.model)
+    assert (model.actuator_gainprm[scene.hold_act, 1] == 0).all()
+    np.testing.assert_array_equal(model.actuator_gainprm[scene.hold_act, 2], before[scene.hold_act, 2])
+    others = np.setdiff1d(np.arange(scene.model.nu), scene.hold_act)
+    np.testing.assert_array_equal(model.actuator_gainprm[others], before[others])
+    np.testing.assert_array_equal(scene.model.actuator_gainprm, before)  # the scene's model is not changed
+
+
 def test_the_release_reference_judges_motion_from_the_pose_at_the_start_of_the_release():
     """``reference="release"``: the release and settle's motion is measured from the object's pose
     in the hand after the grip (a step-by-step record reproduces it); the placement reference
