@@ -84,18 +84,19 @@ class GraspProtocol:
         close (:func:`sim.controls.grip_model`); without ``human_grip`` the rest of the trial
         runs at the close's.
     touch_check_time : float
-        With ``close_strength < 1``, the close runs in rollouts of this length (s), after each
-        of which the digits that touch the object are found; a digit's servos are the ones whose
-        joint moves a body that touches (:func:`sim.controls.touch_model`).
+        With ``close_strength < 1`` or a guarded close, the close runs in rollouts of this
+        length (s), after each of which the digits that touch the object are found; a digit's
+        servos are the ones whose joint moves a body that touches
+        (:func:`sim.controls.touch_model`).
     touch_response : str
-        What a digit's servos do once it touches during a close with ``close_strength < 1``:
-        ``"yield"`` (the preload close) keeps moving towards the synergy's targets with
-        ``close_strength`` of their force limits, so a push on the digit moves it;
-        ``"stop"`` (the guarded close) stops where it touched and presses there with
-        ``close_strength`` of the torque it had, the servo's full stiffness and strength behind
-        it (:func:`sim.controls.hold_posture`), so the digit neither pushes the held object on nor
-        gives way to it. Either way the grip phase starts from ``close_strength`` of the touched
-        servos' force limits (:func:`sim.controls.touch_model`).
+        What a digit's servos do once it touches during the close. ``"yield"`` (with
+        ``close_strength < 1``, the preload close): they keep moving towards the synergy's
+        targets with ``close_strength`` of their force limits, so a push on the digit moves it,
+        and the grip phase starts from those limits. ``"stop"`` (the guarded close): they stop
+        where the digit touched and press there with ``close_strength`` of their force limits,
+        at the servo's full stiffness (:func:`sim.controls.press_posture`), so the digit neither
+        pushes the held object on nor gives way to it; the grip phase starts from every servo
+        at ``close_strength`` of its limits.
     grip_hold : str
         The hold from the start of the grip until it is released: ``"spring"`` holds the object
         at its placed pose as during the close; ``"damper"`` lets go of the pose and keeps the

@@ -28,11 +28,12 @@ squeeze, motion judged from the post-settle pose.
    digit that touches the object keeps that fraction of its servos' force limits for the rest
    of the close (:func:`~sim.controls.touch_model`; the touching digits are found every
    ``touch_check_time``); with ``touch_response="stop"`` (a guarded close) it stops where it
-   touched instead, and presses there stiffly with that fraction of its force limits
+   touched instead, and presses there stiffly with ``close_strength`` of its force limits
    (:func:`~sim.controls.press_posture`).
 3. *Grip* (``GRIP_TIME``, still held; ``human_grip``): the squeeze is set to a human
    range. At the end of the close the fingers press with their force limits (those the close
-   ended with; after a guarded close every servo's at ``close_strength``); the total normal force ``N_close`` is read and the rest of the trial runs on a
+   ended with; after a guarded close every servo's at ``close_strength``); the total normal
+   force ``N_close`` is read and the rest of the trial runs on a
    copy of the model whose finger-servo force limits are those times ``N_grip / N_close``, at
    most the hand's full strength, so the fingers keep closing
    onto the object and press with about ``N_grip``:
@@ -509,11 +510,12 @@ def _close(
     its synergy's constant targets (``synergy``: ``"precision"`` or ``"power"``, ``"auto"``
     already resolved).
 
-    With ``close_strength < 1`` the close runs in rollouts of ``steps.touch_check`` steps,
-    after each of which every servo whose joint moves a body touching the object keeps
-    ``close_strength`` of its force limit from then on (:func:`sim.controls.touch_model`), or
-    with ``touch_response="stop"`` stops there, pressing with that fraction of its force limit
-    at the full stiffness of its servo (:func:`sim.controls.press_posture`).
+    With ``close_strength < 1`` or a guarded close the close runs in rollouts of
+    ``steps.touch_check`` steps, after each of which every servo whose joint moves a body
+    touching the object keeps ``close_strength`` of its force limit from then on
+    (:func:`sim.controls.touch_model`), or with ``touch_response="stop"`` stops there,
+    pressing with that fraction of its force limit at the full stiffness of its servo
+    (:func:`sim.controls.press_posture`).
 
     Returns (the synergy's servo targets (n, n_servos), the states of the rollout (n, steps,
     state), unstable flags, per trial the model the grip starts from: the one the close ended
@@ -532,7 +534,7 @@ def _close(
         tail = np.stack([release_control(scene, final[j], p[j], q[j], steps, release) for j in range(n)])
         ctrl = np.concatenate([ctrl, tail], axis=1)
     models = [scene.model] * n
-    if grasp_protocol.close_strength == 1.0:
+    if grasp_protocol.close_strength == 1.0 and grasp_protocol.touch_response == "yield":
         states, _ = batch.rollout(init, ctrl, ctrl.shape[1])
     else:
         strength, stop = grasp_protocol.close_strength, grasp_protocol.touch_response == "stop"
@@ -572,8 +574,8 @@ def _grip_and_release(
 
     Returns (per trial the grip's model, :func:`sim.controls.grip_model`, for the grip, release
     and settle, with ``grip_hold="damper"`` rolled out with its hold yielding
-    (:func:`sim.controls.yielding_hold`); states of every step (n, steps, nstate); unstable flags; per trial the grip
-    force target, N).
+    (:func:`sim.controls.yielding_hold`); states of every step (n, steps, nstate); unstable
+    flags; per trial the grip force target, N).
     """
     scene, data, grasp_protocol = batch.scene, batch.datas[0], batch.grasp_protocol
     p, q, release = obj_p_hand, obj_q_hand, grasp_protocol.release

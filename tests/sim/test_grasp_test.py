@@ -551,9 +551,12 @@ def test_a_guarded_close_barely_moves_an_object_held_as_softly_as_by_an_arm_and_
     results = {name: sim.evaluate_postures("hammer", p, q, synergy=fixture["synergy"], grasp_protocol=protocol,
                                            n_threads=1)
                for name, protocol in (("full", soft), ("yield", dataclasses.replace(guarded, touch_response="yield")),
-                                      ("guarded", guarded))}
+                                      ("guarded", guarded),
+                                      ("stop at full", dataclasses.replace(guarded, close_strength=1.0)))}
     assert results["guarded"].close_displacement[0] < 0.5 * results["full"].close_displacement[0]
     assert results["guarded"].close_displacement[0] != results["yield"].close_displacement[0]
+    # a digit that stops at contact presses with all its strength there, and no longer closes on
+    assert results["stop at full"].close_displacement[0] != results["full"].close_displacement[0]
     got = results["guarded"]
     assert abs(got.grip_force[0] - got.grip_force_target[0]) < 0.5 * got.grip_force_target[0]
 
