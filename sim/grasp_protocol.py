@@ -343,8 +343,9 @@ def parse_protocol(text: str) -> GraspProtocol:
     ------
     ValueError
         Unknown protocol name, an item that is not ``field=value`` of a field of
-        :class:`GraspProtocol` (the message names the item and lists the fields), a value that
-        is not a number where the field holds one, or a value the protocol refuses.
+        :class:`GraspProtocol` (the message names the item and lists the fields), a field
+        given twice, a value that is not a number where the field holds one, or a value the
+        protocol refuses.
     """
     name, _, overrides = text.partition(":")
     grasp_protocol = get_protocol(name)
@@ -356,6 +357,8 @@ def parse_protocol(text: str) -> GraspProtocol:
         key, sep, value = item.partition("=")
         if not sep or key not in fields:
             raise ValueError(f"{item!r} is not field=value of sim.GraspProtocol (fields: {fields})")
+        if key in changes:  # which one was meant is not ours to guess
+            raise ValueError(f"{text!r} gives the field {key} twice")
         current = getattr(grasp_protocol, key)
         if isinstance(current, bool):
             changes[key] = value.lower() in ("1", "true", "yes")

@@ -26,6 +26,7 @@ def test_an_optional_integer_field_reads_an_integer():
     ("default:close_strength=0", "close_strength must be finite and positive, got 0.0"),
     ("default:touch_check_time=0", "touch_check_time must be finite and positive"),
     ("default:touch_response=hold", "touch_response must be one of \\['yield', 'stop'\\], got 'hold'"),
+    ("default:close_strength=0.05,grip_time=0,close_strength=0.1", "gives the field close_strength twice"),
     ("default:grip_hold=arm", "grip_hold must be one of \\['spring', 'damper'\\], got 'arm'"),
     ("default:grip_hold=damper,release=drop", "grip_hold='damper' needs a grip phase .* release='drop'"),
     ("default:grip_hold=damper,human_grip=false", "grip_hold='damper' needs a grip phase .*human_grip=False"),
