@@ -62,6 +62,8 @@ PHASES = ("close", "grip", "release", "settle", *PUSH_PHASES)
 """Phase labels of the recorded samples, in protocol order."""
 RELEASE_MODES = ("ramp", "drop")
 REFERENCES = ("placement", "release", "settle")
+TOUCH_RESPONSES = ("yield", "stop")
+GRIP_HOLDS = ("spring", "damper")
 
 
 @dataclass(frozen=True)
@@ -82,9 +84,26 @@ class GraspProtocol:
         close (:func:`sim.controls.grip_model`); without ``human_grip`` the rest of the trial
         runs at the close's.
     touch_check_time : float
-        With ``close_strength < 1``, the close runs in rollouts of this length (s), after each
-        of which the digits that touch the object are found; a digit's servos are the ones whose
-        joint moves a body that touches (:func:`sim.controls.touch_model`).
+        With ``close_strength < 1`` or a guarded close, the close runs in rollouts of this
+        length (s), after each of which the digits that touch the object are found; a digit's
+        servos are the ones whose joint moves a body that touches
+        (:func:`sim.controls.touch_model`).
+    touch_response : str
+        What a digit's servos do once it touches during the close. ``"yield"`` (with
+        ``close_strength < 1``, the preload close): they keep moving towards the synergy's
+        targets with ``close_strength`` of their force limits, so a push on the digit moves it,
+        and the grip phase starts from those limits. ``"stop"`` (the guarded close): they stop
+        where the digit touched and press there with ``close_strength`` of their force limits,
+        at the servo's full stiffness (:func:`sim.controls.press_posture`), so the digit neither
+        pushes the held object on nor gives way to it; the grip phase starts from every servo
+        at ``close_strength`` of its limits.
+    grip_hold : str
+        The hold from the start of the grip until it is released: ``"spring"`` holds the object
+        at its placed pose as during the close; ``"damper"`` lets go of the pose and keeps the
+        damping (the springs' stiffness set to zero, :func:`sim.controls.yielding_hold`), as the
+        other hand follows the object once the fingers are on it, so the grip finds its own
+        equilibrium while the motion is still damped. ``"damper"`` needs ``human_grip`` and
+        ``release="ramp"``.
     penetration_limit : float
         Deepest initial hand–object penetration accepted (m).
     max_displacement, max_rotation : float
@@ -168,6 +187,8 @@ class GraspProtocol:
     close_time: float = CLOSE_TIME
     close_strength: float = CLOSE_STRENGTH
     touch_check_time: float = TOUCH_CHECK_TIME
+    touch_response: str = "yield"
+    grip_hold: str = "spring"
     grip_time: float = GRIP_TIME
     release_time: float = RELEASE_TIME
     settle_time: float = SETTLE_TIME
@@ -231,6 +252,14 @@ class GraspProtocol:
             raise ValueError(f"release must be one of {list(RELEASE_MODES)}, got {self.release!r}")
         if self.release == "ramp" and self.release_time == 0:
             raise ValueError("release_time must be positive for the 'ramp' release")
+        if self.touch_response not in TOUCH_RESPONSES:
+            raise ValueError(f"touch_response must be one of {list(TOUCH_RESPONSES)}, got {self.touch_response!r}")
+        if self.grip_hold not in GRIP_HOLDS:
+            raise ValueError(f"grip_hold must be one of {list(GRIP_HOLDS)}, got {self.grip_hold!r}")
+        if self.grip_hold == "damper" and (self.release != "ramp" or not self.human_grip):
+            raise ValueError("grip_hold='damper' needs a grip phase (human_grip) and the 'ramp' release (the "
+                             f"drop's weld has no damper), got human_grip={self.human_grip!r}, "
+                             f"release={self.release!r}")
         if self.reference not in REFERENCES:
             raise ValueError(f"reference must be one of {list(REFERENCES)}, got {self.reference!r}")
         if self.close_strength > 1:
@@ -314,8 +343,9 @@ def parse_protocol(text: str) -> GraspProtocol:
     ------
     ValueError
         Unknown protocol name, an item that is not ``field=value`` of a field of
-        :class:`GraspProtocol` (the message names the item and lists the fields), a value that
-        is not a number where the field holds one, or a value the protocol refuses.
+        :class:`GraspProtocol` (the message names the item and lists the fields), a field
+        given twice, a value that is not a number where the field holds one, or a value the
+        protocol refuses.
     """
     name, _, overrides = text.partition(":")
     grasp_protocol = get_protocol(name)
@@ -327,6 +357,8 @@ def parse_protocol(text: str) -> GraspProtocol:
         key, sep, value = item.partition("=")
         if not sep or key not in fields:
             raise ValueError(f"{item!r} is not field=value of sim.GraspProtocol (fields: {fields})")
+        if key in changes:  # which one was meant is not ours to guess
+            raise ValueError(f"{text!r} gives the field {key} twice")
         current = getattr(grasp_protocol, key)
         if isinstance(current, bool):
             changes[key] = value.lower() in ("1", "true", "yes")
