@@ -573,6 +573,19 @@ def test_a_yielding_hold_keeps_the_damping_and_drops_the_stiffness_on_a_copy():
     np.testing.assert_array_equal(model.actuator_gainprm[others], before[others])
     np.testing.assert_array_equal(scene.model.actuator_gainprm, before)  # the scene's model is not changed
 
+    # and the grip, release and settle run on it (only there: the close is bitwise the same)
+    from sim.grasp_protocol import DEFAULT_PROTOCOL
+
+    fixture = json.loads((FIXTURES / "hammer.json").read_text())["postures"][0]
+    p, q = np.array([fixture["obj_p_hand"]]), np.array([fixture["obj_q_hand"]])
+    spring = dataclasses.replace(DEFAULT_PROTOCOL, close_strength=0.05, touch_response="stop",
+                                 hold_stiffness=1000.0, hold_damping=10.0)
+    moved = {hold: sim.evaluate_postures("hammer", p, q, synergy=fixture["synergy"], n_threads=1,
+                                         grasp_protocol=dataclasses.replace(spring, grip_hold=hold))
+             for hold in ("spring", "damper")}
+    assert moved["damper"].close_displacement[0] == moved["spring"].close_displacement[0]  # the close is the same
+    assert moved["damper"].settle_displacement[0] != moved["spring"].settle_displacement[0]
+
 
 def test_the_release_reference_judges_motion_from_the_pose_at_the_start_of_the_release():
     """``reference="release"``: the release and settle's motion is measured from the object's pose
