@@ -184,12 +184,9 @@ def press_posture(scene: Scene, data: mujoco.MjData, pressing: np.ndarray, towar
     The servo's gain keeps the posture stiff: unlike a lowered force limit, a digit that presses
     this way does not give way when the object pushes back, nor roll on along the object.
     """
-    model = scene.model
-    lo, hi = model.actuator_ctrlrange[scene.hand_act].T
     q = data.qpos[scene.finger_qpos_adr]
-    limits = model.actuator_forcerange[scene.hand_act]
-    torque = np.where(toward >= q, limits[:, 1], limits[:, 0]) * strength * pressing
-    return np.clip(q + torque / model.actuator_gainprm[scene.hand_act, 0], lo, hi)
+    limits = scene.model.actuator_forcerange[scene.hand_act]
+    return _servo_targets(scene, q, np.where(toward >= q, limits[:, 1], limits[:, 0]) * strength * pressing)
 
 
 def yielding_hold(scene: Scene, model: mujoco.MjModel) -> mujoco.MjModel:
@@ -210,7 +207,11 @@ def hold_posture(scene: Scene, data: mujoco.MjData) -> np.ndarray:
     constant finger torques has no equilibrium: it keeps rolling (measured: hammer pinch
     fixture 22-30° in every push, also at 0.3 m g).
     """
-    model = scene.model
-    lo, hi = model.actuator_ctrlrange[scene.hand_act].T
-    tau = data.actuator_force[scene.hand_act]
-    return np.clip(data.qpos[scene.finger_qpos_adr] + tau / model.actuator_gainprm[scene.hand_act, 0], lo, hi)
+    return _servo_targets(scene, data.qpos[scene.finger_qpos_adr], data.actuator_force[scene.hand_act])
+
+
+def _servo_targets(scene: Scene, q: np.ndarray, torque: np.ndarray) -> np.ndarray:
+    """Targets of the finger servos (position servos of gain ``kp``) that exert ``torque`` at the
+    joint positions ``q`` when at rest: ``q + torque / kp``, clipped to their control range."""
+    lo, hi = scene.model.actuator_ctrlrange[scene.hand_act].T
+    return np.clip(q + torque / scene.model.actuator_gainprm[scene.hand_act, 0], lo, hi)

@@ -555,8 +555,9 @@ def _close(
                         new = now & ~touched[k]
                         ctrl[k, first + nstep : steps.close][:, scene.hand_act[new]] = press_posture(
                             scene, data, new, final[k], strength)[new]
+                    else:
+                        models[k] = touch_model(scene, now, strength)
                     touched[k] = now
-                    models[k] = touch_model(scene, now, strength)
         if stop:
             models = [touch_model(scene, np.ones(scene.hand_act.size, dtype=bool), strength)] * n
         if through_settle:
