@@ -6,7 +6,7 @@ A trial is a sequence of open-loop ``mujoco.rollout`` calls. Each starts from a 
 module builds both: the placed initial states (:func:`initial_states`), the rows that hold the
 object while the fingers close (:func:`hold_control`), ramp the hold down
 (:func:`release_control`) and push it (:func:`push_control`), and the human-range grip
-(:func:`grip_model`, :func:`hold_posture`). Benchmarks replay a trial step by step from them.
+(:func:`grip_model`, :func:`hold_posture`; followed: :func:`grip_correction`, :func:`regrip`). Benchmarks replay a trial step by step from them.
 """
 
 from __future__ import annotations
@@ -29,6 +29,7 @@ CONTROL_SPEC = (
     | mujoco.mjtState.mjSTATE_MOCAP_QUAT.value
 )
 """The ``mujoco.mjtState`` bits of a control row: controls, active equalities, the mocap pose."""
+GRIP_STEP = 2.0  # the most a followed grip's effort changes by at one reading (grip_correction)
 
 
 def initial_states(scene: Scene, obj_p_hand: np.ndarray, obj_q_hand: np.ndarray, data: mujoco.MjData) -> np.ndarray:
@@ -208,6 +209,30 @@ def hold_posture(scene: Scene, data: mujoco.MjData) -> np.ndarray:
     fixture 22-30° in every push, also at 0.3 m g).
     """
     return _servo_targets(scene, data.qpos[scene.finger_qpos_adr], data.actuator_force[scene.hand_act])
+
+
+def grip_correction(grip: np.ndarray, target: np.ndarray, band: float) -> np.ndarray:
+    """Factors (n,) by which grips (n,: N; NaN: not read) that follow their ``target`` (n,: N) scale
+    the digits' effort: 1 while the grip is within ``band`` of its target or unread, else
+    ``target / grip``, at most :data:`GRIP_STEP` either way (a grip that lost every contact
+    tightens by the most): the correction of one reading, so that it cannot overshoot much
+    before the next one.
+    """
+    grip, target = np.asarray(grip, dtype=np.float64), np.asarray(target, dtype=np.float64)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        factor = np.clip(target / grip, 1.0 / GRIP_STEP, GRIP_STEP)
+    inside = ~np.isfinite(grip) | (np.abs(grip - target) <= band * target)
+    return np.where(inside, 1.0, factor)
+
+
+def regrip(scene: Scene, q: np.ndarray, targets: np.ndarray, factor: float) -> np.ndarray:
+    """Finger servo targets that keep the posture's stiffness and scale the torques the servos
+    ``targets`` exert at the joint positions ``q`` (``kp (target - q)`` within the force limits)
+    by ``factor``: how a followed grip squeezes harder or less during a push."""
+    gain = scene.model.actuator_gainprm[scene.hand_act, 0]
+    limits = scene.model.actuator_forcerange[scene.hand_act]
+    torque = np.clip(gain * (targets - q), limits[:, 0], limits[:, 1])
+    return _servo_targets(scene, q, factor * torque)
 
 
 def _servo_targets(scene: Scene, q: np.ndarray, torque: np.ndarray) -> np.ndarray:

@@ -60,23 +60,28 @@ def beyond_limits(motion: Sequence[float] | np.ndarray, grasp_protocol: GraspPro
     return bool(motion[0] > grasp_protocol.max_displacement or motion[1] > grasp_protocol.max_rotation)
 
 
-def unstable_trajectories(scene: Scene, states: np.ndarray, t0: np.ndarray, max_speed: float = MAX_SPEED) -> np.ndarray:
+def unstable_trajectories(scene: Scene, states: np.ndarray, t0: np.ndarray, max_speed: float = MAX_SPEED,
+                          lever_arms: np.ndarray | None = None) -> np.ndarray:
     """Per trajectory of rollout ``states`` (batch, nstep, nstate) started at times ``t0``, whether
     it diverged at some step (:func:`unstable_steps`)."""
-    return unstable_steps(scene, states, t0, max_speed).any(axis=1)
+    return unstable_steps(scene, states, t0, max_speed, lever_arms).any(axis=1)
 
 
-def unstable_steps(scene: Scene, states: np.ndarray, t0: np.ndarray, max_speed: float = MAX_SPEED) -> np.ndarray:
+def unstable_steps(scene: Scene, states: np.ndarray, t0: np.ndarray, max_speed: float = MAX_SPEED,
+                   lever_arms: np.ndarray | None = None) -> np.ndarray:
     """Per step (batch, nstep) of rollout ``states`` (batch, nstep, nstate) started at times ``t0``,
     whether the simulation has diverged there: non-finite values, a MuJoCo reset (time not
     advancing) or a material point faster than ``max_speed`` (``|qvel|`` times
-    :func:`sim.kinematics.dof_lever_arms`)."""
+    ``lever_arms``, by default :func:`sim.kinematics.dof_lever_arms` of the scene's model, which
+    a caller checking many rollouts computes once)."""
     model = scene.model
+    if lever_arms is None:
+        lever_arms = dof_lever_arms(model)
     nstep = states.shape[1]
     expected = t0[:, None] + model.opt.timestep * np.arange(1, nstep + 1)[None, :]
     time_ok = np.abs(states[:, :, 0] - expected) < 0.5 * model.opt.timestep
     finite = np.isfinite(states).all(axis=2)
     qvel = states[:, :, 1 + model.nq : 1 + model.nq + model.nv]
     with np.errstate(invalid="ignore"):
-        slow = (np.abs(qvel) * dof_lever_arms(model)).max(axis=2) < max_speed
+        slow = (np.abs(qvel) * lever_arms).max(axis=2) < max_speed
     return ~(time_ok & finite & slow)

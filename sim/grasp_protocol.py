@@ -37,6 +37,8 @@ GRIP_FLOOR = 5.0  # N: the least a person squeezes even a featherweight object w
 CLOSE_TIME = 0.8
 CLOSE_STRENGTH = 1.0  # fraction of its servos' force limits a digit keeps once it touches the object
 TOUCH_CHECK_TIME = 0.005  # s between two looks at which digits touch, while the fingers close
+GRIP_CHECK_TIME = 0.01  # s between two readings of the grip by a grip that follows its target
+GRIP_BAND = 0.1  # fraction of its target the followed grip may stray before it is corrected (people: 10-40 % margins)
 GRIP_TIME = 0.2  # of the placement protocol; the former protocol has no grip phase
 RELEASE_TIME = 0.2  # of the placement protocol's ramp
 SETTLE_TIME = 0.2
@@ -64,6 +66,7 @@ RELEASE_MODES = ("ramp", "drop")
 REFERENCES = ("placement", "release", "settle")
 TOUCH_RESPONSES = ("yield", "stop")
 GRIP_HOLDS = ("spring", "damper")
+GRIP_CONTROLS = ("set", "follow")
 
 
 @dataclass(frozen=True)
@@ -104,6 +107,22 @@ class GraspProtocol:
         other hand follows the object once the fingers are on it, so the grip finds its own
         equilibrium while the motion is still damped. ``"damper"`` needs ``human_grip`` and
         ``release="ramp"``.
+    grip_control : str
+        How the grip is held to its target (``grip_margin`` etc. below). ``"set"``: once, from the
+        contacts at the end of the close (:func:`sim.controls.grip_model`); through the pushes the
+        servos then hold the settled posture with the hand's full strength behind it, so a push
+        raises the grip as far as the posture's stiffness asks. ``"follow"`` (grip–load coupling,
+        Westling & Johansson 1984): the grip is read every ``grip_check_time`` and, once it strays
+        beyond ``grip_band`` of its target, scaled back to it (:func:`sim.controls.grip_correction`):
+        through the grip, release and settle the digits' strength (force limits), with the target
+        set for the expected load (``grip_load``); through each push the servos' set torques at
+        the posture's stiffness (:func:`sim.controls.regrip`), with the target set for the push's
+        load (``push_load``: the object's weight is the push, gravity is off). ``"follow"`` needs
+        ``human_grip``.
+    grip_check_time : float
+        Seconds between two readings of a followed grip (the rollouts are cut there).
+    grip_band : float
+        Fraction in (0, 1) of its target by which a followed grip may stray uncorrected.
     penetration_limit : float
         Deepest initial hand–object penetration accepted (m).
     max_displacement, max_rotation : float
@@ -189,6 +208,9 @@ class GraspProtocol:
     touch_check_time: float = TOUCH_CHECK_TIME
     touch_response: str = "yield"
     grip_hold: str = "spring"
+    grip_control: str = "set"
+    grip_check_time: float = GRIP_CHECK_TIME
+    grip_band: float = GRIP_BAND
     grip_time: float = GRIP_TIME
     release_time: float = RELEASE_TIME
     settle_time: float = SETTLE_TIME
@@ -230,7 +252,8 @@ class GraspProtocol:
     def __post_init__(self) -> None:
         for name in ("close_time", "settle_time", "push_time", "max_displacement", "max_rotation",
                      "friction_scale", "approach_step", "record_rate", "max_speed", "rest_speed", "rest_turn_rate",
-                     "rest_time", "rest_margin", "close_strength", "touch_check_time"):  # fmt: skip
+                     "rest_time", "rest_margin", "close_strength", "touch_check_time", "grip_check_time",
+                     "grip_band"):  # fmt: skip
             _check_number(self, name, positive=True)
         for name in ("grip_time", "release_time", "penetration_limit", "push_load", "grip_margin", "grip_floor",
                      "grip_load", "approach_max", "segment_time"):  # fmt: skip
@@ -260,6 +283,12 @@ class GraspProtocol:
             raise ValueError("grip_hold='damper' needs a grip phase (human_grip) and the 'ramp' release (the "
                              f"drop's weld has no damper), got human_grip={self.human_grip!r}, "
                              f"release={self.release!r}")
+        if self.grip_control not in GRIP_CONTROLS:
+            raise ValueError(f"grip_control must be one of {list(GRIP_CONTROLS)}, got {self.grip_control!r}")
+        if self.grip_control == "follow" and not self.human_grip:
+            raise ValueError("grip_control='follow' needs a grip phase (human_grip), got human_grip=False")
+        if self.grip_band >= 1:
+            raise ValueError(f"grip_band must be a fraction of the grip's target in (0, 1), got {self.grip_band!r}")
         if self.reference not in REFERENCES:
             raise ValueError(f"reference must be one of {list(REFERENCES)}, got {self.reference!r}")
         if self.close_strength > 1:
@@ -271,12 +300,16 @@ class GraspProtocol:
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 raise ValueError(f"{name} must be a bool, got {getattr(self, name)!r}")
 
-    def grip_force_target(self, mass: float, friction: float, lever_ratio: float = 0.0) -> float:
+    def grip_force_target(self, mass: float, friction: float, lever_ratio: float = 0.0,
+                          load: float | None = None) -> float:
         """Total normal force (N) the grip is set to for an object of ``mass`` (kg) and
         documented sliding ``friction``, held ``lever_ratio`` times the grasp's spread away from
-        its centre of mass (:func:`sim.contacts.grasp_lever_ratio`)."""
-        need = self.grip_load * mass * GRAVITY / friction * (1.0 + lever_ratio)
+        its centre of mass (:func:`sim.contacts.grasp_lever_ratio`), against a ``load`` in units
+        of the object's weight (default ``grip_load``, the load a person expects)."""
+        load = self.grip_load if load is None else load
+        need = load * mass * GRAVITY / friction * (1.0 + lever_ratio)
         return self.grip_margin * need + self.grip_floor
+
 
 
 def _check_number(grasp_protocol: GraspProtocol, name: str, *, positive: bool) -> None:
@@ -390,6 +423,8 @@ class PhaseSteps:
     touch_check : int
         Steps between two looks at the touching digits during the close
         (:attr:`GraspProtocol.touch_check_time`).
+    grip_check : int
+        Steps between two readings of a followed grip (:attr:`GraspProtocol.grip_check_time`).
     segment : int
         Steps of one push segment (:attr:`GraspProtocol.segment_time`; the whole push when 0).
     rest : int
@@ -404,6 +439,7 @@ class PhaseSteps:
     settle: int
     push: int
     touch_check: int
+    grip_check: int
     segment: int
     rest: int
     stride: int
@@ -422,6 +458,7 @@ class PhaseSteps:
             settle=max(1, n(grasp_protocol.settle_time)),
             push=max(1, n(grasp_protocol.push_time)),
             touch_check=max(1, n(grasp_protocol.touch_check_time)),
+            grip_check=max(1, n(grasp_protocol.grip_check_time)),
             segment=max(1, n(grasp_protocol.segment_time)) if grasp_protocol.segment_time > 0
             else max(1, n(grasp_protocol.push_time)),
             rest=max(1, n(grasp_protocol.rest_time)),

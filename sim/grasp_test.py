@@ -41,6 +41,9 @@ squeeze, motion judged from the post-settle pose.
    expected push (``grip_load``, default the test's m g) needs through friction, as a force and
    as a moment about the contacts (:func:`~sim.contacts.grasp_lever_ratio`), times a safety
    margin, plus a floor (``GRIP_MARGIN``, ``GRIP_FLOOR``; :func:`~sim.controls.grip_model`).
+   With ``grip_control="follow"`` the grip, release and settle run in rollouts of
+   ``grip_check_time``, after each of which a grip that strayed from ``N_grip`` by more than
+   ``grip_band`` has its force limits scaled back towards it (:func:`~sim.controls.grip_correction`).
 4. *Release* (``RELEASE_TIME``): the hold's strength is ramped linearly from 1 to 0, so a
    balanced grasp takes the object over without a jolt (``release="drop"``: the weld is
    switched off at once). *Settle* (``SETTLE_TIME``): the hand alone holds it.
@@ -49,6 +52,10 @@ squeeze, motion judged from the post-settle pose.
    with ``push_load * m g`` (``PUSH_LOAD``) along world +x, −x, +y, −y, +z, −z for
    ``PUSH_TIME`` while the servos keep their targets; after a human-range grip these hold
    the settled posture with the set grip as preload (:func:`~sim.controls.hold_posture`).
+   With ``grip_control="follow"`` the grip follows the push's load (grip–load coupling): the
+   pushes run in rollouts of at most ``grip_check_time``, and a grip that strayed beyond
+   ``grip_band`` of its target for ``push_load`` has the servos' set torques scaled back
+   towards it at the posture's stiffness (:func:`~sim.controls.regrip`).
 6. ``ok`` (:func:`sim.grading.grade`) when, at every step from the start of the release through the end
    of each push, the object's centre of mass stays within ``MAX_DISPLACEMENT`` (2 cm,
    inclusive) and its orientation within ``MAX_ROTATION`` (15°, inclusive; angle
@@ -93,6 +100,7 @@ batch, on the chunking or on the number of threads (tests check bitwise equality
 from __future__ import annotations
 
 import dataclasses
+import functools
 import os
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
@@ -114,12 +122,14 @@ from sim.controls import (
     CONTROL_SPEC,
     actuated_bodies,
     closing_targets,
+    grip_correction,
     grip_model,
     hold_control,
     hold_posture,
     initial_states,
     press_posture,
     push_control,
+    regrip,
     release_control,
     set_state,
     touch_model,
@@ -137,7 +147,7 @@ from sim.grasp_protocol import (
 )
 from sim.hand import CLOSING_STRATEGIES, auto_synergy
 from sim.hand_contract import DEFAULT_HAND, HandSpec, get_hand
-from sim.kinematics import hand_pose_of_object, motion_from
+from sim.kinematics import dof_lever_arms, hand_pose_of_object, motion_from
 from sim.objects import get_object
 from sim.placement import approach, check_postures, palm_clearance_in, placement_report
 from sim.rest import rest_stops, step_increments
@@ -302,13 +312,19 @@ class _BatchContext:
         grip[overflow] = np.nan
         return state, grip
 
+    @functools.cached_property
+    def lever_arms(self) -> np.ndarray:
+        """:func:`sim.kinematics.dof_lever_arms` of the scene's model, computed once a batch (the
+        pushes check every segment)."""
+        return dof_lever_arms(self.scene.model)
+
     def unstable(self, states: np.ndarray, t0: np.ndarray) -> np.ndarray:
         """:func:`sim.grading.unstable_trajectories` at the protocol's speed limit."""
-        return unstable_trajectories(self.scene, states, t0, self.grasp_protocol.max_speed)
+        return unstable_trajectories(self.scene, states, t0, self.grasp_protocol.max_speed, self.lever_arms)
 
     def unstable_steps(self, states: np.ndarray, t0: np.ndarray) -> np.ndarray:
         """:func:`sim.grading.unstable_steps` at the protocol's speed limit."""
-        return unstable_steps(self.scene, states, t0, self.grasp_protocol.max_speed)
+        return unstable_steps(self.scene, states, t0, self.grasp_protocol.max_speed, self.lever_arms)
 
 
 def run_trials(
@@ -569,29 +585,67 @@ def _close(
 def _grip_and_release(
     batch: _BatchContext, closed: np.ndarray, targets: np.ndarray, obj_p_hand: np.ndarray, obj_q_hand: np.ndarray,
     closing: Sequence[mujoco.MjModel],
-) -> tuple[list[mujoco.MjModel], np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[list[mujoco.MjModel], np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Grip, release and settle with the human-range grip, from end-of-close states (reached with
     the models ``closing``, one per trial).
 
     Returns (per trial the grip's model, :func:`sim.controls.grip_model`, for the grip, release
     and settle, with ``grip_hold="damper"`` rolled out with its hold yielding
-    (:func:`sim.controls.yielding_hold`); states of every step (n, steps, nstate); unstable
-    flags; per trial the grip force target, N).
+    (:func:`sim.controls.yielding_hold`), and with ``grip_control="follow"`` its force limits as
+    the settle left them; states of every step (n, steps, nstate); unstable flags; per trial the
+    grip force target, N, and the grasp's lever ratio, :func:`sim.contacts.grasp_lever_ratio`).
     """
     scene, data, grasp_protocol = batch.scene, batch.datas[0], batch.grasp_protocol
     p, q, release = obj_p_hand, obj_q_hand, grasp_protocol.release
-    models, wanted = [], []
+    follow = grasp_protocol.grip_control == "follow"
+    models, wanted, levers = [], [], []
     for k in range(closed.shape[0]):
         set_state(dataclasses.replace(scene, model=closing[k]), data, closed[k],
                   hold_control(scene, targets[k], 1.0, p[k], q[k], release))
-        lever_ratio = grasp_lever_ratio(scene, data)
-        wanted.append(grasp_protocol.grip_force_target(scene.obj_mass, scene.obj_friction, lever_ratio))
+        levers.append(grasp_lever_ratio(scene, data))
+        wanted.append(grasp_protocol.grip_force_target(scene.obj_mass, scene.obj_friction, levers[-1]))
         models.append(grip_model(scene, closing[k], data, wanted[-1]))
+        if follow and models[-1] is scene.model:  # its force limits will change
+            models[-1] = scene.model.__copy__()
     control = np.stack([release_control(scene, targets[k], p[k], q[k], batch.steps, release)
                         for k in range(len(models))])  # fmt: skip
     held = [yielding_hold(scene, m) for m in models] if grasp_protocol.grip_hold == "damper" else models
-    states, _ = batch.rollout(closed, control, control.shape[1], models=held)
-    return models, states, batch.unstable(states, closed[:, 0]), np.array(wanted)
+    if follow:
+        states = _followed_grip(batch, closed, control, held, np.array(wanted))
+        for model, rolled in zip(models, held):
+            model.actuator_forcerange[:] = rolled.actuator_forcerange
+    else:
+        states, _ = batch.rollout(closed, control, control.shape[1], models=held)
+    return models, states, batch.unstable(states, closed[:, 0]), np.array(wanted), np.array(levers)
+
+
+def _followed_grip(batch: _BatchContext, init: np.ndarray, control: np.ndarray, models: Sequence[mujoco.MjModel],
+                   wanted: np.ndarray) -> np.ndarray:
+    """States (n, steps, nstate) of the grip, release and settle (``control``) of a grip that
+    follows its target ``wanted`` (n,: N): rollouts of ``steps.grip_check`` steps, after each of
+    which a trial's finger force limits in its own model (``models``, changed in place) are
+    scaled by :func:`sim.controls.grip_correction` of its mean grip over those steps, at most to
+    the hand's full strength."""
+    scene, check, band = batch.scene, batch.steps.grip_check, batch.grasp_protocol.grip_band
+    full = scene.model.actuator_forcerange[scene.hand_act]
+    pieces, start = [], init
+    for first in range(0, control.shape[1], check):
+        nstep = min(check, control.shape[1] - first)
+        piece, grips = batch.rollout(start, control[:, first : first + nstep], nstep, models=models)
+        pieces.append(piece)
+        start = piece[:, -1]
+        for k, factor in enumerate(grip_correction(_mean_grip(grips), wanted, band)):
+            if factor != 1.0:
+                limits = models[k].actuator_forcerange
+                limits[scene.hand_act] = np.clip(limits[scene.hand_act] * factor, full[:, :1], full[:, 1:])
+    return np.concatenate(pieces, axis=1)
+
+
+def _mean_grip(grips: np.ndarray) -> np.ndarray:
+    """Mean over its steps (the last axis) of each row's grip, NaN steps left out (all NaN: NaN)."""
+    read = np.isfinite(grips)
+    with np.errstate(invalid="ignore"):
+        return np.where(read, grips, 0.0).sum(axis=-1) / read.sum(axis=-1)
 
 
 def _phase_labels(first: int, nstep: int, steps: PhaseSteps) -> list[str]:
@@ -631,13 +685,16 @@ def _run_chunk(
     parts = [[(0, traj)] for traj in closing]
     del closing
     ok = np.flatnonzero(~bad)
+    push_targets: dict[int, float] = {}  # per trial: the followed grip's target in the pushes, N
     if grasp_protocol.human_grip and ok.size:
-        grip_models, trajs, bad_grip, wanted = _grip_and_release(batch, settled[ok], grip[ok], p[ok], q[ok],
-                                                                 [models[k] for k in ok])
+        grip_models, trajs, bad_grip, wanted, levers = _grip_and_release(batch, settled[ok], grip[ok], p[ok], q[ok],
+                                                                         [models[k] for k in ok])
         bad[ok] |= bad_grip
         for j, k in enumerate(ok):
             models[k] = grip_models[j]
             out[k].grip_target = float(wanted[j])
+            push_targets[k] = grasp_protocol.grip_force_target(scene.obj_mass, scene.obj_friction, levers[j],
+                                                               grasp_protocol.push_load)
             parts[k].append((steps.close, trajs[j]))
             settled[k] = trajs[j, -1]
         del trajs
@@ -681,7 +738,7 @@ def _run_chunk(
         else:
             held.append(k)
     if held:
-        _push(batch, np.array(held), settled, grip, p, q, reference, out, sample)
+        _push(batch, np.array(held), settled, grip, p, q, reference, push_targets, out, sample)
     return _drop_unstable_motion(out)
 
 
@@ -711,11 +768,17 @@ def _push(
     obj_p_hand: np.ndarray,
     obj_q_hand: np.ndarray,
     reference: np.ndarray,
+    push_targets: dict[int, float],
     out: dict[int, _Outcome],
     sample: Callable[[int, int, np.ndarray, list[str] | str], None],
 ) -> None:
     """The six pushes of the trials ``held`` (rows of the chunk) from their post-settle states,
     in segments of ``steps.segment``; grades each trial into ``out``.
+
+    With ``grip_control="follow"`` the segments are at most ``steps.grip_check`` long, and after
+    each the servo targets of a push whose mean grip over it strayed from its target
+    (``push_targets``, per trial, N) are changed by :func:`sim.controls.regrip` with
+    :func:`sim.controls.grip_correction`.
 
     With ``grasp_protocol.stop_failed`` a trial leaves after the segment in which a push broke
     the motion limits or went unstable; with ``stop_at_rest`` a push ends at the step at which
@@ -736,8 +799,10 @@ def _push(
     t_push = steps.close + steps.grip + steps.release + steps.settle
     live = [(int(k), d) for k in held for d in range(n6)]  # pushes still running
     pieces = {int(k): [[] for _ in range(n6)] for k in held} if record else {}
-    for start in range(0, steps.push, steps.segment):
-        nstep = min(steps.segment, steps.push - start)
+    follow = grasp_protocol.grip_control == "follow"
+    segment = min(steps.segment, steps.grip_check) if follow else steps.segment
+    for start in range(0, steps.push, segment):
+        nstep = min(segment, steps.push - start)
         init = np.stack([state[k][d] for k, d in live])
         trajs, grips = batch.rollout(init, np.stack([push_ctrl[k][d] for k, d in live])[:, None], nstep)
         poses = hand_pose_of_object(scene, trajs[:, :, 1 : 1 + nq])
@@ -765,6 +830,15 @@ def _push(
                 rested[k][d] = run[j]
                 if decided[j]:
                     ended.add((k, d))
+        if follow:
+            wanted = np.array([push_targets[k] for k, _ in live])
+            kept_grips = np.where(np.arange(nstep) < kept[:, None], grips, np.nan)
+            factors = grip_correction(_mean_grip(kept_grips), wanted, grasp_protocol.grip_band)
+            for j in np.flatnonzero(factors != 1.0):
+                k, d = live[j]
+                row = push_ctrl[k][d]
+                row[scene.hand_act] = regrip(scene, state[k][d][1 + scene.finger_qpos_adr], row[scene.hand_act],
+                                             float(factors[j]))
         if grasp_protocol.stop_failed:
             for k in {k for k, _ in live}:
                 if out[k].reason == "ok" and beyond_limits(
@@ -831,7 +905,7 @@ def close_hand(
                                                 through_settle=not grasp_protocol.human_grip)
         last = states[:, -1]
         if grasp_protocol.human_grip:
-            (closing,), states, _, _ = _grip_and_release(batch, last, targets, p, q, [closing])
+            (closing,), states, _, _, _ = _grip_and_release(batch, last, targets, p, q, [closing])
             last = states[:, -1]
         scene = dataclasses.replace(scene, model=closing)
     finally:

@@ -31,6 +31,11 @@ def test_an_optional_integer_field_reads_an_integer():
     ("default:grip_hold=damper,release=drop", "grip_hold='damper' needs a grip phase .* release='drop'"),
     ("default:grip_hold=damper,human_grip=false", "grip_hold='damper' needs a grip phase .*human_grip=False"),
     ("default:reference=grip", "reference must be one of \\['placement', 'release', 'settle'\\]"),
+    ("default:grip_control=closed", "grip_control must be one of \\['set', 'follow'\\], got 'closed'"),
+    ("default:grip_control=follow,human_grip=false", "grip_control='follow' needs a grip phase \\(human_grip\\)"),
+    ("default:grip_band=1", "grip_band must be a fraction of the grip's target in \\(0, 1\\), got 1.0"),
+    ("default:grip_band=0", "grip_band must be finite and positive"),
+    ("default:grip_check_time=-0.01", "grip_check_time must be finite and positive"),
 ])
 def test_the_close_and_the_reference_refuse_what_they_cannot_mean(text, message):
     with pytest.raises(ValueError, match=message):

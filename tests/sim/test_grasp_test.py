@@ -430,7 +430,7 @@ def test_the_grip_of_every_push_step_is_the_normal_force_of_its_state_and_its_pe
     with _batch("hammer", REFERENCE_PROTOCOL) as (scene, batch, data):
         targets, states, _, closing = grasp_test._close(batch, initial_states(scene, p, q, data), p, q,
                                                np.array([fixture["synergy"]]), through_settle=False)
-        (model,), states, _, _ = grasp_test._grip_and_release(batch, states[:, -1], targets, p, q, closing)
+        (model,), states, _, _, _ = grasp_test._grip_and_release(batch, states[:, -1], targets, p, q, closing)
         gripping = dataclasses.replace(scene, model=model)
         control = push_control(scene, targets[0], p[0], q[0], 1.0)[:1]
         trajs, grips = batch.rollout(states[:, -1], control[:, None], 40, models=[model])
@@ -529,6 +529,55 @@ def test_a_pressing_servo_holds_the_posture_with_its_share_of_the_force_limit():
     want = np.where(toward >= data.qpos[scene.finger_qpos_adr], limits[:, 1], limits[:, 0]) * 0.3 * pressing
     np.testing.assert_allclose(data.actuator_force[scene.hand_act], want, atol=1e-9)
     assert data.actuator_force[scene.hand_act[0]] < 0 < data.actuator_force[scene.hand_act[1]]
+
+
+def test_a_followed_grip_is_corrected_only_outside_its_band_and_by_at_most_the_step():
+    from sim.controls import GRIP_STEP, grip_correction
+
+    grip = np.array([10.0, 11.0, 9.0, 11.5, 8.0, 2.0, 0.0, np.nan, 40.0])
+    got = grip_correction(grip, np.full(grip.size, 10.0), 0.1)
+    np.testing.assert_allclose(got, [1.0, 1.0, 1.0, 10 / 11.5, 10 / 8, GRIP_STEP, GRIP_STEP, 1.0, 1 / GRIP_STEP])
+    assert (grip_correction(grip, np.full(grip.size, 10.0), 0.2)[[3, 4]] == 1.0).all()  # the band is the band
+
+
+def test_a_regrip_scales_the_servo_torques_at_the_posture():
+    """regrip: at rest the servos exert ``factor`` times the torques their old targets gave
+    (``kp (target - q)`` within the force limits; a saturated servo's limit is what is scaled),
+    with the servos' gain, so the posture stays as stiff."""
+    from sim.controls import regrip
+
+    scene = load_scene("hammer")
+    model, data = scene.model, mujoco.MjData(scene.model)
+    lo, hi = model.actuator_ctrlrange[scene.hand_act].T
+    q = lo + 0.4 * (hi - lo)
+    data.qpos[scene.finger_qpos_adr] = q
+    old = np.where(np.arange(q.size) % 2 == 0, hi, q + 0.01)  # saturated and within the limits
+    data.ctrl[scene.hand_act] = old
+    mujoco.mj_forward(model, data)
+    before = data.actuator_force[scene.hand_act].copy()
+    assert (np.abs(before) == model.actuator_forcerange[scene.hand_act, 1]).any()
+    data.ctrl[scene.hand_act] = regrip(scene, q, old, 0.6)
+    mujoco.mj_forward(model, data)
+    np.testing.assert_allclose(data.actuator_force[scene.hand_act], 0.6 * before, atol=1e-9)
+
+
+def test_a_followed_grip_stays_near_its_target_through_the_settle_and_the_pushes():
+    """grip_control="follow" on the hammer fixtures: after the settle every grip is within 15 % of
+    its target and no push raises it beyond 1.5 times the target, where the set grip ends the
+    settle 40 % over it and a push doubles it; every fixture still holds."""
+    from sim.grasp_protocol import DEFAULT_PROTOCOL
+
+    postures = json.loads((FIXTURES / "hammer.json").read_text())["postures"]
+    p, q, synergy = _arrays(postures)
+    got = {control: sim.evaluate_postures("hammer", p, q, synergy=synergy, n_threads=1,
+                                          grasp_protocol=dataclasses.replace(DEFAULT_PROTOCOL, grip_control=control))
+           for control in ("set", "follow")}
+    for control, results in got.items():
+        assert results.success.all(), control
+    settled = {c: r.grip_force / r.grip_force_target for c, r in got.items()}
+    peak = {c: r.push_grip_force.max(axis=1) / r.grip_force_target for c, r in got.items()}
+    assert (np.abs(settled["follow"] - 1) <= 0.15).all() and (peak["follow"] <= 1.5).all()
+    assert (np.abs(settled["set"] - 1) > 0.15).any() and (peak["set"] > 1.5).any()
 
 
 def test_a_guarded_close_barely_moves_an_object_held_as_softly_as_by_an_arm_and_the_grip_reaches_its_target():
