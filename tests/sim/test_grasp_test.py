@@ -564,7 +564,8 @@ def test_a_regrip_scales_the_servo_torques_at_the_posture():
 def test_a_followed_grip_stays_near_its_target_through_the_settle_and_the_pushes():
     """grip_control="follow" on the hammer fixtures: after the settle every grip is within 15 % of
     its target and no push raises it beyond 1.5 times the target, where the set grip ends the
-    settle 40 % over it and a push doubles it; every fixture still holds."""
+    settle 40 % over it and a push doubles it; every fixture still holds. A push twice as hard
+    gets a grip set for it."""
     from sim.grasp_protocol import DEFAULT_PROTOCOL
 
     postures = json.loads((FIXTURES / "hammer.json").read_text())["postures"]
@@ -578,6 +579,10 @@ def test_a_followed_grip_stays_near_its_target_through_the_settle_and_the_pushes
     peak = {c: r.push_grip_force.max(axis=1) / r.grip_force_target for c, r in got.items()}
     assert (np.abs(settled["follow"] - 1) <= 0.15).all() and (peak["follow"] <= 1.5).all()
     assert (np.abs(settled["set"] - 1) > 0.15).any() and (peak["set"] > 1.5).any()
+    # and it rises with the load: pushed with twice the weight, every push grips harder
+    harder = sim.evaluate_postures("hammer", p, q, synergy=synergy, n_threads=1, grasp_protocol=dataclasses.replace(
+        DEFAULT_PROTOCOL, grip_control="follow", push_load=2.0))
+    assert (np.median(harder.push_grip_force, axis=1) > 1.5 * harder.grip_force_target).all()
 
 
 def test_a_guarded_close_barely_moves_an_object_held_as_softly_as_by_an_arm_and_the_grip_reaches_its_target():
