@@ -585,6 +585,23 @@ def test_a_followed_grip_stays_near_its_target_through_the_settle_and_the_pushes
     assert (np.median(harder.push_grip_force, axis=1) > 1.5 * harder.grip_force_target).all()
 
 
+def test_a_followed_grip_does_not_depend_on_threads_chunks_or_batch_position():
+    """The followed grip's readings and corrections are per trial: its results are bitwise the
+    same whatever runs beside it."""
+    from sim.grasp_protocol import DEFAULT_PROTOCOL
+
+    p, q, synergy = _arrays(json.loads((FIXTURES / "hammer.json").read_text())["postures"])
+    follow = dataclasses.replace(DEFAULT_PROTOCOL, grip_control="follow")
+    a = sim.evaluate_postures("hammer", p, q, synergy=synergy, n_threads=1, grasp_protocol=follow)
+    one_by_one = run_trials(load_scene("hammer"), p, q, np.array(synergy), n_threads=2, chunk_postures=1,
+                            grasp_protocol=follow)
+    rev = sim.evaluate_postures("hammer", p[::-1], q[::-1], synergy=synergy[::-1], n_threads=2, grasp_protocol=follow)
+    for field in ("reason", "grip_force", "settle_displacement", "push_displacement", "push_rotation",
+                  "push_grip_force", "push_time"):
+        np.testing.assert_array_equal(getattr(a, field), getattr(one_by_one, field), err_msg=field)
+        np.testing.assert_array_equal(getattr(a, field), getattr(rev, field)[::-1], err_msg=field)
+
+
 def test_a_guarded_close_barely_moves_an_object_held_as_softly_as_by_an_arm_and_the_grip_reaches_its_target():
     """touch_response="stop": each digit stops where it touches and presses with the close
     strength, so against a hold of 1000 N/m the close moves the object a fraction of what the
