@@ -120,7 +120,8 @@ class GraspProtocol:
         load (``push_load``: the object's weight is the push, gravity is off). ``"follow"`` needs
         ``human_grip``.
     grip_check_time : float
-        Seconds between two readings of a followed grip (the rollouts are cut there).
+        Seconds between two readings of a followed grip (the rollouts are cut there), rounded to
+        whole time steps, at least one: at the 2 ms step 0.0025 reads at every step.
     grip_band : float
         Fraction in (0, 1) of its target by which a followed grip may stray uncorrected.
     penetration_limit : float
