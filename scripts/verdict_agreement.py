@@ -13,6 +13,12 @@ equivalent cheaper test (``graspaff.pipeline.verdict_agreement.CONVERGENCE_CRITE
     .venv/bin/python scripts/verdict_agreement.py --reference "default:timestep=0.0005" \
         --criteria convergence --out runs/step_convergence
 
+``--divergence`` keeps every trial's motion and adds where the two tests part: how far apart the
+object is at the end of each phase (on a few hundred postures: about 50 kB of results a trial):
+
+    .venv/bin/python scripts/verdict_agreement.py --objects spoon --n 150 --divergence \
+        --reference default --candidate "default:timestep=0.002001" --criteria convergence --out runs/chaos
+
 ``--candidate`` and ``--reference`` are names of ``sim.grasp_protocol.PROTOCOLS`` or
 ``NAME:field=value,...`` (that grasp protocol with some fields replaced). Every stage is one
 file in ``--out`` (the mix ``mix-OBJECT.npz``, each grasp protocol's results
@@ -36,6 +42,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--criteria", choices=sorted(CRITERIA_SETS), default="equivalence",
                     help="equivalence: a cheaper test gives the reference's verdicts (default); convergence: the "
                          "reference is the same test at a finer step or another contact model")
+    ap.add_argument("--divergence", action="store_true",
+                    help="record every trial and report how far apart the object is at the end of each phase")
     args = ap.parse_args(argv)
     protocols = {}
     for role in ("reference", "candidate"):
@@ -45,7 +53,7 @@ def main(argv: list[str] | None = None) -> int:
         except ValueError as exc:
             ap.error(f"--{role}: {exc}")
     summary = measure(args.out, args.objects, args.n, args.seed, protocols["reference"], protocols["candidate"],
-                      args.threads, CRITERIA_SETS[args.criteria])
+                      args.threads, CRITERIA_SETS[args.criteria], args.divergence)
     print(markdown(summary))
     return 0 if summary["passed"] else 1
 

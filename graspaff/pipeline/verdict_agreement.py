@@ -30,7 +30,9 @@ Every stage of :func:`measure` is one file in its output folder, written atomica
 posture mix per object (``mix-OBJECT.npz``), each grasp protocol's results per object
 (``results-OBJECT-KEY.json``, an entry of :func:`results_cache` holding the
 ``sim.results.GraspResults`` and the CPU and wall time of the run) and the summary
-(``agreement.json``, ``agreement.md``). A rerun reuses every results file whose inputs
+(``agreement.json``, ``agreement.md``). With ``record=True`` both runs keep every trial's motion and
+the summary says where the two tests part (:func:`phase_divergence`: how far apart the object is
+at the end of each phase). A rerun reuses every results file whose inputs
 (postures, grasp protocol, simulator code and library versions) are unchanged, so an
 interrupted run resumes where it stopped. The mix is drawn once per ``n`` and ``seed`` and then
 kept as the harness's input: delete ``mix-OBJECT.npz`` to draw it again from a changed teacher.
@@ -45,6 +47,7 @@ import json
 import os
 import sys
 import time
+import warnings
 from collections import Counter
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -182,9 +185,10 @@ def results_cache(out: str | os.PathLike) -> ContentCache:
 
 
 def grasp_test_results(out: str | os.PathLike, object_name: str, mix: Mapping[str, np.ndarray],
-                       grasp_protocol: GraspProtocol,
-                       n_threads: int | None = None) -> tuple[GraspResults, float, float]:
-    """The grasp protocol's results on the mix, with the CPU and wall seconds they took.
+                       grasp_protocol: GraspProtocol, n_threads: int | None = None,
+                       record: bool = False) -> tuple[GraspResults, float, float]:
+    """The grasp protocol's results on the mix, with the CPU and wall seconds they took; with
+    ``record`` every trial's motion too (``sim.results.TrialRecord``).
 
     Taken from ``out`` (:func:`results_cache`) when they were computed from the same postures,
     grasp protocol, code and library versions; else computed and kept there.
@@ -196,12 +200,14 @@ def grasp_test_results(out: str | os.PathLike, object_name: str, mix: Mapping[st
     name = f"results-{object_name}"
     inputs = {"postures": arrays_hash(mix), "grasp_protocol": dataclasses.asdict(grasp_protocol),
               "code": code_hash(), "versions": library_versions()}
+    if record:  # only then, so that the results kept without records stay found
+        inputs["record"] = True
     stored = cache.get(name, inputs)
     if stored is not None:
         return GraspResults.from_dict(stored["results"]), stored["cpu_s"], stored["wall_s"]
     wall, cpu = time.perf_counter(), time.process_time()
     res = evaluate_postures(object_name, mix["obj_p_hand"], mix["obj_q_hand"], synergy=list(mix["synergy"]),
-                            grasp_protocol=grasp_protocol, n_threads=n_threads)
+                            grasp_protocol=grasp_protocol, n_threads=n_threads, record=record)
     cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
     cache.put(name, inputs, {"cpu_s": cpu, "wall_s": wall, "results": json.loads(res.to_json())})
     return res, cpu, wall
@@ -268,6 +274,79 @@ def agreement(sources: Mapping[str, np.ndarray], reference: Mapping[str, GraspRe
             "failures": failures, "passed": not failures}
 
 
+def phase_divergence(reference: GraspResults, candidate: GraspResults) -> dict[str, Any]:
+    """Where two tests of the same postures part: per phase, how far apart the object is in the
+    two runs' records.
+
+    For each trial, the distance (mm) between the object's origins in the hand frame and the
+    angle (degrees) between its orientations, at the last recorded sample of the close, grip,
+    release and settle, and the largest over the six pushes (their samples paired in order, as
+    far as both ran). A trial a phase did not reach in both runs has NaN there.
+
+    Returns
+    -------
+    dict
+        ``phases`` (names), ``mm`` and ``deg`` (per phase: ``median``, ``p90`` and ``over``, the
+        trials more than 1 mm or 1° apart), and ``flipped``: per phase the median over the trials
+        whose verdict differs (NaN when none does), and ``n_flipped``.
+
+    Raises
+    ------
+    ValueError
+        When either results lack their records (run with ``record=True``) or their sizes differ.
+    """
+    from sim.grasp_protocol import PHASES, PUSH_PHASES
+
+    if reference.records is None or candidate.records is None:
+        raise ValueError("phase_divergence needs the trials' records: run both tests with record=True")
+    if len(reference.records) != len(candidate.records):
+        raise ValueError(f"phase_divergence: {len(reference.records)} reference trials against "
+                         f"{len(candidate.records)} candidate trials")
+    names = [*PHASES[: len(PHASES) - len(PUSH_PHASES)], "pushes"]
+    apart = np.full((2, len(reference.records), len(names)), np.nan)
+    for i, (a, b) in enumerate(zip(reference.records, candidate.records)):
+        for j, phase in enumerate(PHASES):
+            ia, ib = np.flatnonzero(a.phase == phase), np.flatnonzero(b.phase == phase)
+            if phase in PUSH_PHASES:
+                ia, ib = ia[: min(ia.size, ib.size)], ib[: min(ia.size, ib.size)]
+            else:
+                ia, ib = ia[-1:], ib[-1:]
+            if not ia.size:
+                continue
+            mm = 1000.0 * np.linalg.norm(a.hand_p_obj[ia] - b.hand_p_obj[ib], axis=1).max()
+            dots = np.abs(np.sum(a.hand_q_obj[ia] * b.hand_q_obj[ib], axis=1))
+            deg = np.degrees(2.0 * np.arccos(np.clip(dots, 0.0, 1.0))).max()
+            k = min(j, len(names) - 1)
+            apart[:, i, k] = np.fmax(apart[:, i, k], (mm, deg))
+    flipped = reference.success != candidate.success
+
+    def spread(x: np.ndarray) -> dict[str, list[float]]:
+        with np.errstate(invalid="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # a phase no trial reached: NaN
+            return {"median": np.nanmedian(x, axis=0).tolist(), "p90": np.nanpercentile(x, 90, axis=0).tolist(),
+                    "over": (x > 1.0).sum(axis=0).tolist(),
+                    "flipped": (np.nanmedian(x[flipped], axis=0) if flipped.any()
+                                else np.full(len(names), np.nan)).tolist()}
+
+    return {"phases": names, "mm": spread(apart[0]), "deg": spread(apart[1]), "n": int(flipped.size),
+            "n_flipped": int(flipped.sum())}
+
+
+def _divergence_lines(divergence: Mapping[str, dict[str, Any]]) -> list[str]:
+    lines = ["Where the two tests part (`phase_divergence`): how far apart the object is at the end of each "
+             "phase, mm and degrees, median and 90th percentile over the trials, the trials more than 1 mm "
+             "or 1° apart, and the median over the trials whose verdict differs:", "",
+             "| object | phase | median | 90th percentile | over 1 mm / 1° | median, verdict differs |",
+             "| --- | --- | --- | --- | --- | --- |"]
+    for name, d in divergence.items():
+        mm, deg = d["mm"], d["deg"]
+        for j, phase in enumerate(d["phases"]):
+            lines.append(f"| {name} | {phase} | {mm['median'][j]:.3f} mm, {deg['median'][j]:.2f}° "
+                         f"| {mm['p90'][j]:.2f} mm, {deg['p90'][j]:.2f}° | {mm['over'][j]}, {deg['over'][j]} "
+                         f"| {mm['flipped'][j]:.2f} mm, {deg['flipped'][j]:.2f}° ({d['n_flipped']}) |")
+    return [*lines, ""]
+
+
 def markdown(summary: dict[str, Any]) -> str:
     """The agreement tables of a :func:`measure` summary: per object and source, then the
     confusion of the failure reasons per object, then the criteria."""
@@ -290,6 +369,8 @@ def markdown(summary: dict[str, Any]) -> str:
         lines += [f"| {name} | " + " | ".join(names) + " |", "| --- |" + " --- |" * len(names)]
         lines += [f"| {a} | " + " | ".join(str(pairs.get((a, b), 0)) for b in names) + " |" for a in names]
         lines.append("")
+    if "divergence" in summary:
+        lines += _divergence_lines(summary["divergence"])
     lines += ["Criteria: " + ("all met." if summary["passed"] else "NOT met: " + "; ".join(summary["failures"]))]
     return "\n".join(lines) + "\n"
 
@@ -317,7 +398,8 @@ def _postures_per_object(text: str) -> int:
 
 def measure(out: str | os.PathLike, objects: Sequence[str], n: int, seed: int,
             reference: tuple[str, GraspProtocol], candidate: tuple[str, GraspProtocol],
-            n_threads: int | None = None, criteria: Mapping[str, float] = CRITERIA) -> dict[str, Any]:
+            n_threads: int | None = None, criteria: Mapping[str, float] = CRITERIA,
+            record: bool = False) -> dict[str, Any]:
     """Run both grasp protocols on every object's mix and write the summary into ``out``.
 
     Parameters
@@ -335,12 +417,15 @@ def measure(out: str | os.PathLike, objects: Sequence[str], n: int, seed: int,
         Grasp-test threads (default: all CPUs).
     criteria : dict
         The bounds :func:`agreement` checks (default :data:`CRITERIA`).
+    record : bool
+        Keep every trial's motion and add ``divergence``, per object :func:`phase_divergence`
+        (about 50 kB of results per trial).
 
     Returns
     -------
     dict
         :func:`agreement` with ``candidate``, ``reference`` (the labels), ``cpu_s`` (per role),
-        ``protocols`` (each role's fields) and ``versions``; also in ``out/agreement.json``, and
+        ``protocols`` (each role's fields), ``versions`` and with ``record`` ``divergence``; also in ``out/agreement.json``, and
         :func:`markdown` of it in ``out/agreement.md``. Every object's line goes to stderr.
     """
     if n < len(SOURCES):
@@ -354,7 +439,7 @@ def measure(out: str | os.PathLike, objects: Sequence[str], n: int, seed: int,
         mix = load_or_make_mix(out, name, n, seed)
         sources[name] = mix["source"]
         for role, (label, grasp_protocol) in protocols.items():
-            res, cpu_s, wall_s = grasp_test_results(out, name, mix, grasp_protocol, n_threads)
+            res, cpu_s, wall_s = grasp_test_results(out, name, mix, grasp_protocol, n_threads, record)
             results[role][name] = res
             cpu[role] += cpu_s
             print(f"{name}: {label}: {int(res.success.sum())}/{res.success.size} ok, {cpu_s:.0f} s CPU, "
@@ -363,6 +448,9 @@ def measure(out: str | os.PathLike, objects: Sequence[str], n: int, seed: int,
     summary.update(candidate=candidate[0], reference=reference[0], cpu_s=cpu,
                    protocols={role: dataclasses.asdict(p) for role, (_, p) in protocols.items()},
                    versions=library_versions())
+    if record:
+        summary["divergence"] = {name: phase_divergence(results["reference"][name], results["candidate"][name])
+                                 for name in objects}
     atomic_write_json(out / "agreement.json", summary)
     atomic_write_text(out / "agreement.md", markdown(summary))
     return summary

@@ -3,6 +3,7 @@ catches a grasp protocol that disagrees with the reference."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -137,3 +138,46 @@ def test_the_command_line_exits_1_when_a_criterion_fails(small_run):
                           capture_output=True, text=True, cwd=REPO)
     assert proc.returncode == 1, proc.stderr
     assert "NOT met" in proc.stdout and proc.stdout == (out / "agreement.md").read_text() + "\n"
+
+
+def _record(settle_shift_mm: float = 0.0, push_turn_deg: float = 0.0, pushes: int = 3):
+    """A trial's record: two samples per phase up to the settle, then ``pushes`` samples of push_+x;
+    the object 1 mm along x from the hand, moved ``settle_shift_mm`` along y at the settle's last
+    sample and turned ``push_turn_deg`` about z at the second push sample."""
+    from sim.results import TrialRecord
+
+    phases = ["close", "close", "grip", "grip", "release", "release", "settle", "settle"] + ["push_+x"] * pushes
+    p = np.tile([0.001, 0.0, 0.0], (len(phases), 1))
+    q = np.tile([1.0, 0.0, 0.0, 0.0], (len(phases), 1))
+    p[7, 1] += settle_shift_mm / 1000
+    if pushes > 1:
+        half = np.radians(push_turn_deg) / 2
+        q[9] = [np.cos(half), 0.0, 0.0, np.sin(half)]
+    return TrialRecord(time=np.arange(len(phases)) * 0.02, phase=np.array(phases), hand_p_obj=p, hand_q_obj=q)
+
+
+def test_phase_divergence_finds_the_phase_where_two_runs_part():
+    ref = dataclasses.replace(_results([True, True, True]), records=(_record(), _record(), _record()))
+    cand = dataclasses.replace(_results([True, False, True]),
+                               records=(_record(), _record(settle_shift_mm=2.0), _record(push_turn_deg=3.0, pushes=2)))
+    d = va.phase_divergence(ref, cand)
+    assert d["phases"] == ["close", "grip", "release", "settle", "pushes"] and d["n_flipped"] == 1
+    assert d["mm"]["median"][:3] == [0.0, 0.0, 0.0] and d["mm"]["over"] == [0, 0, 0, 1, 0]
+    np.testing.assert_allclose(d["mm"]["flipped"], [0, 0, 0, 2.0, 0], atol=1e-9)  # the flipped trial parts at the settle
+    assert d["deg"]["over"] == [0, 0, 0, 0, 1]  # the third turns in the push the two runs both reached
+    np.testing.assert_allclose(max(d["deg"]["p90"]), 0.8 * 3.0, rtol=1e-6)
+    with pytest.raises(ValueError, match="record=True"):
+        va.phase_divergence(_results([True]), _results([True]))
+    with pytest.raises(ValueError, match="3 reference trials against 1"):
+        va.phase_divergence(ref, dataclasses.replace(_results([True]), records=(_record(),)))
+
+
+def test_the_command_line_reports_the_divergence_of_recorded_runs(tmp_path):
+    """A test against itself parts nowhere; the table is in the report and the summary."""
+    proc = subprocess.run([sys.executable, str(REPO / "scripts" / "verdict_agreement.py"), "--objects", "hammer",
+                           "--n", "6", "--reference", "default", "--candidate", "default", "--divergence",
+                           "--threads", "1", "--out", str(tmp_path)], capture_output=True, text=True, cwd=REPO)
+    assert proc.returncode == 0, proc.stderr
+    d = json.loads((tmp_path / "agreement.json").read_text())["divergence"]["hammer"]
+    assert d["n"] == 6 and d["n_flipped"] == 0 and d["mm"]["over"] == [0] * 5
+    assert "| hammer | settle | 0.000 mm, 0.00° |" in proc.stdout
