@@ -341,9 +341,9 @@ def _divergence_lines(divergence: Mapping[str, dict[str, Any]]) -> list[str]:
     for name, d in divergence.items():
         mm, deg = d["mm"], d["deg"]
         for j, phase in enumerate(d["phases"]):
+            flipped = f"{mm['flipped'][j]:.2f} mm, {deg['flipped'][j]:.2f}° ({d['n_flipped']})" if d["n_flipped"] else "–"
             lines.append(f"| {name} | {phase} | {mm['median'][j]:.3f} mm, {deg['median'][j]:.2f}° "
-                         f"| {mm['p90'][j]:.2f} mm, {deg['p90'][j]:.2f}° | {mm['over'][j]}, {deg['over'][j]} "
-                         f"| {mm['flipped'][j]:.2f} mm, {deg['flipped'][j]:.2f}° ({d['n_flipped']}) |")
+                         f"| {mm['p90'][j]:.2f} mm, {deg['p90'][j]:.2f}° | {mm['over'][j]}, {deg['over'][j]} | {flipped} |")
     return [*lines, ""]
 
 
