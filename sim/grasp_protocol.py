@@ -117,8 +117,10 @@ class GraspProtocol:
         through the grip, release and settle the digits' strength (force limits), with the target
         set for the expected load (``grip_load``); through each push the servos' set torques at
         the posture's stiffness (:func:`sim.controls.regrip`), with the target set for the push's
-        load (``push_load``: the object's weight is the push, gravity is off). ``"follow"`` needs
-        ``human_grip``.
+        load (``push_load``: the object's weight is the push, gravity is off) plus the push's
+        force: the contacts carry the push, so the sum of their normal forces is the squeeze plus
+        as much as the push's reaction (when a digit or the palm bears it), and the squeeze is held
+        to its target, not relaxed by the reaction. ``"follow"`` needs ``human_grip``.
     grip_check_time : float
         Seconds between two readings of a followed grip (the rollouts are cut there), rounded to
         whole time steps, at least one: at the 2 ms step 0.0025 reads at every step.

@@ -54,8 +54,9 @@ squeeze, motion judged from the post-settle pose.
    the settled posture with the set grip as preload (:func:`~sim.controls.hold_posture`).
    With ``grip_control="follow"`` the grip follows the push's load (grip–load coupling): the
    pushes run in rollouts of at most ``grip_check_time``, and a grip that strayed beyond
-   ``grip_band`` of its target for ``push_load`` has the servos' set torques scaled back
-   towards it at the posture's stiffness (:func:`~sim.controls.regrip`).
+   ``grip_band`` of its target for ``push_load`` plus the push's force (the contacts' normal
+   forces also carry the push) has the servos' set torques scaled back towards it at the
+   posture's stiffness (:func:`~sim.controls.regrip`).
 6. ``ok`` (:func:`sim.grading.grade`) when, at every step from the start of the release through the end
    of each push, the object's centre of mass stays within ``MAX_DISPLACEMENT`` (2 cm,
    inclusive) and its orientation within ``MAX_ROTATION`` (15°, inclusive; angle
@@ -138,6 +139,7 @@ from sim.controls import (
 from sim.grading import GRADED, beyond_limits, grade, unstable_steps, unstable_trajectories, worst_motion
 from sim.grasp_protocol import (
     DEFAULT_PROTOCOL,
+    GRAVITY,
     PHASES,
     PUSH_DIRECTIONS,
     PUSH_PHASES,
@@ -686,6 +688,7 @@ def _run_chunk(
     del closing
     ok = np.flatnonzero(~bad)
     push_targets: dict[int, float] = {}  # per trial: the followed grip's target in the pushes, N
+    push_force = grasp_protocol.push_load * scene.obj_mass * GRAVITY
     if grasp_protocol.human_grip and ok.size:
         grip_models, trajs, bad_grip, wanted, levers = _grip_and_release(batch, settled[ok], grip[ok], p[ok], q[ok],
                                                                          [models[k] for k in ok])
@@ -693,8 +696,9 @@ def _run_chunk(
         for j, k in enumerate(ok):
             models[k] = grip_models[j]
             out[k].grip_target = float(wanted[j])
+            # the contact sensor sums the squeeze and the push's reaction: the squeeze is what follows
             push_targets[k] = grasp_protocol.grip_force_target(scene.obj_mass, scene.obj_friction, levers[j],
-                                                               grasp_protocol.push_load)
+                                                               grasp_protocol.push_load) + push_force
             parts[k].append((steps.close, trajs[j]))
             settled[k] = trajs[j, -1]
         del trajs

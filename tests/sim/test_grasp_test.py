@@ -563,10 +563,12 @@ def test_a_regrip_scales_the_servo_torques_at_the_posture():
 
 def test_a_followed_grip_stays_near_its_target_through_the_settle_and_the_pushes():
     """grip_control="follow" on the hammer fixtures: after the settle every grip is within 15 % of
-    its target and no push raises it beyond 1.5 times the target, where the set grip ends the
-    settle 40 % over it and a push doubles it; every fixture still holds. A push twice as hard
+    its target and no push raises the squeeze (the grip less the push's force, which the contacts
+    also carry) beyond 1.5 times the target, where the set grip ends the settle 40 % over it and a
+    push doubles it; every fixture still holds. The push's reaction does not loosen the squeeze:
+    in the pushes the grip sits at about its target plus the push's force. A push twice as hard
     gets a grip set for it."""
-    from sim.grasp_protocol import DEFAULT_PROTOCOL
+    from sim.grasp_protocol import DEFAULT_PROTOCOL, GRAVITY
 
     postures = json.loads((FIXTURES / "hammer.json").read_text())["postures"]
     p, q, synergy = _arrays(postures)
@@ -575,10 +577,13 @@ def test_a_followed_grip_stays_near_its_target_through_the_settle_and_the_pushes
            for control in ("set", "follow")}
     for control, results in got.items():
         assert results.success.all(), control
+    push = load_scene("hammer").obj_mass * GRAVITY
     settled = {c: r.grip_force / r.grip_force_target for c, r in got.items()}
-    peak = {c: r.push_grip_force.max(axis=1) / r.grip_force_target for c, r in got.items()}
+    peak = {c: (r.push_grip_force.max(axis=1) - push) / r.grip_force_target for c, r in got.items()}
     assert (np.abs(settled["follow"] - 1) <= 0.15).all() and (peak["follow"] <= 1.5).all()
     assert (np.abs(settled["set"] - 1) > 0.15).any() and (peak["set"] > 1.5).any()
+    follow = got["follow"]
+    assert (np.median(follow.push_grip_force, axis=1) >= follow.grip_force_target + 0.5 * push).all()
     # and it rises with the load: pushed with twice the weight, every push grips harder
     harder = sim.evaluate_postures("hammer", p, q, synergy=synergy, n_threads=1, grasp_protocol=dataclasses.replace(
         DEFAULT_PROTOCOL, grip_control="follow", push_load=2.0))
