@@ -332,6 +332,13 @@ def phase_divergence(reference: GraspResults, candidate: GraspResults) -> dict[s
             "n_flipped": int(flipped.sum())}
 
 
+def _mm_deg(mm: float | None, deg: float | None, digits: int) -> str:
+    """``"1.23 mm, 0.45°"``; ``"–"`` where nothing was measured (NaN, or None as JSON keeps it)."""
+    if mm is None or deg is None or not (np.isfinite(mm) and np.isfinite(deg)):
+        return "–"
+    return f"{mm:.{digits}f} mm, {deg:.{min(digits, 2)}f}°"
+
+
 def _divergence_lines(divergence: Mapping[str, dict[str, Any]]) -> list[str]:
     lines = ["Where the two tests part (`phase_divergence`): how far apart the object is at the end of each "
              "phase, mm and degrees, median and 90th percentile over the trials, the trials more than 1 mm "
@@ -341,9 +348,10 @@ def _divergence_lines(divergence: Mapping[str, dict[str, Any]]) -> list[str]:
     for name, d in divergence.items():
         mm, deg = d["mm"], d["deg"]
         for j, phase in enumerate(d["phases"]):
-            flipped = f"{mm['flipped'][j]:.2f} mm, {deg['flipped'][j]:.2f}° ({d['n_flipped']})" if d["n_flipped"] else "–"
-            lines.append(f"| {name} | {phase} | {mm['median'][j]:.3f} mm, {deg['median'][j]:.2f}° "
-                         f"| {mm['p90'][j]:.2f} mm, {deg['p90'][j]:.2f}° | {mm['over'][j]}, {deg['over'][j]} | {flipped} |")
+            flipped = _mm_deg(mm["flipped"][j], deg["flipped"][j], 2)
+            flipped += f" ({d['n_flipped']})" if flipped != "–" else ""
+            lines.append(f"| {name} | {phase} | {_mm_deg(mm['median'][j], deg['median'][j], 3)} "
+                         f"| {_mm_deg(mm['p90'][j], deg['p90'][j], 2)} | {mm['over'][j]}, {deg['over'][j]} | {flipped} |")
     return [*lines, ""]
 
 

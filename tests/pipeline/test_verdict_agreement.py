@@ -181,3 +181,6 @@ def test_the_command_line_reports_the_divergence_of_recorded_runs(tmp_path):
     d = json.loads((tmp_path / "agreement.json").read_text())["divergence"]["hammer"]
     assert d["n"] == 6 and d["n_flipped"] == 0 and d["mm"]["over"] == [0] * 5
     assert "| hammer | settle | 0.000 mm, 0.00° | 0.00 mm, 0.00° | 0, 0 | – |" in proc.stdout
+    # the table again from the kept summary, whose NaN (nothing flipped) JSON holds as null
+    summary = json.loads((tmp_path / "agreement.json").read_text())
+    assert va.markdown(summary) == (tmp_path / "agreement.md").read_text()
