@@ -420,9 +420,12 @@ def _plate() -> list[dict]:
             # Rim pinch at theta = 0 on the +x edge: palm facing the centre, fingers pointing
             # down so that the pinch closes vertically (thumb above the rim, fingertips below).
             # Start: THIN_PINCH_POINT on the middle of the rim (0 % held out); settled (37.5 %)
-            # and tuned twice (81.3 %).
-            obj_R_hand0=_frame(x_axis=(-0.15027, -0.02998, -0.98819), z_axis=(-0.98864, 0.00806, 0.15010)),
-            hand_s0=np.array([0.09129, -0.00087, 0.15241]),
+            # and tuned twice (81.3 %). Retuned for the candidate test of issue 20 (the guarded
+            # close, a hold of 1000 N/m over the object's extent with 10 N*s/m, the followed grip,
+            # the paper plate): from that family (34.4 % held out) settled (64.6 %) and tuned
+            # once (95.8 %).
+            obj_R_hand0=_frame(x_axis=(-0.30749, 0.08395, -0.94784), z_axis=(-0.9453, -0.14096, 0.29418)),
+            hand_s0=np.array([0.09854, 0.00133, 0.14839]),
             band=(0.0, 0.0),
             **axis,
         ),
