@@ -14,7 +14,7 @@ equivalent cheaper test (``graspaff.pipeline.verdict_agreement.CONVERGENCE_CRITE
         --criteria convergence --out runs/step_convergence
 
 ``--divergence`` keeps every trial's motion and adds where the two tests part: how far apart the
-object is at the end of each phase (on a few hundred postures: about 50 kB of results a trial):
+object is at the end of each phase (on a few hundred postures: about 65 kB of results a trial):
 
     .venv/bin/python scripts/verdict_agreement.py --objects spoon --n 150 --divergence \
         --reference default --candidate "default:timestep=0.002001" --criteria convergence --out runs/chaos

@@ -427,7 +427,7 @@ def measure(out: str | os.PathLike, objects: Sequence[str], n: int, seed: int,
         The bounds :func:`agreement` checks (default :data:`CRITERIA`).
     record : bool
         Keep every trial's motion and add ``divergence``, per object :func:`phase_divergence`
-        (about 50 kB of results per trial).
+        (about 65 kB of results per trial).
 
     Returns
     -------
