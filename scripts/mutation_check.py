@@ -31,7 +31,7 @@ MUTATIONS: tuple[tuple[str, str, str, str], ...] = (
     ("penetration limit 2 mm -> 1 m", "sim/grasp_protocol.py", "PENETRATION_LIMIT = 0.002", "PENETRATION_LIMIT = 1.0"),
     ("push load 1 m g -> 0.01 m g", "sim/grasp_protocol.py", "PUSH_LOAD = 1.0  #", "PUSH_LOAD = 0.01  #"),
     ("push force applied at 1 % of its magnitude", "sim/controls.py",
-     "= load * scene.obj_mass * GRAVITY * PUSH_DIRECTIONS", "= 0.01 * load * scene.obj_mass * GRAVITY * PUSH_DIRECTIONS"),
+     "    return load * scene.obj_mass * GRAVITY", "    return 0.01 * load * scene.obj_mass * GRAVITY"),
     ("contacts at the end of a push: 2 -> 1 body", "sim/grasp_protocol.py", "MIN_CONTACT_BODIES = 2", "MIN_CONTACT_BODIES = 1"),
     ("release and settle motion not counted from placement", "sim/grading.py",
      '        worst = np.fmax(np.asarray(settle_motion, dtype=np.float64), worst)', "        pass"),

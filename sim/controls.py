@@ -119,15 +119,20 @@ def release_control(
     return hold_controls(scene, targets, _hold_schedule(steps, release), obj_p_hand, obj_q_hand, release)
 
 
+def push_force(scene: Scene, load: float) -> float:
+    """The force of a push of ``load`` times the object's weight, N: ``load * m g``."""
+    return load * scene.obj_mass * GRAVITY
+
+
 def push_control(
     scene: Scene, targets: np.ndarray, obj_p_hand: np.ndarray, obj_q_hand: np.ndarray, load: float
 ) -> np.ndarray:
-    """Controls (6, nctrl) of the six pushes: servo ``targets``, no hold, and ``load * m g``
-    along world +x, −x, +y, −y, +z, −z on the perturbation actuators (a force at the centre of
-    mass, N)."""
+    """Controls (6, nctrl) of the six pushes: servo ``targets``, no hold, and
+    :func:`push_force` along world +x, −x, +y, −y, +z, −z on the perturbation actuators (a force
+    at the centre of mass, N)."""
     base = hold_control(scene, targets, 0.0, obj_p_hand, obj_q_hand, "drop")
     control = np.repeat(base[None], len(PUSH_DIRECTIONS), axis=0)
-    control[:, scene.perturb_act] = load * scene.obj_mass * GRAVITY * PUSH_DIRECTIONS
+    control[:, scene.perturb_act] = push_force(scene, load) * PUSH_DIRECTIONS
     return control
 
 

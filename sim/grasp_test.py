@@ -130,6 +130,7 @@ from sim.controls import (
     initial_states,
     press_posture,
     push_control,
+    push_force,
     regrip,
     release_control,
     set_state,
@@ -139,7 +140,6 @@ from sim.controls import (
 from sim.grading import GRADED, beyond_limits, grade, unstable_steps, unstable_trajectories, worst_motion
 from sim.grasp_protocol import (
     DEFAULT_PROTOCOL,
-    GRAVITY,
     PHASES,
     PUSH_DIRECTIONS,
     PUSH_PHASES,
@@ -688,7 +688,7 @@ def _run_chunk(
     del closing
     ok = np.flatnonzero(~bad)
     push_targets: dict[int, float] = {}  # per trial: the followed grip's target in the pushes, N
-    push_force = grasp_protocol.push_load * scene.obj_mass * GRAVITY
+    reaction = push_force(scene, grasp_protocol.push_load)
     if grasp_protocol.human_grip and ok.size:
         grip_models, trajs, bad_grip, wanted, levers = _grip_and_release(batch, settled[ok], grip[ok], p[ok], q[ok],
                                                                          [models[k] for k in ok])
@@ -698,7 +698,7 @@ def _run_chunk(
             out[k].grip_target = float(wanted[j])
             # the contact sensor sums the squeeze and the push's reaction: the squeeze is what follows
             push_targets[k] = grasp_protocol.grip_force_target(scene.obj_mass, scene.obj_friction, levers[j],
-                                                               grasp_protocol.push_load) + push_force
+                                                               grasp_protocol.push_load) + reaction
             parts[k].append((steps.close, trajs[j]))
             settled[k] = trajs[j, -1]
         del trajs

@@ -79,6 +79,7 @@ FIT_ATTEMPTS = 10
 SHIFT_RANGE = (0.005, 0.040)  # m
 TURN_RANGE = (5.0, 30.0)  # degrees
 RESULTS_FORMAT = "graspaff-verdict-agreement-results/1"
+APART = 1.0  # mm and degrees: two runs this far apart at a phase's end have parted (phase_divergence)
 
 
 def _counts(n: int) -> dict[str, int]:
@@ -286,9 +287,9 @@ def phase_divergence(reference: GraspResults, candidate: GraspResults) -> dict[s
     Returns
     -------
     dict
-        ``phases`` (names), ``mm`` and ``deg`` (per phase: ``median``, ``p90`` and ``over``, the
-        trials more than 1 mm or 1° apart), and ``flipped``: per phase the median over the trials
-        whose verdict differs (NaN when none does), and ``n_flipped``.
+        ``phases`` (names), ``mm`` and ``deg`` (per phase: ``median``, ``p90``, ``over``, the
+        trials more than :data:`APART` mm or degrees apart, and ``flipped``, the median over the
+        trials whose verdict differs, NaN when none does), ``n`` and ``n_flipped``.
 
     Raises
     ------
@@ -316,15 +317,15 @@ def phase_divergence(reference: GraspResults, candidate: GraspResults) -> dict[s
             mm = 1000.0 * np.linalg.norm(a.hand_p_obj[ia] - b.hand_p_obj[ib], axis=1).max()
             dots = np.abs(np.sum(a.hand_q_obj[ia] * b.hand_q_obj[ib], axis=1))
             deg = np.degrees(2.0 * np.arccos(np.clip(dots, 0.0, 1.0))).max()
-            k = min(j, len(names) - 1)
+            k = len(names) - 1 if phase in PUSH_PHASES else j
             apart[:, i, k] = np.fmax(apart[:, i, k], (mm, deg))
     flipped = reference.success != candidate.success
 
     def spread(x: np.ndarray) -> dict[str, list[float]]:
-        with np.errstate(invalid="ignore"), warnings.catch_warnings():
+        with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)  # a phase no trial reached: NaN
             return {"median": np.nanmedian(x, axis=0).tolist(), "p90": np.nanpercentile(x, 90, axis=0).tolist(),
-                    "over": (x > 1.0).sum(axis=0).tolist(),
+                    "over": (x > APART).sum(axis=0).tolist(),
                     "flipped": (np.nanmedian(x[flipped], axis=0) if flipped.any()
                                 else np.full(len(names), np.nan)).tolist()}
 
@@ -341,9 +342,9 @@ def _mm_deg(mm: float | None, deg: float | None, digits: int) -> str:
 
 def _divergence_lines(divergence: Mapping[str, dict[str, Any]]) -> list[str]:
     lines = ["Where the two tests part (`phase_divergence`): how far apart the object is at the end of each "
-             "phase, mm and degrees, median and 90th percentile over the trials, the trials more than 1 mm "
-             "or 1° apart, and the median over the trials whose verdict differs:", "",
-             "| object | phase | median | 90th percentile | over 1 mm / 1° | median, verdict differs |",
+             f"phase, mm and degrees, median and 90th percentile over the trials, the trials more than {APART:g} mm "
+             f"or {APART:g}° apart, and the median over the trials whose verdict differs:", "",
+             f"| object | phase | median | 90th percentile | over {APART:g} mm / {APART:g}° | median, verdict differs |",
              "| --- | --- | --- | --- | --- | --- |"]
     for name, d in divergence.items():
         mm, deg = d["mm"], d["deg"]

@@ -568,7 +568,8 @@ def test_a_followed_grip_stays_near_its_target_through_the_settle_and_the_pushes
     push doubles it; every fixture still holds. The push's reaction does not loosen the squeeze:
     in the pushes the grip sits at about its target plus the push's force. A push twice as hard
     gets a grip set for it."""
-    from sim.grasp_protocol import DEFAULT_PROTOCOL, GRAVITY
+    from sim.controls import push_force
+    from sim.grasp_protocol import DEFAULT_PROTOCOL
 
     postures = json.loads((FIXTURES / "hammer.json").read_text())["postures"]
     p, q, synergy = _arrays(postures)
@@ -577,7 +578,7 @@ def test_a_followed_grip_stays_near_its_target_through_the_settle_and_the_pushes
            for control in ("set", "follow")}
     for control, results in got.items():
         assert results.success.all(), control
-    push = load_scene("hammer").obj_mass * GRAVITY
+    push = push_force(load_scene("hammer"), 1.0)
     settled = {c: r.grip_force / r.grip_force_target for c, r in got.items()}
     peak = {c: (r.push_grip_force.max(axis=1) - push) / r.grip_force_target for c, r in got.items()}
     assert (np.abs(settled["follow"] - 1) <= 0.15).all() and (peak["follow"] <= 1.5).all()
