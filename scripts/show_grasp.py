@@ -120,6 +120,22 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--hand", default="human", help="a built-in hand (human, shadow) or a hand folder")
     args = parser.parse_args(argv)
 
+    # MuJoCo fixes its rendering backend when it is first imported, and importing sim imports it:
+    # the backend is chosen before anything else is imported
+    backend, failures = find_gl_backend()
+    if backend is None:
+        print(
+            "show_grasp: no offscreen OpenGL backend is available, nothing rendered.\n  "
+            + "\n  ".join(failures)
+            + "\nInstall EGL (apt-get install libegl1 libgl1-mesa-dri) or OSMesa (libosmesa6), "
+            "or set MUJOCO_GL to a working backend.",
+            file=sys.stderr,
+        )
+        return NO_GL_EXIT
+    os.environ["MUJOCO_GL"] = backend
+    if backend == "osmesa":
+        os.environ.setdefault("PYOPENGL_PLATFORM", "osmesa")
+
     try:
         from sim.hand_contract import get_hand
         from sim.objects import get_object
@@ -136,20 +152,6 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as err:  # InputError, a bad object or hand, is one
         print(f"show_grasp: {err}", file=sys.stderr)
         return 2
-
-    backend, failures = find_gl_backend()
-    if backend is None:
-        print(
-            "show_grasp: no offscreen OpenGL backend is available, nothing rendered.\n  "
-            + "\n  ".join(failures)
-            + "\nInstall EGL (apt-get install libegl1 libgl1-mesa-dri) or OSMesa (libosmesa6), "
-            "or set MUJOCO_GL to a working backend.",
-            file=sys.stderr,
-        )
-        return NO_GL_EXIT
-    os.environ["MUJOCO_GL"] = backend
-    if backend == "osmesa":
-        os.environ.setdefault("PYOPENGL_PLATFORM", "osmesa")
 
     out = args.out or IMAGE_DIR / f"{args.object}_{posture['grasp_type']}.png"
     synergy = args.synergy or posture.get("synergy", "auto")

@@ -53,3 +53,25 @@ def test_the_synergy_search_refuses_a_bad_protocol_and_a_bad_hand(tmp_path):
                 "--iterations", "1", "--out", str(tmp_path / "out"))
     assert proc.returncode == 2 and "error: hand: unknown hand 'robot'" in proc.stderr, proc.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_show_grasp_renders_headless_or_says_why_not(tmp_path):
+    """Without MUJOCO_GL the script finds EGL or OSMesa before MuJoCo is imported (imported first,
+    MuJoCo fixes a windowed backend, which fails headless) and writes the picture; with no working
+    backend it says so and exits 3."""
+    import os
+
+    out = tmp_path / "rim.png"
+    env = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}
+    proc = subprocess.run([sys.executable, str(SCRIPTS / "show_grasp.py"), "--object", "plate", "--grasp", "rim",
+                           "--width", "64", "--height", "48", "--out", str(out)],
+                          capture_output=True, text=True, timeout=300, env=env)  # fmt: skip
+    if proc.returncode == 3:  # a machine with neither backend
+        assert "no offscreen OpenGL backend" in proc.stderr and not out.exists()
+    else:
+        assert proc.returncode == 0 and out.stat().st_size > 0, proc.stderr
+    broken = subprocess.run([sys.executable, str(SCRIPTS / "show_grasp.py"), "--object", "plate", "--out",
+                             str(tmp_path / "never.png")], capture_output=True, text=True, timeout=300,
+                            env=dict(env, MUJOCO_GL="no-such-backend"))  # fmt: skip
+    assert broken.returncode == 3 and "MUJOCO_GL=no-such-backend" in broken.stderr
+    assert not (tmp_path / "never.png").exists()
