@@ -22,6 +22,7 @@ from graspaff.files import atomic_write_text
 from graspaff.pipeline.arguments import object_list
 from graspaff.pipeline.rest_sweep import edge_postures, load_or_record, sweep
 from graspaff.pipeline.verdict_agreement import load_or_make_mix
+from sim.grasp_protocol import REFERENCE_PROTOCOL
 from sim.objects import OBJECTS
 from sim.scene import load_scene
 
@@ -52,7 +53,7 @@ def main(argv: list[str] | None = None) -> int:
     for obj in args.objects:
         mixes[obj] = load_or_make_mix(args.mix_dir, obj, args.n, args.seed)
         data[obj] = load_or_record(args.out, obj, mixes[obj], args.threads)
-    dt = load_scene(args.objects[0]).model.opt.timestep
+    dt = REFERENCE_PROTOCOL.step_on(load_scene(args.objects[0]).model.opt.timestep)  # the step recorded at
     if args.fixture is not None:
         edges = edge_postures(data, mixes, dt)
         atomic_write_text(args.fixture, json.dumps({"format": "graspaff-rest-edges/1", "mix": {"n": args.n,

@@ -35,9 +35,9 @@ GRIP_MARGIN = 1.5  # safety factor of the grip over the least that holds the pus
 GRIP_MIN_SPREAD = 0.01  # m: the least lever of a grasp's contacts against a turning load
 GRIP_FLOOR = 5.0  # N: the least a person squeezes even a featherweight object with
 CLOSE_TIME = 0.8
-CLOSE_STRENGTH = 1.0  # fraction of its servos' force limits a digit keeps once it touches the object
+CLOSE_STRENGTH = 0.05  # fraction of its servos' force limits a touching digit presses with (the guarded close, docs/sim.md)
 TOUCH_CHECK_TIME = 0.005  # s between two looks at which digits touch, while the fingers close
-GRIP_CHECK_TIME = 0.01  # s between two readings of the grip by a grip that follows its target
+GRIP_CHECK_TIME = 0.005  # s between two readings of a followed grip (10 ms is at the edge, docs/sim.md)
 GRIP_BAND = 0.1  # fraction of its target the followed grip may stray before it is corrected (people: 10-40 % margins)
 GRIP_TIME = 0.2  # of the placement protocol; the former protocol has no grip phase
 RELEASE_TIME = 0.2  # of the placement protocol's ramp
@@ -55,6 +55,14 @@ REST_TURN_RATE = 0.01  # rad/s relative to the hand: the binding one (held grasp
 REST_TIME = 0.1
 REST_MARGIN = 0.75
 GRAVITY = 9.81
+# s: the step at which the verdicts are converged (1 ms against 0.25 ms, docs/sim.md "A verdict converged in
+# the time step"); the scenes' own 2 ms is not
+TIMESTEP = 0.001
+# The other hand's hold while the fingers close: a person's relaxed arm, whose endpoint stiffness is a few
+# hundred to about a thousand N/m with a damping of the order of 10 N s/m (Mussa-Ivaldi, Hogan & Bizzi 1985;
+# Tsuji et al. 1995; Dolan, Friedman & Nagurka 1993; docs/sim.md "A hold in SI units"), the same for every object
+HOLD_STIFFNESS = 1000.0  # N/m
+HOLD_DAMPING = 10.0  # N s/m
 
 PUSH_DIRECTIONS = np.array(
     [[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=np.float64
@@ -80,7 +88,9 @@ class GraspProtocol:
         be 0: the hold is then dropped at once).
     close_strength : float
         Fraction, in (0, 1], of its servos' force limits a digit keeps once it touches the object
-        during the close: the fingers move at the hand's full strength (its joints' damping
+        during the close (default :data:`CLOSE_STRENGTH`, with ``touch_response="stop"`` the
+        guarded close of docs/sim.md: a person closes gently on what the other hand holds
+        loosely): the fingers move at the hand's full strength (its joints' damping
         needs it for a close in ``close_time``) and squeeze the held object, and push it against
         the hold, with this fraction of it. 1: the servos keep their full strength throughout
         the close. The grip phase then sets the squeeze from the one found at the end of the
@@ -99,7 +109,7 @@ class GraspProtocol:
         where the digit touched and press there with ``close_strength`` of their force limits,
         at the servo's full stiffness (:func:`sim.controls.press_posture`), so the digit neither
         pushes the held object on nor gives way to it; the grip phase starts from every servo
-        at ``close_strength`` of its limits.
+        at ``close_strength`` of its limits. The default.
     grip_hold : str
         The hold from the start of the grip until it is released: ``"spring"`` holds the object
         at its placed pose as during the close; ``"damper"`` lets go of the pose and keeps the
@@ -120,10 +130,10 @@ class GraspProtocol:
         load (``push_load``: the object's weight is the push, gravity is off) plus the push's
         force: the contacts carry the push, so the sum of their normal forces is the squeeze plus
         as much as the push's reaction (when a digit or the palm bears it), and the squeeze is held
-        to its target, not relaxed by the reaction. ``"follow"`` needs ``human_grip``.
+        to its target, not relaxed by the reaction. ``"follow"`` (the default) needs ``human_grip``.
     grip_check_time : float
         Seconds between two readings of a followed grip (the rollouts are cut there), rounded to
-        whole time steps, at least one: at the 2 ms step 0.0025 reads at every step.
+        whole time steps, at least one: at the 1 ms step 0.001 reads at every step.
     grip_band : float
         Fraction in (0, 1) of its target by which a followed grip may stray uncorrected.
     penetration_limit : float
@@ -164,20 +174,23 @@ class GraspProtocol:
     max_speed : float
         Material-point speed (m/s) above which a simulation counts as diverged.
     timestep : float or None
-        Simulation time step (s); None: the scene's own (``models/mjcf/common/options.xml``).
+        Simulation time step (s), default :data:`TIMESTEP`, the step at which the verdicts are
+        converged; None: the scene's own (``models/mjcf/common/options.xml``, 2 ms).
     contact_timeconst, contact_dampratio : float or None
         The contacts' ``solref`` (time constant in s, damping ratio) on every geom of the
         scene; None: each geom's own (``models/mjcf/common/defaults.xml``). MuJoCo holds the
         time constant to at least two time steps.
     hold_stiffness, hold_turn_stiffness : float or None
         The hold's springs along and about each world axis, N/m and N·m/rad, the same for every
-        object; None: the scene's own (a natural frequency of ``sim.scene.HOLD_FREQUENCY`` for
-        the object's mass and inertia). ``hold_turn_stiffness`` None with a ``hold_stiffness``:
+        object (default :data:`HOLD_STIFFNESS`, a person's relaxed arm); None: the scene's own
+        (a natural frequency of ``sim.scene.HOLD_FREQUENCY`` for the object's mass and inertia,
+        the hold before issue 20). ``hold_turn_stiffness`` None with a ``hold_stiffness``:
         a grip over the object's extent, ``hold_stiffness`` times the object's squared radius of
         gyration about each axis (:func:`sim.scene.hold_gains`).
     hold_damping, hold_turn_damping : float or None
         The hold's dampers, N·s/m and N·m·s/rad (the actuators' velocity terms, which the
-        ``implicitfast`` integrator treats implicitly); None: critical for the springs and the
+        ``implicitfast`` integrator treats implicitly; default :data:`HOLD_DAMPING` and, about
+        the axes, that times the squared radius of gyration); None: critical for the springs and the
         object's mass and inertia, or, for ``hold_turn_damping`` with a ``hold_damping``, that
         times the squared radius of gyration.
     impratio : float or None
@@ -209,9 +222,9 @@ class GraspProtocol:
     close_time: float = CLOSE_TIME
     close_strength: float = CLOSE_STRENGTH
     touch_check_time: float = TOUCH_CHECK_TIME
-    touch_response: str = "yield"
+    touch_response: str = "stop"
     grip_hold: str = "spring"
-    grip_control: str = "set"
+    grip_control: str = "follow"
     grip_check_time: float = GRIP_CHECK_TIME
     grip_band: float = GRIP_BAND
     grip_time: float = GRIP_TIME
@@ -235,12 +248,12 @@ class GraspProtocol:
     approach_max: float = APPROACH_MAX
     record_rate: float = RECORD_RATE
     max_speed: float = MAX_SPEED
-    timestep: float | None = None
+    timestep: float | None = TIMESTEP
     contact_timeconst: float | None = None
     contact_dampratio: float | None = None
-    hold_stiffness: float | None = None
+    hold_stiffness: float | None = HOLD_STIFFNESS
     hold_turn_stiffness: float | None = None
-    hold_damping: float | None = None
+    hold_damping: float | None = HOLD_DAMPING
     hold_turn_damping: float | None = None
     impratio: float | None = None
     noslip_iterations: int | None = None
@@ -303,6 +316,10 @@ class GraspProtocol:
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 raise ValueError(f"{name} must be a bool, got {getattr(self, name)!r}")
 
+    def step_on(self, scene_timestep: float) -> float:
+        """The time step (s) the test runs at on a scene whose own is ``scene_timestep``."""
+        return scene_timestep if self.timestep is None else self.timestep
+
     def grip_force_target(self, mass: float, friction: float, lever_ratio: float = 0.0,
                           load: float | None = None) -> float:
         """Total normal force (N) the grip is set to for an object of ``mass`` (kg) and
@@ -325,9 +342,11 @@ def _check_number(grasp_protocol: GraspProtocol, name: str, *, positive: bool) -
 
 
 REFERENCE_PROTOCOL = GraspProtocol()
-"""docs/spec.md §7 made precise, every step run to its end: a human-range grip, the hold ramped
-down, motion judged from the pose at placement, so that the test judges the grasp that was
-placed (the former test let the jump at the release and a squeeze of 30-400 x m g pass). The
+"""docs/spec.md §7 made precise, every step run to its end: the object held as a person's relaxed
+other hand holds it (:data:`HOLD_STIFFNESS`), the fingers closed gently on it (the guarded
+close), a human-range grip that follows its load, the hold ramped down, motion judged from the
+pose at placement, so that the test judges the grasp that was placed (the former test let the
+jump at the release and a squeeze of 30-400 x m g pass), at the converged step :data:`TIMESTEP`. The
 verdicts of :data:`DEFAULT_PROTOCOL` are judged against it (``scripts/verdict_agreement.py``)."""
 
 # s: the pushes run in rollouts this long, after each of which the trials that failed and the pushes that
@@ -345,7 +364,8 @@ inside the limits (:func:`sim.rest.rest_stops`). Every figure of the project res
 ``docs/sim.md`` reports its verdict agreement with the reference."""
 
 FORMER_PROTOCOL = GraspProtocol(
-    grip_time=0.0, release_time=0.0, release="drop", human_grip=False, reference="settle"
+    grip_time=0.0, release_time=0.0, release="drop", human_grip=False, reference="settle", close_strength=1.0,
+    touch_response="yield", grip_control="set", timestep=None, hold_stiffness=None, hold_damping=None
 )
 """The test the project used before the reference, for comparison only (``docs/sim.md``): the
 weld dropped at once after the close, the fingers' full squeeze, motion judged from the
@@ -373,7 +393,8 @@ def parse_protocol(text: str) -> GraspProtocol:
     ``NAME:field=value,...``, that protocol with some fields of :class:`GraspProtocol` replaced.
 
     A boolean field reads ``1``/``true``/``yes`` as true and anything else as false, a string
-    field takes the text as it is, a number field the number (converted to the field's type).
+    field takes the text as it is, a number field the number (converted to the field's type), and
+    a field that may be None (``timestep``, the hold's, ...) reads ``none`` as None: the scene's own.
 
     Raises
     ------
@@ -396,7 +417,9 @@ def parse_protocol(text: str) -> GraspProtocol:
         if key in changes:  # which one was meant is not ours to guess
             raise ValueError(f"{text!r} gives the field {key} twice")
         current = getattr(grasp_protocol, key)
-        if isinstance(current, bool):
+        if value.lower() == "none" and "None" in str(_annotation(key)):
+            changes[key] = None
+        elif isinstance(current, bool):
             changes[key] = value.lower() in ("1", "true", "yes")
         elif isinstance(current, str):
             changes[key] = value
@@ -409,10 +432,14 @@ def parse_protocol(text: str) -> GraspProtocol:
     return dataclasses.replace(grasp_protocol, **changes)
 
 
+def _annotation(name: str) -> object:
+    """The declared type of the field ``name`` of :class:`GraspProtocol` (``float | None`` etc.)."""
+    return {f.name: f.type for f in dataclasses.fields(GraspProtocol)}[name]
+
+
 def _optional_type(name: str) -> type:
-    """The number type of a field whose default is None (``int | None`` or ``float | None``)."""
-    annotation = {f.name: f.type for f in dataclasses.fields(GraspProtocol)}[name]
-    return int if str(annotation).startswith("int") else float
+    """The number type of a field whose value is None (``int | None`` or ``float | None``)."""
+    return int if str(_annotation(name)).startswith("int") else float
 
 
 @dataclass(frozen=True)

@@ -23,13 +23,14 @@ squeeze, motion judged from the post-settle pose.
    (``sim.hand``; ``"auto"`` picks the pinch or the wrap from the object's
    :func:`~sim.placement.palm_clearance` at placement) while the hold
    (``sim.scene``: the weld ``object_hold`` for ``release="drop"``, six spring-dampers for
-   ``"ramp"``) keeps the object at its placed pose, as the other hand of a person would; force
-   limits make the fingers stop on contact. With ``close_strength < 1`` (a preload close) a
+   ``"ramp"``, by default a person's relaxed hold, ``HOLD_STIFFNESS`` and ``HOLD_DAMPING`` over
+   the object's extent) keeps the object at its placed pose, as the other hand of a person
+   would; force limits make the fingers stop on contact. With ``close_strength < 1`` (a preload close) a
    digit that touches the object keeps that fraction of its servos' force limits for the rest
    of the close (:func:`~sim.controls.touch_model`; the touching digits are found every
    ``touch_check_time``); with ``touch_response="stop"`` (a guarded close) it stops where it
    touched instead, and presses there stiffly with ``close_strength`` of its force limits
-   (:func:`~sim.controls.press_posture`).
+   (:func:`~sim.controls.press_posture`): the default, with ``CLOSE_STRENGTH`` (5 %).
 3. *Grip* (``GRIP_TIME``, still held; ``human_grip``): the squeeze is set to a human
    range. At the end of the close the fingers press with their force limits (those the close
    ended with; after a guarded close every servo's at ``close_strength``); the total normal
@@ -41,7 +42,7 @@ squeeze, motion judged from the post-settle pose.
    expected push (``grip_load``, default the test's m g) needs through friction, as a force and
    as a moment about the contacts (:func:`~sim.contacts.grasp_lever_ratio`), times a safety
    margin, plus a floor (``GRIP_MARGIN``, ``GRIP_FLOOR``; :func:`~sim.controls.grip_model`).
-   With ``grip_control="follow"`` the grip, release and settle run in rollouts of
+   With ``grip_control="follow"`` (the default) the grip, release and settle run in rollouts of
    ``grip_check_time``, after each of which a grip that strayed from ``N_grip`` by more than
    ``grip_band`` has its force limits scaled back towards it (:func:`~sim.controls.grip_correction`).
 4. *Release* (``RELEASE_TIME``): the hold's strength is ramped linearly from 1 to 0, so a

@@ -36,9 +36,12 @@ WEAKENINGS = {
     "rest_time": {"rest_time": 0.5},
     "rest_margin": {"rest_margin": 1.0 / DEFAULT_PROTOCOL.rest_margin},
     "rest_turn_rate": {"rest_turn_rate": 2.0},
-    "rest_speed and rest_turn_rate": {"rest_speed": 1.5, "rest_turn_rate": 1.5},
+    "rest_speed and rest_turn_rate": {"rest_speed": 2.0, "rest_turn_rate": 2.0},
 }
-"""Factors on the default protocol's rest criterion, each of which lets some verdict of the mix flip."""
+"""Factors on the default protocol's rest criterion. On the mix of the test before issue 20 each
+let some verdict flip (the pair at 1.5 times); on the test of issue 20, whose followed grip holds
+a resting grasp still, only the pair doubled does (docs/sim.md, "Ending a push that is decided"),
+and the other levers are pinned by the rest criterion's own tests (tests/sim/test_rest.py)."""
 
 
 def _records(obj: str, mix: dict[str, np.ndarray], n_threads: int | None) -> dict[str, np.ndarray]:
@@ -46,7 +49,7 @@ def _records(obj: str, mix: dict[str, np.ndarray], n_threads: int | None) -> dic
     increments (``moved``, ``turned``) and the motion from placement (``displacement``,
     ``rotation``); NaN for a push that did not run."""
     scene = load_scene(obj)
-    dt = scene.model.opt.timestep
+    dt = REFERENCE_PROTOCOL.step_on(scene.model.opt.timestep)
     recording = dataclasses.replace(REFERENCE_PROTOCOL, record_rate=1.0 / dt)
     steps = PhaseSteps.of(recording, dt)
     n = mix["obj_p_hand"].shape[0]

@@ -38,9 +38,9 @@ def _label(setting: str, timestep: float) -> str:
 
 
 def setting_step(setting: str, scene_step: float) -> float:
-    """The time step a setting runs at: its own ``timestep=`` or the scene's."""
-    step = parse_protocol(f"default:{setting}" if setting else "default").timestep
-    return scene_step if step is None else step
+    """The time step a setting runs at: its own ``timestep=``, else the default protocol's (the
+    scene's when that is ``none``)."""
+    return parse_protocol(f"default:{setting}" if setting else "default").step_on(scene_step)
 
 
 def sweep(out: str | os.PathLike, objects: Sequence[str], n: int, seed: int, settings: Sequence[str],
@@ -56,7 +56,7 @@ def sweep(out: str | os.PathLike, objects: Sequence[str], n: int, seed: int, set
         The mix (:func:`graspaff.pipeline.verdict_agreement.measure`).
     settings : sequence of str
         ``field=value,...`` of :class:`sim.grasp_protocol.GraspProtocol` over the default; a
-        setting's ``timestep`` is the coarse step (default the scene's).
+        setting's ``timestep`` is the coarse step (default the default protocol's).
     refinement : float
         How many times finer the reference step is (> 1).
     floor : bool
@@ -82,7 +82,7 @@ def sweep(out: str | os.PathLike, objects: Sequence[str], n: int, seed: int, set
         comparisons.append((setting or "default", _label(setting, coarse / refinement), _label(setting, coarse),
                             coarse))
     if floor:
-        step = (DEFAULT_PROTOCOL.timestep or scene_step)
+        step = DEFAULT_PROTOCOL.step_on(scene_step)
         comparisons.append(("chaos floor", _label("", step * FLOOR_PERTURBATION), _label("", step), step))
     rows = []
     for name, reference, candidate, coarse in comparisons:

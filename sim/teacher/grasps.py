@@ -295,8 +295,11 @@ def _hammer() -> list[dict]:
             # Fingertip pinch across the handle just below the centre of mass, thumb toward
             # the butt. Start: the known-good pinch fixture (handle axis near PINCH_POINT);
             # tuned three times, the last on the band 0.235-0.255 (68.8 -> 89.6 % held out).
-            obj_R_hand0=_frame(x_axis=(-0.92598, -0.36259, -0.10532), z_axis=(-0.34965, 0.92874, -0.12326)),
-            hand_s0=np.array([0.11493, -0.00355, 0.04215]),
+            # Retuned for the test of issue 20 (the guarded close, a hold of 1000 N/m over the object's
+            # extent with 10 N*s/m, the followed grip; tuning seeds 10 and 11 at 2 ms, held out on seed
+            # 99): from that family (85.4 % held out) settled (14.6 %) and tuned twice (99.0 %).
+            obj_R_hand0=_frame(x_axis=(-0.86018, -0.48208, -0.1664), z_axis=(-0.47654, 0.87599, -0.07446)),
+            hand_s0=np.array([0.11407, 0.00575, 0.03568]),
             band=(d["precision_band_min"], d["precision_band_max"]),
             **axis,
         ),
@@ -336,9 +339,16 @@ def _spray_bottle() -> list[dict]:
             # 3 / 2 and 1.5 / 1; the wide search, 95.8 %, moved the middle finger onto the
             # trigger): 16 degrees and 8 mm from the start in all, 85.4 % held out, and the index
             # tip on the trigger in every trial (tests/sim/teacher/test_physics.py).
-            obj_R_hand0=_frame(x_axis=(0.99312, -0.02071, 0.11528), z_axis=(0.04026, 0.98464, -0.16990)),
-            ref0=neck_c,
-            hand_s0=np.array([0.06252, -0.01098, 0.02206]),
+            # Retuned for the test of issue 20 (the guarded close, a hold of 1000 N/m over the object's
+            # extent with 10 N*s/m, the followed grip; tuning seeds 10 and 11 at 2 ms, held out on seed
+            # 99; small steps, --local): from that family (11.5 % held out) settled (0.0 %) and tuned
+            # twice (87.5 %). Even the small steps hold best with the middle finger on the trigger and
+            # the index on the head (4 of 8 closes with the index there): moved 8 mm down the neck,
+            # the index is on the trigger in 8 of 8 and 69 % hold type-true (48 held-out draws; the
+            # tuned pose 83 % on the same draws, 3 mm down 83 % with 4 of 8, 5 mm 77 % with 5 of 8).
+            obj_R_hand0=_frame(x_axis=(0.97163, 0.00265, 0.23648), z_axis=(0.04491, 0.97968, -0.19549)),
+            ref0=neck_c + np.array([0.0, 0.0, -0.008]),
+            hand_s0=np.array([0.06665, -0.00962, 0.0196]),
             band=(-0.004, 0.004),
             **axis,
         ),
@@ -376,9 +386,12 @@ def _spray_bottle() -> list[dict]:
             # Palm on the head's right face (hand on -y, facing +y), fingers up over the top.
             # Start: the former family (0 % held out); settled (2.1 %) and tuned twice
             # (72.9 %); a third pass found nothing better (still below the 80 % per-type criterion).
-            obj_R_hand0=_frame(x_axis=(0.36845, 0.18786, 0.91047), z_axis=(-0.40964, 0.91197, -0.02239)),
+            # Retuned for the test of issue 20 (the guarded close, a hold of 1000 N/m over the object's
+            # extent with 10 N*s/m, the followed grip; tuning seeds 10 and 11 at 2 ms, held out on seed
+            # 99): from that family (46.9 % held out) settled (27.1 %) and tuned twice (60.4 %).
+            obj_R_hand0=_frame(x_axis=(0.46158, 0.23036, 0.85666), z_axis=(-0.39949, 0.91621, -0.03113)),
             ref0=head_c,
-            hand_s0=np.array([0.06199, -0.01622, 0.00946]),
+            hand_s0=np.array([0.05774, -0.01411, 0.00255]),
             band=(-0.003, 0.003),
             **flat,
             **axis,
@@ -389,9 +402,12 @@ def _spray_bottle() -> list[dict]:
             # Palm on the body near the base from the front, body axis across the palm,
             # turned up the body. Start: the known-good posture (81.3 % held out); tuned
             # (93.8 %).
-            obj_R_hand0=_frame(x_axis=(-0.14707, 0.76644, 0.62525), z_axis=(-0.94941, 0.06793, -0.30659)),
+            # Retuned for the test of issue 20 (the guarded close, a hold of 1000 N/m over the object's
+            # extent with 10 N*s/m, the followed grip; tuning seeds 10 and 11 at 2 ms, held out on seed
+            # 99): from that family (76.0 % held out) settled (12.5 %) and tuned once (99.0 %).
+            obj_R_hand0=_frame(x_axis=(-0.0536, 0.73949, 0.67103), z_axis=(-0.95883, 0.14957, -0.24141)),
             ref0=base_c,
-            hand_s0=np.array([0.04254, -0.01286, 0.04771]),
+            hand_s0=np.array([0.03745, -0.01434, 0.03788]),
             band=(-0.01, 0.01),
             **axis,
         ),
@@ -420,10 +436,10 @@ def _plate() -> list[dict]:
             # Rim pinch at theta = 0 on the +x edge: palm facing the centre, fingers pointing
             # down so that the pinch closes vertically (thumb above the rim, fingertips below).
             # Start: THIN_PINCH_POINT on the middle of the rim (0 % held out); settled (37.5 %)
-            # and tuned twice (81.3 %). Retuned for the candidate test of issue 20 (the guarded
-            # close, a hold of 1000 N/m over the object's extent with 10 N*s/m, the followed grip,
-            # the paper plate): from that family (34.4 % held out) settled (64.6 %) and tuned
-            # once (95.8 %).
+            # and tuned twice (81.3 %). Retuned for the test of issue 20 (the guarded close, a hold
+            # of 1000 N/m over the object's extent with 10 N*s/m, the followed grip, the paper plate;
+            # tuning seeds 10 and 11 at 2 ms, held out on seed 99): from that family (34.4 % held
+            # out) settled (64.6 %) and tuned once (95.8 %).
             obj_R_hand0=_frame(x_axis=(-0.30749, 0.08395, -0.94784), z_axis=(-0.9453, -0.14096, 0.29418)),
             hand_s0=np.array([0.09854, 0.00133, 0.14839]),
             band=(0.0, 0.0),
@@ -478,8 +494,12 @@ def _spoon() -> list[dict]:
             # (stirring). Start: the known-good posture with the palm 1 mm further off the
             # handle, held by palm and thumb metacarpal alone (0 % type-true held out); settled
             # (0 %) and tuned twice (83.3 %, closing as a wrap).
-            obj_R_hand0=_frame(x_axis=(-0.36981, 0.84303, -0.39055), z_axis=(0.92739, 0.36048, -0.10003)),
-            hand_s0=np.array([0.06437, -0.00179, 0.01410]),
+            # Retuned for the test of issue 20 (the guarded close, a hold of 1000 N/m over the object's
+            # extent with 10 N*s/m, the followed grip, the plastic spoon; tuning seeds 10 and 11 at 2 ms,
+            # held out on seed 99): from that family (54.2 % held out) settled (75.0 %) and tuned once
+            # (100.0 %).
+            obj_R_hand0=_frame(x_axis=(-0.31347, 0.88688, -0.33939), z_axis=(0.94954, 0.28863, -0.12278)),
+            hand_s0=np.array([0.07351, -0.0042, -0.009]),
             band=(0.035, 0.05),
             **axis,
         ),

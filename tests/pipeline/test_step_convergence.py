@@ -13,13 +13,13 @@ def test_a_sweep_compares_each_setting_with_its_own_finer_step_and_reuses_its_ru
     result = sc.sweep(tmp_path, ["spoon"], 6, 0, ["", "contact_timeconst=0.01"], refinement=2.0, n_threads=1)
     rows = {r["setting"]: r for r in result["rows"]}
     assert list(rows) == ["default", "contact_timeconst=0.01", "chaos floor"]
-    assert rows["default"]["reference"] == "default:timestep=0.001"
-    assert rows["contact_timeconst=0.01"]["reference"] == "default:contact_timeconst=0.01,timestep=0.001"
-    assert rows["chaos floor"]["reference"] == "default:timestep=0.002001"
+    assert rows["default"]["reference"] == "default:timestep=0.0005"
+    assert rows["contact_timeconst=0.01"]["reference"] == "default:contact_timeconst=0.01,timestep=0.0005"
+    assert rows["chaos floor"]["reference"] == "default:timestep=0.0010005"
     for r in rows.values():
         s = r["summary"]
         assert s["n"] == 6 and s["criteria"] == sc.CONVERGENCE_CRITERIA
-        assert s["candidate"].endswith("timestep=0.002")
+        assert s["candidate"].endswith("timestep=0.001")
         assert s["protocols"]["reference"]["timestep"] == pytest.approx(float(r["reference"].rsplit("=", 1)[1]))
     assert rows["contact_timeconst=0.01"]["summary"]["protocols"]["candidate"]["contact_timeconst"] == 0.01
     table = (tmp_path / "convergence.md").read_text()

@@ -17,7 +17,9 @@ from sim.grasp_protocol import parse_protocol
 from sim.results import GraspResults
 
 REPO = Path(__file__).resolve().parents[2]
-CANDIDATE = "reference:push_load=0"
+# a test blind to turning: on the test of issue 20 the pushes of m g alone slip none of these
+# 30 hammer postures (push_load=0 gave the reference's verdicts), the turn limit slips several
+CANDIDATE = "reference:max_rotation=3.2"
 
 
 def _results(success, reason=None) -> GraspResults:
@@ -103,7 +105,7 @@ def test_the_mix_draws_every_source_in_its_share(small_run):
     assert set(synergy[src == "teacher"]) <= {"precision", "power"} and set(synergy[src != "teacher"]) == {"auto"}
 
 
-def test_a_protocol_without_pushes_is_caught(small_run):
+def test_a_protocol_blind_to_turning_is_caught(small_run):
     out, measured = small_run
     summary = json.loads((out / "agreement.json").read_text())
     assert not measured["passed"] and not summary["passed"]

@@ -18,7 +18,8 @@ FIXTURES = Path(__file__).parent / "fixtures" / "known_good"
 
 @pytest.mark.parametrize("name", sorted(OBJECTS))
 def test_grip_sensor_sums_the_normal_force_of_every_hand_object_contact(name):
-    posture = json.loads((FIXTURES / f"{name}.json").read_text())["postures"][0]
+    posture = next(x for x in json.loads((FIXTURES / f"{name}.json").read_text())["postures"]
+                   if x.get("family"))  # a teacher's posture, known good under the test close_hand runs
     scene, data = close_hand(name, posture["obj_p_hand"], posture["obj_q_hand"], posture["synergy"])
     expected = normal_force(scene, data)
     grip, overflow = grip_forces(scene, data.sensordata)

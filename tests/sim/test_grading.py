@@ -43,7 +43,11 @@ FIXTURES = Path(__file__).parent / "fixtures" / "known_good"
 
 @pytest.fixture(scope="module")
 def hammer():
-    data = [x for x in json.loads((FIXTURES / "hammer.json").read_text())["postures"] if not x.get("family")]
+    """A pinch and a wrap of the hammer known good under the reference protocol (the first of each
+    type in the fixtures)."""
+    postures = json.loads((FIXTURES / "hammer.json").read_text())["postures"]
+    data = [next(x for x in postures if x["grasp_type"] == grasp_type and "reference" in x["protocols"])
+            for grasp_type in ("precision", "power")]
     p = np.array([x["obj_p_hand"] for x in data], dtype=float)
     q = np.array([x["obj_q_hand"] for x in data], dtype=float)
     return p, q / np.linalg.norm(q, axis=1, keepdims=True), [x["synergy"] for x in data]
@@ -87,7 +91,7 @@ def test_the_time_step_and_the_segments_are_the_protocols(hammer):
     assert res.meta["timestep"] == 0.004
     steps = res.meta["steps"]
     assert (steps["close"], steps["push"], steps["segment"]) == (200, 250, 25)
-    assert _steps_of(REFERENCE_PROTOCOL)["segment"] == _steps_of(REFERENCE_PROTOCOL)["push"] == 500
+    assert _steps_of(REFERENCE_PROTOCOL)["segment"] == _steps_of(REFERENCE_PROTOCOL)["push"] == 1000
 
 
 def test_the_contact_model_and_the_hold_are_the_protocols():
@@ -95,7 +99,12 @@ def test_the_contact_model_and_the_hold_are_the_protocols():
     from sim.scene import hold_gains
 
     scene = load_scene("spoon")
-    assert _with_options(scene, DEFAULT_PROTOCOL) is scene
+    assert _with_options(scene, FORMER_PROTOCOL) is scene  # the scene's own step and hold
+    default = _with_options(scene, DEFAULT_PROTOCOL).model
+    assert default.opt.timestep == 0.001 and scene.model.opt.timestep == 0.002
+    # a person's relaxed hold, 1000 N/m and 10 N s/m, over the object's extent
+    np.testing.assert_array_equal(default.actuator_gainprm[scene.hold_act, :3],
+                                  hold_gains(scene.hold_inertia, 1000.0, damping=10.0))
     changed = dataclasses.replace(DEFAULT_PROTOCOL, contact_timeconst=0.01, contact_dampratio=0.8, impratio=3.0,
                                   noslip_iterations=2, hold_stiffness=500.0, hold_turn_stiffness=1.0,
                                   hold_damping=10.0, hold_turn_damping=0.02)
@@ -106,7 +115,7 @@ def test_the_contact_model_and_the_hold_are_the_protocols():
     gains = model.actuator_gainprm[scene.hold_act, :3]
     np.testing.assert_array_equal(gains[:, 1], [-500.0] * 3 + [-1.0] * 3)
     np.testing.assert_array_equal(gains[:, 2], [-10.0] * 3 + [-0.02] * 3)
-    # the default hold: 40 Hz for the object's mass and inertia, critically damped
+    # the scene's own hold: 40 Hz for the object's mass and inertia, critically damped
     default = hold_gains(scene.hold_inertia)
     omega = 2 * np.pi * 40.0
     np.testing.assert_allclose(-default[:, 1], scene.hold_inertia * omega**2, rtol=1e-12)
@@ -123,11 +132,11 @@ def test_the_contact_model_and_the_hold_are_the_protocols():
     np.testing.assert_allclose(-extent[:, 2], np.concatenate([[10.0] * 3, 10.0 * gyration]), rtol=1e-12)
     assert gyration.max() < 0.1**2  # the spoon's radii of gyration are centimetres
     with pytest.raises(ValueError, match="hold_turn_stiffness needs a hold_stiffness"):
-        GraspProtocol(hold_turn_stiffness=1.0)
+        GraspProtocol(hold_stiffness=None, hold_turn_stiffness=1.0)
 
 
 def _steps_of(protocol: GraspProtocol) -> dict:
-    return dataclasses.asdict(PhaseSteps.of(protocol, load_scene("hammer").model.opt.timestep))
+    return dataclasses.asdict(PhaseSteps.of(protocol, protocol.step_on(load_scene("hammer").model.opt.timestep)))
 
 
 def test_bad_protocol_synergy_and_record_arguments(hammer):
@@ -354,22 +363,23 @@ def test_grip_target_is_the_push_through_friction_and_its_lever_with_a_margin():
 
 def test_fixtures_slip_under_loads_their_grip_was_not_set_for(hammer):
     """Real slips, by the pushes (the release and settle alone stay within the limits): the
-    wrap under 20 m g with the full squeeze; both fixtures under 2 m g with a human-range grip
-    set for m g (a person gripping for the weight they expect)."""
+    former test's wrap under 20 m g with the full squeeze; the pinch under 2 m g with a human-range grip."""
     p, q, syn = hammer
-    full = evaluate_postures(
-        "hammer", p[1:], q[1:], synergy=syn[1:], grasp_protocol=dataclasses.replace(FORMER_PROTOCOL, push_load=20.0)
-    )
+    wrap = next(x for x in json.loads((FIXTURES / "hammer.json").read_text())["postures"]
+                if x["grasp_type"] == "power" and not x.get("family"))  # the former test's hand-placed wrap
+    full = evaluate_postures("hammer", np.array([wrap["obj_p_hand"]]), np.array([wrap["obj_q_hand"]]),
+                             synergy=wrap["synergy"], grasp_protocol=dataclasses.replace(FORMER_PROTOCOL, push_load=20.0))
     assert full.reason[0] == "slip" and full.push_displacement[0].max() > MAX_DISPLACEMENT
     assert full.settle_displacement[0] < MAX_DISPLACEMENT
+    # a person's grip that follows the load: the pinch turns beyond the limit in a push of 2 m g, the
+    # wrap holds (up to 5 m g, measured)
     human = evaluate_postures(
         "hammer", p, q, synergy=syn, n_threads=2, grasp_protocol=dataclasses.replace(DEFAULT_PROTOCOL, push_load=2.0)
     )
-    assert list(human.reason) == ["slip", "slip"]
-    # each stopped once beyond a limit (the first fixture by its turn, the second by its displacement)
-    assert ((human.push_displacement.max(axis=1) > MAX_DISPLACEMENT)
-            | (human.push_rotation.max(axis=1) > MAX_ROTATION)).all()
+    assert list(human.reason) == ["slip", "ok"]
+    assert human.push_rotation[0].max() > MAX_ROTATION
     assert (human.settle_displacement < MAX_DISPLACEMENT).all() and (human.settle_rotation < MAX_ROTATION).all()
+    # the grip after the settle is set for the load expected (m g), whatever the push
     np.testing.assert_allclose(human.grip_force_target, evaluate_postures(
         "hammer", p, q, synergy=syn, n_threads=2, grasp_protocol=DEFAULT_PROTOCOL).grip_force_target)  # fmt: skip
 

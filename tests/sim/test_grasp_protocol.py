@@ -21,6 +21,14 @@ def test_an_optional_integer_field_reads_an_integer():
         parse_protocol("default:noslip_iterations=many")
 
 
+def test_none_gives_an_optional_field_back_to_the_scene():
+    proto = parse_protocol("default:timestep=none,hold_stiffness=None,hold_damping=none")
+    assert (proto.timestep, proto.hold_stiffness, proto.hold_damping) == (None, None, None)
+    assert parse_protocol("default").timestep == 0.001
+    with pytest.raises(ValueError, match="push_load"):  # a field that is never None takes no none
+        parse_protocol("default:push_load=none")
+
+
 @pytest.mark.parametrize("text, message", [
     ("default:close_strength=1.5", "close_strength must be a fraction of the force limits in \\(0, 1\\], got 1.5"),
     ("default:close_strength=0", "close_strength must be finite and positive, got 0.0"),

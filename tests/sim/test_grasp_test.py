@@ -28,7 +28,7 @@ import sim
 import sim.grasp_test as grasp_test
 from sim.controls import initial_states
 from sim.grading import unstable_trajectories
-from sim.grasp_protocol import FORMER_PROTOCOL, MAX_DISPLACEMENT, MAX_SPEED, PhaseSteps
+from sim.grasp_protocol import FORMER_PROTOCOL, MAX_SPEED, PhaseSteps
 from sim.grasp_test import run_trials
 from sim.kinematics import dof_lever_arms
 from sim.hand import auto_synergy
@@ -55,6 +55,13 @@ def _arrays(postures: list[dict]) -> tuple[np.ndarray, np.ndarray, list[str]]:
     p = np.array([x["obj_p_hand"] for x in postures], dtype=float)
     q = np.array([x["obj_q_hand"] for x in postures], dtype=float)
     return p, q / np.linalg.norm(q, axis=1, keepdims=True), [x["synergy"] for x in postures]
+
+
+def _known_good(grasp_type: str | None = None) -> list[dict]:
+    """The hammer's fixture postures known good under the reference protocol (and so the default),
+    those of ``grasp_type`` if given."""
+    return [x for x in _load(FIXTURES / "hammer.json")[1]
+            if "reference" in x["protocols"] and grasp_type in (None, x["grasp_type"])]
 
 
 @pytest.fixture(scope="module")
@@ -214,8 +221,8 @@ def test_spoon_snapping_round_its_handle_is_graded_not_unstable():
     assert np.abs(qvel[:, scene.obj_dof_adr + 5]).max() > 50.0  # the old rule fires here
     assert np.isfinite(states).all()
     res = run_trials(scene, p, q, np.array(["precision"]), grasp_protocol=FORMER_PROTOCOL)
-    assert res.reason[0] == "ok"
-    assert res.displacement[0] < MAX_DISPLACEMENT
+    # graded by its motion: it held the 45 g steel spoon; the 10.5 g plastic spoon of issue 20 slips
+    assert res.reason[0] == "slip" and np.isfinite(res.displacement[0])
 
 def test_bad_inputs_name_the_argument_and_indices(hammer):
     p, q, _ = hammer
@@ -314,16 +321,19 @@ def test_auto_closes_teacher_postures_with_their_types_synergy():
     """
     from sim.teacher import demonstrate
 
-    # seed 3's hammer pinches include the ones near the head: with the palm rays inset 5 mm
-    # from the palm's sides instead of 15 (the hand's palm_ray_inset), 17 of its 200 close as wraps
     for obj in ("hammer", "plate", "spoon", "spray_bottle"):
         d = demonstrate(obj, n_per_type=200, noise=False, seed=3)
         clearance = sim.palm_clearance(obj, d.obj_p_hand, d.obj_q_hand)
         auto = np.array([auto_synergy(c) for c in clearance])
         for k, name in enumerate(d.grasp_names):
-            if (obj, name) == ("spray_bottle", "neck_precision"):  # the palm 0-25 mm behind the neck
-                continue
-            assert (auto[d.labels == k] == d.synergies[k]).mean() >= 0.97, (obj, name)
+            own = (auto[d.labels == k] == d.synergies[k]).mean()
+            if (obj, name) == ("spray_bottle", "neck_precision"):
+                # the palm 0-25 mm behind the neck: a fifth of these pinches close as pinches (199 of
+                # 1000 of this seed), because the palm's rays stay 15 mm inside its sides (the hand's
+                # palm_ray_inset); inset 5 mm, the side rays meet the neck and none does
+                assert own >= 0.1, own
+            else:
+                assert own >= 0.97, (obj, name)
 
     d = demonstrate("hammer", n_per_type=60, noise=False, seed=2)
     pick = np.concatenate([np.flatnonzero(d.labels == k)[:3] for k in range(len(d.grasp_names))])
@@ -350,8 +360,9 @@ def test_with_rows_replaces_the_masked_rows_in_order():
 
 @contextlib.contextmanager
 def _batch(name: str, grasp_protocol):
-    """(scene, the grasp test's batch context with one thread, its data) of ``name``."""
-    scene = load_scene(name)
+    """(scene, the grasp test's batch context with one thread, its data) of ``name``, the scene with
+    the protocol's time step, hold and contact model as the test runs it."""
+    scene = grasp_test._with_options(load_scene(name), grasp_protocol)
     data = mujoco.MjData(scene.model)
     runner = rollout.Rollout(nthread=0)
     try:
@@ -394,7 +405,7 @@ def test_the_last_closing_sample_of_a_record_is_the_pose_at_the_end_of_the_close
     from sim.grasp_protocol import DEFAULT_PROTOCOL
     from sim.kinematics import hand_pose_of_object
 
-    fixture = json.loads((FIXTURES / "hammer.json").read_text())["postures"][0]
+    fixture = _known_good("precision")[0]
     p, q = np.array([fixture["obj_p_hand"]]), np.array([fixture["obj_q_hand"]])
     res = sim.evaluate_postures("hammer", p, q, synergy=fixture["synergy"], record=True, n_threads=1)
     rec = res.records[0]
@@ -425,7 +436,7 @@ def test_the_grip_of_every_push_step_is_the_normal_force_of_its_state_and_its_pe
     from sim.controls import push_control, set_state
     from sim.grasp_protocol import DEFAULT_PROTOCOL, REFERENCE_PROTOCOL
 
-    fixture = json.loads((FIXTURES / "hammer.json").read_text())["postures"][1]
+    fixture = _known_good("power")[0]
     p, q = np.array([fixture["obj_p_hand"]]), np.array([fixture["obj_q_hand"]])
     with _batch("hammer", REFERENCE_PROTOCOL) as (scene, batch, data):
         targets, states, _, closing = grasp_test._close(batch, initial_states(scene, p, q, data), p, q,
@@ -478,11 +489,11 @@ def test_a_digit_that_touches_in_the_close_keeps_the_close_strength_and_the_grip
     from sim.controls import actuated_bodies, hold_control, set_state
     from sim.grasp_protocol import DEFAULT_PROTOCOL
 
-    fixture = json.loads((FIXTURES / "hammer.json").read_text())["postures"][0]  # a pinch: not every digit touches
+    fixture = _known_good("precision")[0]  # a pinch: not every digit touches
     p, q = np.array([fixture["obj_p_hand"]]), np.array([fixture["obj_q_hand"]])
     squeeze = {}
     for strength in (1.0, 0.25):
-        grasp_protocol = dataclasses.replace(DEFAULT_PROTOCOL, close_strength=strength)
+        grasp_protocol = dataclasses.replace(DEFAULT_PROTOCOL, close_strength=strength, touch_response="yield")
         with _batch("hammer", grasp_protocol) as (scene, batch, data):
             targets, states, bad, (model,) = grasp_test._close(batch, initial_states(scene, p, q, data), p, q,
                                                                np.array([fixture["synergy"]]), through_settle=False)
@@ -571,8 +582,7 @@ def test_a_followed_grip_stays_near_its_target_through_the_settle_and_the_pushes
     from sim.controls import push_force
     from sim.grasp_protocol import DEFAULT_PROTOCOL
 
-    postures = json.loads((FIXTURES / "hammer.json").read_text())["postures"]
-    p, q, synergy = _arrays(postures)
+    p, q, synergy = _arrays(_known_good())
     got = {control: sim.evaluate_postures("hammer", p, q, synergy=synergy, n_threads=1,
                                           grasp_protocol=dataclasses.replace(DEFAULT_PROTOCOL, grip_control=control))
            for control in ("set", "follow")}
@@ -596,7 +606,7 @@ def test_a_followed_grip_does_not_depend_on_threads_chunks_or_batch_position():
     same whatever runs beside it."""
     from sim.grasp_protocol import DEFAULT_PROTOCOL
 
-    p, q, synergy = _arrays(json.loads((FIXTURES / "hammer.json").read_text())["postures"])
+    p, q, synergy = _arrays(_known_good())
     follow = dataclasses.replace(DEFAULT_PROTOCOL, grip_control="follow")
     a = sim.evaluate_postures("hammer", p, q, synergy=synergy, n_threads=1, grasp_protocol=follow)
     one_by_one = run_trials(load_scene("hammer"), p, q, np.array(synergy), n_threads=2, chunk_postures=1,
@@ -615,10 +625,10 @@ def test_a_guarded_close_barely_moves_an_object_held_as_softly_as_by_an_arm_and_
     strength and reaches its target."""
     from sim.grasp_protocol import DEFAULT_PROTOCOL
 
-    fixture = json.loads((FIXTURES / "hammer.json").read_text())["postures"][0]
+    fixture = _known_good("precision")[0]
     p, q = np.array([fixture["obj_p_hand"]]), np.array([fixture["obj_q_hand"]])
-    soft = dataclasses.replace(DEFAULT_PROTOCOL, hold_stiffness=1000.0, hold_damping=10.0)
-    guarded = dataclasses.replace(soft, close_strength=0.05, touch_response="stop")
+    guarded = DEFAULT_PROTOCOL  # a hold of 1000 N/m, the guarded close at 5 %
+    soft = dataclasses.replace(guarded, close_strength=1.0, touch_response="yield")
     with _batch("hammer", guarded) as (scene, batch, data):
         _, _, bad, (model,) = grasp_test._close(batch, initial_states(scene, p, q, data), p, q,
                                                 np.array([fixture["synergy"]]), through_settle=False)
@@ -653,10 +663,9 @@ def test_a_yielding_hold_keeps_the_damping_and_drops_the_stiffness_on_a_copy():
     # and the grip, release and settle run on it (only there: the close is bitwise the same)
     from sim.grasp_protocol import DEFAULT_PROTOCOL
 
-    fixture = json.loads((FIXTURES / "hammer.json").read_text())["postures"][0]
+    fixture = _known_good("precision")[0]
     p, q = np.array([fixture["obj_p_hand"]]), np.array([fixture["obj_q_hand"]])
-    spring = dataclasses.replace(DEFAULT_PROTOCOL, close_strength=0.05, touch_response="stop",
-                                 hold_stiffness=1000.0, hold_damping=10.0)
+    spring = DEFAULT_PROTOCOL  # the guarded close against a hold of 1000 N/m
     moved = {hold: sim.evaluate_postures("hammer", p, q, synergy=fixture["synergy"], n_threads=1,
                                          grasp_protocol=dataclasses.replace(spring, grip_hold=hold))
              for hold in ("spring", "damper")}
@@ -671,9 +680,9 @@ def test_the_release_reference_judges_motion_from_the_pose_at_the_start_of_the_r
     from sim.grasp_protocol import DEFAULT_PROTOCOL
     from sim.kinematics import motion_from
 
-    fixture = json.loads((FIXTURES / "hammer.json").read_text())["postures"][0]
+    fixture = _known_good("precision")[0]
     p, q = np.array([fixture["obj_p_hand"]]), np.array([fixture["obj_q_hand"]])
-    dt = load_scene("hammer").model.opt.timestep
+    dt = DEFAULT_PROTOCOL.step_on(load_scene("hammer").model.opt.timestep)
     results = {}
     for reference in ("placement", "release"):  # a sample at every step
         grasp_protocol = dataclasses.replace(DEFAULT_PROTOCOL, reference=reference, record_rate=1.0 / dt)

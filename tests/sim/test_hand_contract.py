@@ -89,7 +89,8 @@ def test_a_hand_folder_grasps_like_the_built_in_hand(tmp_path):
     meta = json.loads(HAND_JSON.read_text())
     meta.update(name="my_hand", model=str(HAND.model))
     (tmp_path / HAND_FILE).write_text(json.dumps(meta))
-    posture = next(p for p in json.loads(FIXTURE.read_text())["postures"] if p["grasp_type"] == "power")
+    posture = next(p for p in json.loads(FIXTURE.read_text())["postures"]
+                   if p["grasp_type"] == "power" and "reference" in p["protocols"])
     p, q = np.array([posture["obj_p_hand"]]), np.array([posture["obj_q_hand"]])
     mine = evaluate_postures("hammer", p, q, synergy="auto", n_threads=1, hand=tmp_path)
     built_in = evaluate_postures("hammer", p, q, synergy="auto", n_threads=1)

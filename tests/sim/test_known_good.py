@@ -39,10 +39,6 @@ def _load(name: str) -> list[dict]:
     return data["postures"]
 
 
-#: Grasp types with no posture known to hold under the default protocol (none found yet): the
-#: test of their coverage is a strict xfail, so it fails the day one is added without this
-#: entry being removed.
-NO_REFERENCE_POSTURE = {("spray_bottle", "neck_precision")}
 
 
 @pytest.mark.parametrize("name", sorted(OBJECTS))
@@ -56,10 +52,7 @@ def test_fixture_postures_are_well_formed(name: str) -> None:
 def _coverage_cases():
     for name in sorted(OBJECTS):
         for grasp in OBJECTS[name].grasp_names:
-            marks = ()
-            if (name, grasp) in NO_REFERENCE_POSTURE:
-                marks = pytest.mark.xfail(strict=True, reason="no posture known to hold under the reference protocol")
-            yield pytest.param(name, grasp, marks=marks, id=f"{name}-{grasp}")
+            yield pytest.param(name, grasp, id=f"{name}-{grasp}")
 
 
 @pytest.mark.parametrize("name,grasp", list(_coverage_cases()))  # pytest 10 takes collections only

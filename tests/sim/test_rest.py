@@ -14,7 +14,7 @@ import pytest
 from sim.grasp_protocol import DEFAULT_PROTOCOL, REFERENCE_PROTOCOL, PhaseSteps
 from sim.rest import rest_stops
 
-DT = 0.002
+DT = DEFAULT_PROTOCOL.timestep  # 1 ms, the step the test runs at
 PROTOCOL = dataclasses.replace(REFERENCE_PROTOCOL, stop_at_rest=True)
 STEPS = PhaseSteps.of(PROTOCOL, DT)
 
@@ -64,8 +64,10 @@ def test_a_rest_whose_creep_could_reach_the_margin_runs_on(limit):
     rate = PROTOCOL.rest_speed if limit == "displacement" else PROTOCOL.rest_turn_rate
     cap = PROTOCOL.rest_margin * (PROTOCOL.max_displacement if limit == "displacement" else PROTOCOL.max_rotation)
     edge = cap - rate * left  # the motion at which each step sits exactly on the bound
-    at_edge = {"displacement": 0.001, "rotation": 0.01, limit: np.where(np.arange(n) < 80, edge + 1e-6, edge - 1e-12)}
-    assert _decide(*_still(n), first_step=first, **at_edge)[:3:2] == (81, True)
+    reaches = STEPS.rest + 30  # the first step on the bound, after the object has rested long enough
+    at_edge = {"displacement": 0.001, "rotation": 0.01,
+               limit: np.where(np.arange(n) < reaches, edge + 1e-6, edge - 1e-12)}
+    assert _decide(*_still(n), first_step=first, **at_edge)[:3:2] == (reaches + 1, True)
     above = {**at_edge, limit: edge + 1e-9}
     assert _decide(*_still(n), first_step=first, **above)[:3:2] == (n, False)
 
@@ -124,7 +126,7 @@ def test_holding_pushes_end_at_rest_with_the_verdict_of_the_pushes_run_to_their_
     assert to_end.success.all()
     np.testing.assert_array_equal(at_rest.reason, to_end.reason)
     np.testing.assert_array_equal(to_end.push_time, 1.0)
-    assert int((at_rest.push_time < 1.0).sum()) >= 8  # 11 of the 24 pushes end early here
+    assert int((at_rest.push_time < 1.0).sum()) >= 6  # 7 of the 18 pushes end early here
     assert (at_rest.push_time >= DEFAULT_PROTOCOL.rest_time).all()
 
 
@@ -172,4 +174,4 @@ def test_the_default_rest_rates_are_the_documented_ones():
     without turning)."""
     for speed, turn, decided in ((0.001, 0.0, True), (0.00101, 0.0, False), (0.0, 0.01, True), (0.0, 0.0101, False)):
         assert _decide(*_still(speed=speed, turn=turn), protocol=DEFAULT_PROTOCOL)[2] is decided
-    assert PhaseSteps.of(DEFAULT_PROTOCOL, DT).rest == 50 and DEFAULT_PROTOCOL.rest_margin == 0.75
+    assert PhaseSteps.of(DEFAULT_PROTOCOL, DT).rest == 100 and DEFAULT_PROTOCOL.rest_margin == 0.75

@@ -46,8 +46,8 @@ def test_every_grasp_type_holds_as_its_type_with_its_synergy(calibration):
 
 def test_validate_in_sim_keeps_only_holding_postures():
     # a teacher whose aperture jumps by centimetres from frame to frame: many postures
-    # penetrate or miss
-    clumsy = Variability(aperture_sd_m=(0.0, 0.0, 0.015), correlation_time_s=0.001)
+    # penetrate or miss (at 1.5 cm the guarded close of issue 20's test still holds all 12)
+    clumsy = Variability(aperture_sd_m=(0.0, 0.0, 0.04), correlation_time_s=0.001)
     d = demonstrate("hammer", 6, seed=2, noise=False, validate_in_sim=True, variability=clumsy, n_threads=2)
     tested = d.params["sim_validation"]
     kept = d.counts()
@@ -99,13 +99,13 @@ def test_heldout_rate_counts_type_true_successes_on_its_own_draws():
     from sim.teacher import grasp_family
     from sim.teacher.calibration import heldout_rate
 
-    fam = grasp_family("spoon", "behind")
+    fam = grasp_family("spoon", "tip")
     a = heldout_rate(fam, n=6, n_threads=2)
     assert a == heldout_rate(fam, n=6, n_threads=2)  # its draws are fixed by its seed
     assert 0.0 <= a["true"] <= a["ok"] <= 1.0 and sum(a["reasons"].values()) == 6
     assert sum(a["classes"].values()) == round(6 * a["ok"]) and a["true"] >= 4 / 6
     spoon = OBJECTS["spoon"].mass * 9.81
-    assert 0.0 < a["grip_median"] < 10 * spoon + 10  # the human range of grip (10 m g + 10 N) for the 45 g spoon
+    assert 0.0 < a["grip_median"] < 10 * spoon + 10  # the human range of grip (10 m g + 10 N) for the 10.5 g spoon
 
 
 def test_the_trigger_grasp_puts_the_index_tip_on_the_trigger():
