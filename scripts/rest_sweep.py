@@ -53,7 +53,7 @@ def main(argv: list[str] | None = None) -> int:
     for obj in args.objects:
         mixes[obj] = load_or_make_mix(args.mix_dir, obj, args.n, args.seed)
         data[obj] = load_or_record(args.out, obj, mixes[obj], args.threads)
-    dt = REFERENCE_PROTOCOL.step_on(load_scene(args.objects[0]).model.opt.timestep)  # the step recorded at
+    dt = REFERENCE_PROTOCOL.step_on(load_scene(args.objects[0]).model.opt.timestep)  # the records' step
     if args.fixture is not None:
         edges = edge_postures(data, mixes, dt)
         atomic_write_text(args.fixture, json.dumps({"format": "graspaff-rest-edges/1", "mix": {"n": args.n,
