@@ -57,6 +57,15 @@ def test_thresholds_are_the_spec_values():
     assert (PENETRATION_LIMIT, MAX_DISPLACEMENT) == (0.002, 0.02)
     assert MAX_ROTATION == pytest.approx(np.deg2rad(15.0), abs=1e-15)
     assert gp.PUSH_LOAD == 1.0 and gp.MIN_CONTACT_BODIES == 2
+    # the test of issue 20 (docs/spec.md section 7): a person's relaxed hold, the guarded close, the
+    # followed grip, the converged step; the former test keeps its own
+    d = DEFAULT_PROTOCOL
+    assert (d.hold_stiffness, d.hold_damping, d.hold_turn_stiffness, d.hold_turn_damping) == (1000.0, 10.0, None, None)
+    assert (d.close_strength, d.touch_response, d.grip_control, d.grip_check_time, d.timestep) == (
+        0.05, "stop", "follow", 0.005, 0.001)
+    f = FORMER_PROTOCOL
+    assert (f.close_strength, f.touch_response, f.grip_control, f.timestep, f.hold_stiffness) == (
+        1.0, "yield", "set", None, None)
     for proto in (FORMER_PROTOCOL, REFERENCE_PROTOCOL, DEFAULT_PROTOCOL):
         assert proto.max_displacement == MAX_DISPLACEMENT and proto.max_rotation == MAX_ROTATION
         assert proto.penetration_limit == PENETRATION_LIMIT and proto.push_load == gp.PUSH_LOAD
