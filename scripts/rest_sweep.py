@@ -20,11 +20,9 @@ from pathlib import Path
 
 from graspaff.files import atomic_write_text
 from graspaff.pipeline.arguments import object_list
-from graspaff.pipeline.rest_sweep import edge_postures, load_or_record, sweep
+from graspaff.pipeline.rest_sweep import edge_postures, load_or_record, record_step, sweep
 from graspaff.pipeline.verdict_agreement import load_or_make_mix
-from sim.grasp_protocol import REFERENCE_PROTOCOL
 from sim.objects import OBJECTS
-from sim.scene import load_scene
 
 
 def _numbers(text: str) -> list[float]:
@@ -53,7 +51,7 @@ def main(argv: list[str] | None = None) -> int:
     for obj in args.objects:
         mixes[obj] = load_or_make_mix(args.mix_dir, obj, args.n, args.seed)
         data[obj] = load_or_record(args.out, obj, mixes[obj], args.threads)
-    dt = REFERENCE_PROTOCOL.step_on(load_scene(args.objects[0]).model.opt.timestep)  # the records' step
+    dt = record_step(args.objects[0])
     if args.fixture is not None:
         edges = edge_postures(data, mixes, dt)
         atomic_write_text(args.fixture, json.dumps({"format": "graspaff-rest-edges/1", "mix": {"n": args.n,

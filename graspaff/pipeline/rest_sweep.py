@@ -44,12 +44,18 @@ a resting grasp still, only the pair doubled does (docs/sim.md, "Ending a push t
 and the other levers are pinned by the rest criterion's own tests (tests/sim/test_rest.py)."""
 
 
+def record_step(obj: str) -> float:
+    """The time step (s) of the records of ``obj``: the reference protocol's on its scene, one
+    sample per step."""
+    return REFERENCE_PROTOCOL.step_on(load_scene(obj).model.opt.timestep)
+
+
 def _records(obj: str, mix: dict[str, np.ndarray], n_threads: int | None) -> dict[str, np.ndarray]:
     """Per posture the reference's reason and settle motion, and per push and step the
     increments (``moved``, ``turned``) and the motion from placement (``displacement``,
     ``rotation``); NaN for a push that did not run."""
     scene = load_scene(obj)
-    dt = REFERENCE_PROTOCOL.step_on(scene.model.opt.timestep)
+    dt = record_step(obj)
     recording = dataclasses.replace(REFERENCE_PROTOCOL, record_rate=1.0 / dt)
     steps = PhaseSteps.of(recording, dt)
     n = mix["obj_p_hand"].shape[0]
