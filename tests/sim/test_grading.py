@@ -42,12 +42,10 @@ FIXTURES = Path(__file__).parent / "fixtures" / "known_good"
 
 
 @pytest.fixture(scope="module")
-def hammer():
+def hammer(hammer_known_good):
     """A pinch and a wrap of the hammer known good under the reference protocol (the first of each
     type in the fixtures)."""
-    postures = json.loads((FIXTURES / "hammer.json").read_text())["postures"]
-    data = [next(x for x in postures if x["grasp_type"] == grasp_type and "reference" in x["protocols"])
-            for grasp_type in ("precision", "power")]
+    data = [hammer_known_good(grasp_type)[0] for grasp_type in ("precision", "power")]
     p = np.array([x["obj_p_hand"] for x in data], dtype=float)
     q = np.array([x["obj_q_hand"] for x in data], dtype=float)
     return p, q / np.linalg.norm(q, axis=1, keepdims=True), [x["synergy"] for x in data]

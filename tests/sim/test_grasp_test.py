@@ -57,13 +57,6 @@ def _arrays(postures: list[dict]) -> tuple[np.ndarray, np.ndarray, list[str]]:
     return p, q / np.linalg.norm(q, axis=1, keepdims=True), [x["synergy"] for x in postures]
 
 
-def _known_good(grasp_type: str | None = None) -> list[dict]:
-    """The hammer's fixture postures known good under the reference protocol (and so the default),
-    those of ``grasp_type`` if given."""
-    return [x for x in _load(FIXTURES / "hammer.json")[1]
-            if "reference" in x["protocols"] and grasp_type in (None, x["grasp_type"])]
-
-
 @pytest.fixture(scope="module")
 def hammer():
     return _arrays([x for x in _load(FIXTURES / "hammer.json")[1] if not x.get("family")])
@@ -399,13 +392,13 @@ def test_as_auto_equals_a_full_auto_run_and_simulates_only_what_auto_closes_othe
         grasp_test.as_auto(res, p[:-1], q[:-1])
 
 
-def test_the_last_closing_sample_of_a_record_is_the_pose_at_the_end_of_the_close():
+def test_the_last_closing_sample_of_a_record_is_the_pose_at_the_end_of_the_close(hammer_known_good):
     """The close's last sample (t = close time) is where the close left the object, not the
     settled pose the grip and release arrived at afterwards (they are written to another array)."""
     from sim.grasp_protocol import DEFAULT_PROTOCOL
     from sim.kinematics import hand_pose_of_object
 
-    fixture = _known_good("precision")[0]
+    fixture = hammer_known_good("precision")[0]
     p, q = np.array([fixture["obj_p_hand"]]), np.array([fixture["obj_q_hand"]])
     res = sim.evaluate_postures("hammer", p, q, synergy=fixture["synergy"], record=True, n_threads=1)
     rec = res.records[0]
@@ -429,14 +422,14 @@ def test_the_last_closing_sample_of_a_record_is_the_pose_at_the_end_of_the_close
     assert 0 < sampled[1].max() <= res.close_rotation[0] < 1.2 * sampled[1].max()
 
 
-def test_the_grip_of_every_push_step_is_the_normal_force_of_its_state_and_its_peak_is_recorded():
+def test_the_grip_of_every_push_step_is_the_normal_force_of_its_state_and_its_peak_is_recorded(hammer_known_good):
     """The rollouts' grip (the scene's contact sensor) at step j is the contacts' normal force
     at the state step j starts from; a push's recorded peak is the largest over its steps."""
     from sim.contacts import normal_force
     from sim.controls import push_control, set_state
     from sim.grasp_protocol import DEFAULT_PROTOCOL, REFERENCE_PROTOCOL
 
-    fixture = _known_good("power")[0]
+    fixture = hammer_known_good("power")[0]
     p, q = np.array([fixture["obj_p_hand"]]), np.array([fixture["obj_q_hand"]])
     with _batch("hammer", REFERENCE_PROTOCOL) as (scene, batch, data):
         targets, states, _, closing = grasp_test._close(batch, initial_states(scene, p, q, data), p, q,
@@ -481,7 +474,7 @@ def test_a_servo_moves_the_bodies_distal_to_its_joint():
     assert "palm" not in set().union(*(bodies(s) for s in scene.hand_actuators))
 
 
-def test_a_digit_that_touches_in_the_close_keeps_the_close_strength_and_the_grip_still_reaches_its_target():
+def test_a_digit_that_touches_in_the_close_keeps_the_close_strength_and_the_grip_still_reaches_its_target(hammer_known_good):
     """With close_strength < 1 every servo whose digit touches the object at the end of the
     close presses with that fraction of its force limit, the others with all of it; the squeeze
     at the end of the close is the lower for it, and the grip phase sets the same target."""
@@ -489,7 +482,7 @@ def test_a_digit_that_touches_in_the_close_keeps_the_close_strength_and_the_grip
     from sim.controls import actuated_bodies, hold_control, set_state
     from sim.grasp_protocol import DEFAULT_PROTOCOL
 
-    fixture = _known_good("precision")[0]  # a pinch: not every digit touches
+    fixture = hammer_known_good("precision")[0]  # a pinch: not every digit touches
     p, q = np.array([fixture["obj_p_hand"]]), np.array([fixture["obj_q_hand"]])
     squeeze = {}
     for strength in (1.0, 0.25):
@@ -572,7 +565,7 @@ def test_a_regrip_scales_the_servo_torques_at_the_posture():
     np.testing.assert_allclose(data.actuator_force[scene.hand_act], 0.6 * before, atol=1e-9)
 
 
-def test_a_followed_grip_stays_near_its_target_through_the_settle_and_the_pushes():
+def test_a_followed_grip_stays_near_its_target_through_the_settle_and_the_pushes(hammer_known_good):
     """grip_control="follow" on the hammer fixtures: after the settle every grip is within 15 % of
     its target and no push raises the squeeze (the grip less the push's force, which the contacts
     also carry) beyond 1.5 times the target, where the set grip ends the settle 40 % over it and a
@@ -582,7 +575,7 @@ def test_a_followed_grip_stays_near_its_target_through_the_settle_and_the_pushes
     from sim.controls import push_force
     from sim.grasp_protocol import DEFAULT_PROTOCOL
 
-    p, q, synergy = _arrays(_known_good())
+    p, q, synergy = _arrays(hammer_known_good())
     got = {control: sim.evaluate_postures("hammer", p, q, synergy=synergy, n_threads=1,
                                           grasp_protocol=dataclasses.replace(DEFAULT_PROTOCOL, grip_control=control))
            for control in ("set", "follow")}
@@ -601,12 +594,12 @@ def test_a_followed_grip_stays_near_its_target_through_the_settle_and_the_pushes
     assert (np.median(harder.push_grip_force, axis=1) > 1.5 * harder.grip_force_target).all()
 
 
-def test_a_followed_grip_does_not_depend_on_threads_chunks_or_batch_position():
+def test_a_followed_grip_does_not_depend_on_threads_chunks_or_batch_position(hammer_known_good):
     """The followed grip's readings and corrections are per trial: its results are bitwise the
     same whatever runs beside it."""
     from sim.grasp_protocol import DEFAULT_PROTOCOL
 
-    p, q, synergy = _arrays(_known_good())
+    p, q, synergy = _arrays(hammer_known_good())
     follow = dataclasses.replace(DEFAULT_PROTOCOL, grip_control="follow")
     a = sim.evaluate_postures("hammer", p, q, synergy=synergy, n_threads=1, grasp_protocol=follow)
     one_by_one = run_trials(load_scene("hammer"), p, q, np.array(synergy), n_threads=2, chunk_postures=1,
@@ -618,14 +611,14 @@ def test_a_followed_grip_does_not_depend_on_threads_chunks_or_batch_position():
         np.testing.assert_array_equal(getattr(a, field), getattr(rev, field)[::-1], err_msg=field)
 
 
-def test_a_guarded_close_barely_moves_an_object_held_as_softly_as_by_an_arm_and_the_grip_reaches_its_target():
+def test_a_guarded_close_barely_moves_an_object_held_as_softly_as_by_an_arm_and_the_grip_reaches_its_target(hammer_known_good):
     """touch_response="stop": each digit stops where it touches and presses with the close
     strength, so against a hold of 1000 N/m the close moves the object a fraction of what the
     full-strength close does (which shoves it); the grip starts from every servo at the close
     strength and reaches its target."""
     from sim.grasp_protocol import DEFAULT_PROTOCOL
 
-    fixture = _known_good("precision")[0]
+    fixture = hammer_known_good("precision")[0]
     p, q = np.array([fixture["obj_p_hand"]]), np.array([fixture["obj_q_hand"]])
     guarded = DEFAULT_PROTOCOL  # a hold of 1000 N/m, the guarded close at 5 %
     soft = dataclasses.replace(guarded, close_strength=1.0, touch_response="yield")
@@ -648,7 +641,7 @@ def test_a_guarded_close_barely_moves_an_object_held_as_softly_as_by_an_arm_and_
     assert abs(got.grip_force[0] - got.grip_force_target[0]) < 0.5 * got.grip_force_target[0]
 
 
-def test_a_yielding_hold_keeps_the_damping_and_drops_the_stiffness_on_a_copy():
+def test_a_yielding_hold_keeps_the_damping_and_drops_the_stiffness_on_a_copy(hammer_known_good):
     from sim.controls import yielding_hold
 
     scene = load_scene("hammer")
@@ -663,7 +656,7 @@ def test_a_yielding_hold_keeps_the_damping_and_drops_the_stiffness_on_a_copy():
     # and the grip, release and settle run on it (only there: the close is bitwise the same)
     from sim.grasp_protocol import DEFAULT_PROTOCOL
 
-    fixture = _known_good("precision")[0]
+    fixture = hammer_known_good("precision")[0]
     p, q = np.array([fixture["obj_p_hand"]]), np.array([fixture["obj_q_hand"]])
     spring = DEFAULT_PROTOCOL  # the guarded close against a hold of 1000 N/m
     moved = {hold: sim.evaluate_postures("hammer", p, q, synergy=fixture["synergy"], n_threads=1,
@@ -673,14 +666,14 @@ def test_a_yielding_hold_keeps_the_damping_and_drops_the_stiffness_on_a_copy():
     assert moved["damper"].settle_displacement[0] != moved["spring"].settle_displacement[0]
 
 
-def test_the_release_reference_judges_motion_from_the_pose_at_the_start_of_the_release():
+def test_the_release_reference_judges_motion_from_the_pose_at_the_start_of_the_release(hammer_known_good):
     """``reference="release"``: the release and settle's motion is measured from the object's pose
     in the hand after the grip (a step-by-step record reproduces it); the placement reference
     measures the same steps from the placed pose."""
     from sim.grasp_protocol import DEFAULT_PROTOCOL
     from sim.kinematics import motion_from
 
-    fixture = _known_good("precision")[0]
+    fixture = hammer_known_good("precision")[0]
     p, q = np.array([fixture["obj_p_hand"]]), np.array([fixture["obj_q_hand"]])
     dt = DEFAULT_PROTOCOL.step_on(load_scene("hammer").model.opt.timestep)
     results = {}

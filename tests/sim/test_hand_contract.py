@@ -22,7 +22,6 @@ from sim.scene import load_scene
 
 HAND = get_hand("human")
 HAND_JSON = HANDS["human"] / HAND_FILE
-FIXTURE = Path(__file__).resolve().parent / "fixtures" / "known_good" / "hammer.json"
 
 
 def _synergies(**changed: tuple[float, ...]) -> tuple[tuple[str, tuple[float, ...]], ...]:
@@ -84,13 +83,12 @@ def test_the_scene_is_cached_per_hand():
     assert np.array_equal(other.model.actuator_forcerange, scene.model.actuator_forcerange)
 
 
-def test_a_hand_folder_grasps_like_the_built_in_hand(tmp_path):
+def test_a_hand_folder_grasps_like_the_built_in_hand(tmp_path, hammer_known_good):
     """The plumbing: the same model and description from a user's folder give the same verdicts."""
     meta = json.loads(HAND_JSON.read_text())
     meta.update(name="my_hand", model=str(HAND.model))
     (tmp_path / HAND_FILE).write_text(json.dumps(meta))
-    posture = next(p for p in json.loads(FIXTURE.read_text())["postures"]
-                   if p["grasp_type"] == "power" and "reference" in p["protocols"])
+    posture = hammer_known_good("power")[0]
     p, q = np.array([posture["obj_p_hand"]]), np.array([posture["obj_q_hand"]])
     mine = evaluate_postures("hammer", p, q, synergy="auto", n_threads=1, hand=tmp_path)
     built_in = evaluate_postures("hammer", p, q, synergy="auto", n_threads=1)

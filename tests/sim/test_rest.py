@@ -106,13 +106,12 @@ def test_a_bad_rest_criterion_is_refused_by_name(field, value):
 
 
 @pytest.fixture(scope="module")
-def hammer_holds():
+def hammer_holds(hammer_known_good):
     """The hammer's known-good postures, with every step recorded, pushes run to their end and
     ended at rest (the default's segments in both, so the steps they share are the same)."""
     from sim.grasp_test import evaluate_postures
 
-    fixture = Path(__file__).parent / "fixtures" / "known_good" / "hammer.json"
-    postures = [x for x in json.loads(fixture.read_text())["postures"] if "reference" in x["protocols"]]
+    postures = hammer_known_good()
     p = np.array([x["obj_p_hand"] for x in postures])
     q = np.array([x["obj_q_hand"] for x in postures])
     every_step = dataclasses.replace(DEFAULT_PROTOCOL, record_rate=1 / DT)
