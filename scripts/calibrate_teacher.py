@@ -5,7 +5,8 @@ For every object and grasp type, ``n`` teacher postures (drawn at random from a 
 demonstration set) are closed with the type's synergy in the grasp test, once with the
 tracker noise off and once with it on, and judged by the teacher's acceptance criterion
 (:mod:`sim.teacher.acceptance`: with noise off, >= 90 % of an object's postures and >= 80 % of
-every type's hold *as their type*, with a median grip <= 10 m g + 10 N). Writes
+every type's hold *as their type*, the bottle's neck pinch left out of these counts
+(``GraspType.not_judgeable``), and every type's median grip <= 10 m g + 10 N). Writes
 ``calibration.json`` (everything, including the failure reasons) and ``calibration.md`` (the
 table) into ``--out``, atomically, after every object, so an interrupted run keeps what it
 finished. The calibration runs on the seed of docs/spec.md, 0; the families were tuned on

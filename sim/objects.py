@@ -34,6 +34,10 @@ class GraspType:
     kind: Kind
     n_samples: int
     description: str
+    not_judgeable: str = ""
+    """Why the grasp test cannot judge this type ("": it can). Such a type is demonstrated, learned
+    and reported like every other, and left out of the teacher's holding criterion
+    (``sim.teacher.acceptance``) and of the physical judgement of its true positives."""
 
 
 @dataclass(frozen=True)
@@ -154,7 +158,9 @@ SPRAY_BOTTLE = ObjectSpec(
     ),
     grasp_types=(
         GraspType("trigger_power", "watson", 1000, "power grasp of the neck, index on the trigger"),
-        GraspType("neck_precision", "watson", 1000, "fingertip grasp of the neck from behind"),
+        GraspType("neck_precision", "watson", 1000, "fingertip grasp of the neck from behind",
+                  not_judgeable="a two-finger pinch 8-15 cm above a 0.5 kg centre of mass cannot hold a 1 g "
+                                "lateral push within 15 deg with a person's fingertip forces"),
         GraspType("top_left", "watson", 1000, "hand over the head, approaching from the left (+y)"),
         GraspType("top_right", "watson", 1000, "hand over the head, approaching from the right (-y)"),
         GraspType("base_front", "watson", 1000, "power grasp of the body near the base, from +x"),

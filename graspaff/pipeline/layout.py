@@ -26,6 +26,7 @@ from typing import Any
 from graspaff.exceptions import InputError
 from graspaff.files import atomic_write_text, read_json, read_jsonl, to_jsonable
 from graspaff.pipeline.records import ResultsRecord, ResultsStore, renamed_summary
+from sim.objects import OBJECTS
 
 #: The parts of a bounds file: the ceiling (teacher postures closed with "auto", and with
 #: their type's own synergy beside it) and the floor (random postures).
@@ -147,6 +148,18 @@ def type_ceilings(bounds: dict[str, Any] | None) -> list[float | None] | None:
     return [g["success"] for g in bounds["ceiling_auto"]["per_group"]]
 
 
+def judged_ceilings(bounds: dict[str, Any] | None) -> list[float | None] | None:
+    """:func:`type_ceilings` with ``None`` for every type the grasp test cannot judge
+    (``sim.objects.GraspType.not_judgeable``), so that the physical judgement leaves that type's
+    true positives as the matching found them (docs/spec.md section 6)."""
+    ceilings = type_ceilings(bounds)
+    spec = OBJECTS.get(bounds.get("object")) if ceilings is not None else None
+    if spec is None:
+        return ceilings
+    unjudged = {t.name for t in spec.grasp_types if t.not_judgeable}
+    return [None if name in unjudged else c for name, c in zip(bounds["grasp_names"], ceilings)]
+
+
 def read_results(out_dir: str | os.PathLike, bounds: dict[str, dict[str, Any]]) -> list[ResultsRecord]:
     """The folder's results records (``results.jsonl``, every line validated).
 
@@ -154,7 +167,7 @@ def read_results(out_dir: str | os.PathLike, bounds: dict[str, dict[str, Any]]) 
     its object's per-type ceilings in ``bounds`` (:func:`read_bounds` of the same folder), so
     every record comes back judged however old its folder.
     """
-    return [r.judged(type_ceilings(bounds.get(r.object))) if r.needs_judgement else r
+    return [r.judged(judged_ceilings(bounds.get(r.object))) if r.needs_judgement else r
             for r in ResultsStore(Path(out_dir) / "results.jsonl").records()]
 
 

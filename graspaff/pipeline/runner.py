@@ -42,11 +42,11 @@ from graspaff.pipeline.layout import (
     bounds_path,
     check_bounds,
     demonstrations_path,
+    judged_ceilings,
     model_relpath,
     read_bounds_file,
     read_config,
     read_invocations,
-    type_ceilings,
 )
 from graspaff.pipeline.progress import Progress
 from graspaff.pipeline.records import ResultsRecord, ResultsStore
@@ -191,7 +191,7 @@ def _run_tasks(out: Path, config: ExperimentConfig, version: str,
     """The run tasks of ``keys``, each with its object's per-type ceilings (read from the
     object's bounds in ``out``, which exist by then; ``None`` without sampled-back physics)."""
     keys = list(keys)
-    ceilings = {o: type_ceilings(read_bounds_file(bounds_path(out, o))) if config.samples_back > 0 else None
+    ceilings = {o: judged_ceilings(read_bounds_file(bounds_path(out, o))) if config.samples_back > 0 else None
                 for o in dict.fromkeys(o for o, _, _ in keys)}
     return [{"task": "run", "object": o, "run": r, "algorithm": a, "seed": int(config.seed),
              "config": config.fingerprint(), "max_components": config.components_bound(o),

@@ -8,7 +8,8 @@ not the tracker's:
 
 - holding: of the object's postures, at least :data:`OVERALL_MIN` hold *as their type* (a
   precision type as a ``pinch``, a power type as a ``wrap``), and at least
-  :data:`PER_TYPE_MIN` of every type's, so that no type is carried by the others;
+  :data:`PER_TYPE_MIN` of every type's, so that no type is carried by the others; a type the
+  grasp test cannot judge (``GraspType.not_judgeable``) is reported and left out of both counts;
 - grip: the median grip force after the settle over the successes of every type is at most
   ``GRIP_LIMIT_WEIGHTS x m g + GRIP_LIMIT_FLOOR``, the range of a person's grip on an object of
   that weight: a test the teacher passes only by squeezing harder would accept grasps no person
@@ -23,7 +24,8 @@ the load) and how far the closing fingers moved the held object (not judged).
 from __future__ import annotations
 
 import math
-from typing import Any
+from types import MappingProxyType
+from typing import Any, Mapping
 
 from sim.grasp_protocol import GRAVITY, GraspProtocol
 from sim.objects import get_object
@@ -35,7 +37,8 @@ PER_TYPE_MIN = 0.80
 GRIP_LIMIT_WEIGHTS, GRIP_LIMIT_FLOOR = 10.0, 10.0
 
 
-def judge(calibration: dict, weight: float) -> tuple[bool, bool, float]:
+def judge(calibration: dict, weight: float, exempt: Mapping[str, str] = MappingProxyType({})
+          ) -> tuple[bool, bool, float]:
     """(holding passes, grip passes, grip limit in N) of one object's noise-off calibration.
 
     Parameters
@@ -47,11 +50,16 @@ def judge(calibration: dict, weight: float) -> tuple[bool, bool, float]:
         without successes, a NaN median, fails it).
     weight : float
         The object's weight ``m g``, N.
+    exempt : mapping of str to str
+        Grasp types left out of the holding criterion (both its counts), with the reason; the grip
+        criterion still applies to them.
     """
-    overall = calibration["overall"]
-    holding = overall["n_type_true"] >= OVERALL_MIN * overall["trials"] and all(
-        t["n_type_true"] >= PER_TYPE_MIN * t["trials"] for t in calibration["types"].values()
-    )
+    unknown = sorted(set(exempt) - set(calibration["types"]))
+    if unknown:
+        raise ValueError(f"exempt: no grasp type {unknown} in the calibration (types: {sorted(calibration['types'])})")
+    judged = [t for name, t in calibration["types"].items() if name not in exempt]
+    held, trials = sum(t["n_type_true"] for t in judged), sum(t["trials"] for t in judged)
+    holding = held >= OVERALL_MIN * trials and all(t["n_type_true"] >= PER_TYPE_MIN * t["trials"] for t in judged)
     limit = GRIP_LIMIT_WEIGHTS * weight + GRIP_LIMIT_FLOOR
     grip = all(t["median_grip_force"] <= limit for t in calibration["types"].values())
     return bool(holding), bool(grip), float(limit)
@@ -65,14 +73,17 @@ def calibrate_object(object_name: str, n_per_type: int, *, seed: int = 0, n_thre
     -------
     dict
         ``noise_off`` and ``noise_on`` (:func:`~sim.teacher.calibration.physics_calibration`),
-        ``pass`` (holding), ``grip_pass`` and ``grip_limit`` (N) of :func:`judge`.
+        ``pass`` (holding), ``grip_pass`` and ``grip_limit`` (N) of :func:`judge`, and
+        ``holding_exempt`` (type -> why the grasp test cannot judge it, ``GraspType.not_judgeable``).
     """
 
     runs = {key: physics_calibration(object_name, n_per_type, noise=noise, seed=seed, n_threads=n_threads,
                                      grasp_protocol=grasp_protocol)
             for key, noise in (("noise_off", False), ("noise_on", True))}
-    ok, grip_ok, limit = judge(runs["noise_off"], get_object(object_name).mass * GRAVITY)
-    return {**runs, "pass": ok, "grip_limit": limit, "grip_pass": grip_ok}
+    spec = get_object(object_name)
+    exempt = {t.name: t.not_judgeable for t in spec.grasp_types if t.not_judgeable}
+    ok, grip_ok, limit = judge(runs["noise_off"], spec.mass * GRAVITY, exempt)
+    return {**runs, "pass": ok, "grip_limit": limit, "grip_pass": grip_ok, "holding_exempt": exempt}
 
 
 def cell(s: dict) -> str:
@@ -131,11 +142,17 @@ def markdown(results: dict) -> str:
         )
     lines += [
         "",
-        f"Criteria (noise off): type-true overall >= {OVERALL_MIN:.0%}, every type >= {PER_TYPE_MIN:.0%}; every type's "
+        f"Criteria (noise off): type-true overall >= {OVERALL_MIN:.0%}, every type >= {PER_TYPE_MIN:.0%}, over the types "
+        "not exempt from holding (each object's line names its exempt types and why); every type's "
         f"median grip force after the settle over its successes <= {GRIP_LIMIT_WEIGHTS:g} m g + {GRIP_LIMIT_FLOOR:g} N. "
         "Peak grip and the close's motion are medians over the successes, reported and not judged. The auto column: of the type's postures, how many the test's "
         "type-blind \"auto\" closes with the type's synergy, and how many it holds as their type.",
     ]
     for name, r in results["objects"].items():
-        lines.append(f"- {name}: holding {'PASS' if r['pass'] else 'FAIL'}, grip {'PASS' if r['grip_pass'] else 'FAIL'}")
+        exempt = r.get("holding_exempt", {})  # results written before the exemption have none
+        judged = [t for k, t in r["noise_off"]["types"].items() if k not in exempt]
+        counted = f"{sum(t['n_type_true'] for t in judged)}/{sum(t['trials'] for t in judged)}"
+        lines.append(f"- {name}: holding {'PASS' if r['pass'] else 'FAIL'} ({counted} type-true over the judged types"
+                     + "".join(f"; {k} exempt: {why}" for k, why in exempt.items())
+                     + f"), grip {'PASS' if r['grip_pass'] else 'FAIL'}")
     return "\n".join(lines) + "\n"

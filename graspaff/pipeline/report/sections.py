@@ -18,6 +18,7 @@ from graspaff.matching import CEILING_FRACTION, MIN_COVERAGE, MIN_PURITY
 from graspaff.pipeline.arguments import OFF
 from graspaff.pipeline.defaults import DEFAULT_RACE, DEFAULT_SEQUENTIAL
 from graspaff.pipeline.layout import type_ceilings
+from sim.objects import OBJECTS
 from graspaff.pipeline.records import ResultsRecord
 from graspaff.pipeline.report.analysis import (
     MEASURES,
@@ -280,18 +281,22 @@ def per_type_section(records: list[ResultsRecord], bounds: dict[str, dict], objs
                      algs: list[str]) -> list[str]:
     """Per grasp type, its ceiling beside the pooled sampled-back success of the components
     that are its true positive, and in how many runs the physical judgement failed them."""
-    rows = []
+    rows, unjudged = [], []
     for o in objs:
         ceilings = type_ceilings(bounds.get(o))
         if ceilings is None:
             continue
+        reasons = {t.name: t.not_judgeable for t in OBJECTS[o].grasp_types if t.not_judgeable} if o in OBJECTS else {}
         for k, (name, ceiling) in enumerate(zip(bounds[o]["grasp_names"], ceilings)):
             cells = []
             for a in algs:
                 t = type_success(of(records, o, a), k)
-                cells.append(f"{t['successes'] / t['trials']:.3f} ({t['failed']}/{t['runs']} failed)"
-                             if t["trials"] else "—")
+                judged = f"{t['failed']}/{t['runs']} failed" + ("; not judgeable" if name in reasons else "")
+                cells.append(f"{t['successes'] / t['trials']:.3f} ({judged})" if t["trials"] else "—")
             rows.append([o, name, fmt(ceiling, ".3f"), *cells])
+        # a study run before a type was found not judgeable keeps the failures its judgement made
+        unjudged += [f"- {o} {name}: not judgeable, {why}; its true positives keep their matching status "
+                     "(failures counted here were judged before that was decided)." for name, why in reasons.items()]
     if not rows:
         return []
     return ["### Sampled-back success per grasp type", "",
@@ -299,7 +304,8 @@ def per_type_section(records: list[ResultsRecord], bounds: dict[str, dict], objs
             "the type's ceiling (\"auto\"); in brackets the runs whose true positive the physical judgement "
             f"failed (upper end of its Wilson 95% interval below {CEILING_FRACTION:g} × the ceiling) "
             "of the runs that found the type.", "",
-            md_table(["object", "grasp type", "ceiling", *(f"{a} offset" for a in algs)], rows), ""]
+            md_table(["object", "grasp type", "ceiling", *(f"{a} offset" for a in algs)], rows), "",
+            *([*unjudged, ""] if unjudged else [])]
 
 
 def failure_section(records: list[ResultsRecord], bounds: dict[str, dict], objs: list[str],

@@ -2,6 +2,7 @@
 
 import pytest
 
+from sim.objects import OBJECTS
 from sim.teacher import acceptance
 
 
@@ -36,3 +37,27 @@ def test_every_type_must_grip_within_the_limit_not_only_the_objects_median():
     # the object's median (20 N) is well inside; one type over the limit fails the object
     assert not acceptance.judge(_calibration(100, 100, 20.0, grip_b=limit + 1e-9), weight)[1]
     assert not acceptance.judge(_calibration(100, 100, 20.0, grip_b=float("nan")), weight)[1]  # a type never held
+
+
+def test_an_exempt_type_is_left_out_of_both_holding_counts_and_not_of_the_grip():
+    exempt = {"b": "cannot be judged"}
+    assert acceptance.judge(_calibration(90, 0, 10.0), 5.0, exempt)[0]  # 90/100 over the judged type
+    assert not acceptance.judge(_calibration(89, 100, 10.0), 5.0, exempt)[0]  # 89/100, though 189/200 in all
+    assert not acceptance.judge(_calibration(100, 100, 10.0, grip_b=61.0), 5.0, exempt)[1]  # limit 60 N
+    with pytest.raises(ValueError, match=r"exempt: no grasp type \['c'\]"):
+        acceptance.judge(_calibration(100, 100, 10.0), 5.0, {"c": "?"})
+
+
+def test_the_bottles_neck_pinch_is_the_only_exempt_type_and_the_table_names_it():
+    exempt = {(o.name, t.name): t.not_judgeable for o in OBJECTS.values() for t in o.grasp_types if t.not_judgeable}
+    assert list(exempt) == [("spray_bottle", "neck_precision")]
+    summary = {"trials": 100, "n_type_true": 15, "median_grip_force": 20.0, "success": 0.4, "wilson_low": 0.3,
+               "wilson_high": 0.5, "synergy": "precision", "reasons": {"ok": 40, "slip": 60},
+               "auto": {"n_own_synergy": 9, "n_type_true": 0}}
+    run = {"types": {"neck_precision": summary, "base_front": {**summary, "n_type_true": 95}},
+           "overall": {**summary, "trials": 200, "n_type_true": 110}}
+    results = {"n_per_type": 100, "seed": 0, "code_version": "x",
+               "objects": {"spray_bottle": {"noise_off": run, "noise_on": run, "pass": True, "grip_pass": True,
+                                            "grip_limit": 59.1, "holding_exempt": {"neck_precision": exempt["spray_bottle", "neck_precision"]}}}}
+    assert "- spray_bottle: holding PASS (95/100 type-true over the judged types; neck_precision exempt: a two-finger" \
+        in acceptance.markdown(results)
