@@ -26,7 +26,6 @@ from typing import Any
 from graspaff.exceptions import InputError
 from graspaff.files import atomic_write_text, read_json, read_jsonl, to_jsonable
 from graspaff.pipeline.records import ResultsRecord, ResultsStore, renamed_summary
-from sim.objects import OBJECTS
 
 #: The parts of a bounds file: the ceiling (teacher postures closed with "auto", and with
 #: their type's own synergy beside it) and the floor (random postures).
@@ -112,6 +111,11 @@ def check_bounds(bounds: Any, path: str | os.PathLike) -> dict[str, Any]:
         _check_summary(bounds[part], part, path)
     if "per_group" in bounds["ceiling_auto"] and not isinstance(bounds.get("grasp_names"), list):
         raise InputError("must list the grasp types of ceiling_auto.per_group", path=path, field="grasp_names")
+    unjudged = bounds.get("not_judgeable", {})
+    if not (isinstance(unjudged, dict) and all(isinstance(why, str) and why for why in unjudged.values())
+            and set(unjudged) <= set(bounds.get("grasp_names") or ())):
+        raise InputError(f"must map grasp types of grasp_names to the reason they cannot be judged, got {unjudged!r}",
+                         path=path, field="not_judgeable")
     return bounds
 
 
@@ -149,14 +153,14 @@ def type_ceilings(bounds: dict[str, Any] | None) -> list[float | None] | None:
 
 
 def judged_ceilings(bounds: dict[str, Any] | None) -> list[float | None] | None:
-    """:func:`type_ceilings` with ``None`` for every type the grasp test cannot judge
-    (``sim.objects.GraspType.not_judgeable``), so that the physical judgement leaves that type's
-    true positives as the matching found them (docs/spec.md section 6)."""
+    """:func:`type_ceilings` with ``None`` for every type the bounds name ``not_judgeable`` (the
+    bounds task writes ``sim.objects.GraspType.not_judgeable``; bounds written before have none),
+    so that the physical judgement leaves that type's true positives as the matching found them
+    (docs/spec.md section 6)."""
     ceilings = type_ceilings(bounds)
-    spec = OBJECTS.get(bounds.get("object")) if ceilings is not None else None
-    if spec is None:
-        return ceilings
-    unjudged = {t.name for t in spec.grasp_types if t.not_judgeable}
+    if ceilings is None:
+        return None
+    unjudged = bounds.get("not_judgeable", {})
     return [None if name in unjudged else c for name, c in zip(bounds["grasp_names"], ceilings)]
 
 

@@ -155,8 +155,12 @@ def sample_back(model, object_name: str, n: int, sample_seed: int, sim_seed: int
 
 
 def bounds_task(task: dict) -> dict:
-    """Ceiling (teacher postures, "auto" and own synergy) and floor (random postures) of one object."""
+    """Ceiling (teacher postures, "auto" and own synergy) and floor (random postures) of one object,
+    with the grasp types the test cannot judge (``not_judgeable``: type -> why,
+    ``sim.objects.GraspType.not_judgeable``), so that the judgement and the report read it from
+    the file."""
     from sim.grasp_test import as_auto
+    from sim.objects import get_object
 
     name, n, seed, grasp_protocol = task["object"], task["samples"], task["seed"], task["grasp_protocol"]
     t0 = time.perf_counter()
@@ -183,6 +187,7 @@ def bounds_task(task: dict) -> dict:
         "seed": seed,
         "grasp_protocol": grasp_protocol,
         "grasp_names": list(demos.grasp_names),
+        "not_judgeable": {t.name: t.not_judgeable for t in get_object(name).grasp_types if t.not_judgeable},
         "ceiling_auto": auto,
         "ceiling_own": own,
         "floor": floor,

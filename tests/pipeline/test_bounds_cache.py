@@ -219,3 +219,5 @@ def test_the_auto_ceiling_reuses_the_own_synergy_trials_and_equals_a_full_auto_r
     full = real("spray_bottle", demos.obj_p_hand[idx], demos.obj_q_hand[idx], synergy="auto",
                 seed=tasks.stage_seed(5, "spray_bottle", "ceiling", 1), n_threads=1)
     assert out["ceiling_auto"] == tasks._sim_summary(full, demos.labels[idx], len(demos.grasp_names))
+    # the file names the neck pinch the test cannot judge, for the judgement and the report
+    assert list(out["not_judgeable"]) == ["neck_precision"] and "fingertip forces" in out["not_judgeable"]["neck_precision"]

@@ -18,7 +18,6 @@ from graspaff.matching import CEILING_FRACTION, MIN_COVERAGE, MIN_PURITY
 from graspaff.pipeline.arguments import OFF
 from graspaff.pipeline.defaults import DEFAULT_RACE, DEFAULT_SEQUENTIAL
 from graspaff.pipeline.layout import type_ceilings
-from sim.objects import OBJECTS
 from graspaff.pipeline.records import ResultsRecord
 from graspaff.pipeline.report.analysis import (
     MEASURES,
@@ -286,7 +285,7 @@ def per_type_section(records: list[ResultsRecord], bounds: dict[str, dict], objs
         ceilings = type_ceilings(bounds.get(o))
         if ceilings is None:
             continue
-        reasons = {t.name: t.not_judgeable for t in OBJECTS[o].grasp_types if t.not_judgeable} if o in OBJECTS else {}
+        reasons = bounds[o].get("not_judgeable", {})
         for k, (name, ceiling) in enumerate(zip(bounds[o]["grasp_names"], ceilings)):
             cells = []
             for a in algs:
@@ -294,9 +293,8 @@ def per_type_section(records: list[ResultsRecord], bounds: dict[str, dict], objs
                 judged = f"{t['failed']}/{t['runs']} failed" + ("; not judgeable" if name in reasons else "")
                 cells.append(f"{t['successes'] / t['trials']:.3f} ({judged})" if t["trials"] else "—")
             rows.append([o, name, fmt(ceiling, ".3f"), *cells])
-        # a study run before a type was found not judgeable keeps the failures its judgement made
-        unjudged += [f"- {o} {name}: not judgeable, {why}; its true positives keep their matching status "
-                     "(failures counted here were judged before that was decided)." for name, why in reasons.items()]
+        unjudged += [f"- {o} {name}: not judgeable, {why}; its true positives keep their matching status."
+                     for name, why in reasons.items()]
     if not rows:
         return []
     return ["### Sampled-back success per grasp type", "",
