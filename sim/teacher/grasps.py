@@ -373,6 +373,10 @@ def _spray_bottle() -> list[dict]:
             # Palm on the head's left face (hand on +y, facing -y), fingers up over the top.
             # Start: the tuned top_right grasp turned 180 deg about the head's vertical axis
             # (77.1 % held out; the former family: 0 %); tuned twice (83.3 %).
+            # Retuned for the test of issue 20 (as top_right): from that family (62.5 % held out)
+            # settled (50.0 %) and tuned twice (55.2 %, 62.5 %), so it stays as it was. Its slips
+            # swing the bottle about the grip: 3-7 deg in the settle, 6-8 deg in the push away from
+            # the palm, 20 mm at the centre of mass 17 cm below (docs/teacher.md).
             obj_R_hand0=_frame(x_axis=(-0.36265, -0.21127, 0.90766), z_axis=(0.45500, -0.89013, -0.02539)),
             ref0=head_c,
             hand_s0=np.array([0.06189, -0.01496, 0.00794]),
@@ -389,6 +393,9 @@ def _spray_bottle() -> list[dict]:
             # Retuned for the test of issue 20 (the guarded close, a hold of 1000 N/m over the object's
             # extent with 10 N*s/m, the followed grip; tuning seeds 10 and 11 at 2 ms, held out on seed
             # 99): from that family (46.9 % held out) settled (27.1 %) and tuned twice (60.4 %).
+            # A second round from there (settled 43.8 %, tuned twice 63.5 % and 57.3 %) is not kept:
+            # its 3 points held out are within the noise of 96 draws, and it held 58 of the
+            # calibration's 100 postures against this family's 73 (docs/teacher.md).
             obj_R_hand0=_frame(x_axis=(0.46158, 0.23036, 0.85666), z_axis=(-0.39949, 0.91621, -0.03113)),
             ref0=head_c,
             hand_s0=np.array([0.05774, -0.01411, 0.00255]),
@@ -416,9 +423,13 @@ def _spray_bottle() -> list[dict]:
             synergy="power",
             # The same from behind. Start: the known-good posture (58.3 % held out); tuned
             # (93.8 %).
-            obj_R_hand0=_frame(x_axis=(0.17156, -0.83976, 0.51515), z_axis=(0.97238, 0.06035, -0.22545)),
+            # Retuned for the test of issue 20 (the guarded close, a hold of 1000 N/m over the object's
+            # extent with 10 N*s/m, the followed grip; tuning seeds 10 and 11 at 2 ms, held out on seed
+            # 99): from that family (85.4 % held out, 10 of 96 holding as pinches) settled (2.1 %) and
+            # tuned once (96.9 %).
+            obj_R_hand0=_frame(x_axis=(0.07266, -0.8282, 0.55571), z_axis=(0.98456, -0.02939, -0.17254)),
             ref0=base_c,
-            hand_s0=np.array([0.04975, -0.00704, 0.04790]),
+            hand_s0=np.array([0.04466, -0.00852, 0.03807]),
             band=(-0.01, 0.01),
             **axis,
         ),
@@ -482,8 +493,11 @@ def _spoon() -> list[dict]:
             # palm facing +x). Start: the hand-frame point (0.060, -0.015, 0.050), between the
             # thumb-index and thumb-middle crossings, on the centre line (45.8 % held out);
             # settled (37.5 %) and tuned (100 %).
-            obj_R_hand0=_frame(x_axis=(0.12963, -0.98213, 0.13645), z_axis=(0.93647, 0.07603, -0.34240)),
-            hand_s0=np.array([0.04634, -0.03129, 0.04291]),
+            # Retuned for the test of issue 20 (the guarded close, a hold of 1000 N/m over the object's
+            # extent with 10 N*s/m, the followed grip, the plastic spoon; tuning seeds 10 and 11 at 2 ms,
+            # held out on seed 99): from that family (76.0 % held out), the best stage 94.8 %.
+            obj_R_hand0=_frame(x_axis=(0.04845, -0.97953, 0.1954), z_axis=(0.92247, -0.03114, -0.38482)),
+            hand_s0=np.array([0.03914, -0.02698, 0.04748]),
             band=(0.06, 0.08),
             **axis,
         ),
@@ -516,8 +530,11 @@ def _hammer_handle() -> list[dict]:
             # Fingertip pinch across the handle. Start: the hammer's pinch (52.1 % held out on
             # the bare handle); settled (74.0 %) and tuned with INDEPENDENT_DRAWS, LOCAL_PASSES
             # (97.9 %).
-            obj_R_hand0=_frame(x_axis=(-0.95998, -0.27986, -0.01033), z_axis=(-0.27051, 0.93617, -0.22451)),
-            hand_s0=np.array([0.10838, 0.00152, 0.04917]),
+            # Retuned for the test of issue 20 (the guarded close, a hold of 1000 N/m over the object's
+            # extent with 10 N*s/m, the followed grip; tuning seeds 10 and 11 at 2 ms, held out on seed
+            # 99): from that family (86.5 % held out) settled (87.5 %) and tuned once (100.0 %).
+            obj_R_hand0=_frame(x_axis=(-0.86865, -0.47283, -0.1479), z_axis=(-0.33191, 0.77706, -0.5348)),
+            hand_s0=np.array([0.10906, 0.00953, 0.04369]),
             band=(d["precision_band_min"], d["precision_band_max"]),
             **axis,
         ),
@@ -528,8 +545,11 @@ def _hammer_handle() -> list[dict]:
             # held out on the bare handle: its 0.15 kg take a 10 N grip, which leaves the handle
             # 1 mm off the palm, closing as a pinch); settled (79.2 %) and tuned with
             # INDEPENDENT_DRAWS, LOCAL_PASSES (91.7 %).
-            obj_R_hand0=_frame(x_axis=(0.45514, 0.71957, 0.52446), z_axis=(-0.84399, 0.53635, -0.00344)),
-            hand_s0=np.array([0.04994, -0.00292, 0.01413]),
+            # Retuned for the test of issue 20 (the guarded close, a hold of 1000 N/m over the object's
+            # extent with 10 N*s/m, the followed grip; tuning seeds 10 and 11 at 2 ms, held out on seed
+            # 99): from that family (94.8 % held out) settled (82.3 %) and tuned once (96.9 %).
+            obj_R_hand0=_frame(x_axis=(0.38903, 0.78367, 0.48428), z_axis=(-0.90886, 0.41234, 0.06285)),
+            hand_s0=np.array([0.07123, 0.00968, 0.01212]),
             band=(d["power_band_min"], d["power_band_max"]),
             **axis,
         ),

@@ -137,7 +137,7 @@ def test_a_replayed_race_chooses_what_the_race_chooses(runs):
 
 
 def test_the_default_race_keeps_a_selection_a_weaker_race_loses():
-    """The experiment's own draw of the bare handle, run 2, fixed offset (docs/mixture.md,
+    """The experiment's own draw of the bare handle, run 23, fixed offset (docs/mixture.md,
     "Racing"): the default race keeps the exact selection's combination and its optimum (ICL on
     validation set B within 1e-6 relative, means within 0.1 mm: the decision's "same model");
     a race of 2 steps keeping 3 attempts, less EM work, chooses another combination."""
@@ -147,7 +147,7 @@ def test_the_default_race_keeps_a_selection_a_weaker_race_loses():
     config = ExperimentConfig(objects=("hammer_handle",), algorithms=("fixed",))
     demos = demonstrate("hammer_handle", config.n_per_type,
                         seed=stage_seed(config.seed, "hammer_handle", "demonstrations"))
-    replay = replay_record(demos, "hammer_handle", 2, "fixed", [DEFAULT_RACE, (2, 3)], config)
+    replay = replay_record(demos, "hammer_handle", 23, "fixed", [DEFAULT_RACE, (2, 3)], config)
     default, weaker = replay["schedules"]
     assert default["same_choice"] and default["mean_shift_m"] <= 1e-4
     assert abs(default["icl_val_b"] - replay["exact_icl_val_b"]) <= 1e-6 * abs(replay["exact_icl_val_b"])

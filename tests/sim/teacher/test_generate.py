@@ -14,6 +14,7 @@ from graspaff.exceptions import InputError
 from graspaff.pipeline.commands import demonstrate as demonstrate_command
 from sim.objects import OBJECTS
 from sim.teacher import Demonstrations, Variability, demonstrate, grasp_families
+from sim.teacher.grasps import rest_on_object
 
 
 @pytest.fixture(scope="module")
@@ -152,10 +153,11 @@ def test_fixed_offset_averages_the_calibration_session(demos):
         cal = d.params["fixed_offset_calibration"]
         assert cal["n_grasps"] == 5 * len(d.grasp_names)
         np.testing.assert_allclose(cal["offset"], d.fixed_offset)
-        # the average of the types' offsets, to the measurement error and the wobble of 10-30
-        # grasps and the few millimetres along z by which resting on the object moves them
-        type_mean = np.mean([f.hand_s0 for f in grasp_families(name).values()], axis=0)
-        assert np.linalg.norm(d.fixed_offset - type_mean) < 0.015
+        # the average of the types' offsets as the hand rests on the object (a nominal posture that
+        # starts inside it is backed off along the palm normal, up to 15 mm for the bottle's base),
+        # to the measurement error and the wobble of 10-30 grasps (measured: 1.4-4.1 mm)
+        type_mean = np.mean([rest_on_object(name, f.nominal()).hand_s[0] for f in grasp_families(name).values()], axis=0)
+        assert np.linalg.norm(d.fixed_offset - type_mean) < 0.006
         assert np.linalg.norm(d.fixed_offset - type_mean) > 0.0
 
 
