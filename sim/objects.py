@@ -61,6 +61,12 @@ class ObjectSpec:
         return tuple(g.name for g in self.grasp_types)
 
     @property
+    def not_judgeable(self) -> dict[str, str]:
+        """Grasp type -> why the grasp test cannot judge it (:attr:`GraspType.not_judgeable`), for
+        the types that have a reason."""
+        return {g.name: g.not_judgeable for g in self.grasp_types if g.not_judgeable}
+
+    @property
     def kinds(self) -> tuple[Kind, ...]:
         """The orientation kind of each grasp type, ``"watson"`` or ``"girdle"``."""
         return tuple(g.kind for g in self.grasp_types)

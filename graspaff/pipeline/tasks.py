@@ -187,7 +187,7 @@ def bounds_task(task: dict) -> dict:
         "seed": seed,
         "grasp_protocol": grasp_protocol,
         "grasp_names": list(demos.grasp_names),
-        "not_judgeable": {t.name: t.not_judgeable for t in get_object(name).grasp_types if t.not_judgeable},
+        "not_judgeable": get_object(name).not_judgeable,
         "ceiling_auto": auto,
         "ceiling_own": own,
         "floor": floor,

@@ -81,7 +81,7 @@ def calibrate_object(object_name: str, n_per_type: int, *, seed: int = 0, n_thre
                                      grasp_protocol=grasp_protocol)
             for key, noise in (("noise_off", False), ("noise_on", True))}
     spec = get_object(object_name)
-    exempt = {t.name: t.not_judgeable for t in spec.grasp_types if t.not_judgeable}
+    exempt = spec.not_judgeable
     ok, grip_ok, limit = judge(runs["noise_off"], spec.mass * GRAVITY, exempt)
     return {**runs, "pass": ok, "grip_limit": limit, "grip_pass": grip_ok, "holding_exempt": exempt}
 

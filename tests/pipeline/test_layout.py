@@ -14,7 +14,7 @@ SUMMARY = {"success": 0.5, "ci": [0.4, 0.6], "reasons": {}}
 def _bounds(obj: str, **extra) -> dict:
     """Bounds as the bounds task writes them (``not_judgeable`` from the object's grasp types)."""
     names = [t.name for t in OBJECTS[obj].grasp_types]
-    unjudged = {t.name: t.not_judgeable for t in OBJECTS[obj].grasp_types if t.not_judgeable}
+    unjudged = OBJECTS[obj].not_judgeable
     auto = {**SUMMARY, "per_group": [{"trials": 10, "success": 0.95 - 0.05 * k, "ci": [0.5, 1.0]}
                                      for k in range(len(names))]}
     return {"object": obj, "grasp_names": names, "not_judgeable": unjudged, "ceiling_auto": auto,

@@ -49,7 +49,7 @@ def test_an_exempt_type_is_left_out_of_both_holding_counts_and_not_of_the_grip()
 
 
 def test_the_bottles_neck_pinch_is_the_only_exempt_type_and_the_table_names_it():
-    exempt = {(o.name, t.name): t.not_judgeable for o in OBJECTS.values() for t in o.grasp_types if t.not_judgeable}
+    exempt = {(o.name, t): why for o in OBJECTS.values() for t, why in o.not_judgeable.items()}
     assert list(exempt) == [("spray_bottle", "neck_precision")]
     summary = {"trials": 100, "n_type_true": 15, "median_grip_force": 20.0, "success": 0.4, "wilson_low": 0.3,
                "wilson_high": 0.5, "synergy": "precision", "reasons": {"ok": 40, "slip": 60},
