@@ -18,6 +18,17 @@ def _bounds_cache_in_tmp(tmp_path_factory):
         os.environ["GRASPAFF_CACHE"] = old
 
 
+def pytest_collection_modifyitems(items):
+    # The suite runs on every core (pytest-xdist, `-n auto --dist loadgroup` in pyproject.toml).
+    # A module whose tests share a module-scoped fixture (a calibration, a tiny experiment) runs
+    # on one worker, so the fixture is built once; every other test goes wherever a worker is free.
+    for item in items:
+        defs = getattr(item, "_fixtureinfo", None)
+        scopes = {d[-1].scope for d in defs.name2fixturedefs.values() if d} if defs else set()
+        if "module" in scopes:
+            item.add_marker(pytest.mark.xdist_group(item.module.__name__))
+
+
 def pytest_terminal_summary(terminalreporter, config):
     # pytest -q hides the header where pytest-randomly names the order's seed; a failure that
     # only one order shows must be reproducible from the log alone.

@@ -48,11 +48,12 @@ class Executor:
     def __enter__(self) -> "Executor":
         return self
 
-    def __exit__(self, *exc) -> None:
-        self.close()
+    def __exit__(self, exc_type, exc, tb) -> None:
+        self.close(abort=exc_type is not None)
 
-    def close(self) -> None:
-        """Release workers."""
+    def close(self, abort: bool = False) -> None:
+        """Release workers; ``abort`` (the ``with`` block ended by an exception: Ctrl-C, SIGTERM)
+        stops the tasks still running instead of waiting for results nobody will read."""
 
     def imap_unordered(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[tuple[Any, Any]]:
         """Yield ``(item, fn(item))`` as each task finishes; a task's exception is re-raised."""
@@ -102,7 +103,16 @@ class LocalExecutor(Executor):
             max_workers=self.workers, mp_context=multiprocessing.get_context("spawn")
         )
 
-    def close(self) -> None:
+    def close(self, abort: bool = False) -> None:
+        if abort:
+            # A running task cannot be cancelled, and shutdown() would wait for it (minutes of a
+            # grasp test, under a scheduler's grace period) only to drop its result.
+            terminate = getattr(self._pool, "terminate_workers", None)  # Python >= 3.14
+            if terminate is not None:
+                terminate()
+            else:
+                for process in list((self._pool._processes or {}).values()):
+                    process.terminate()
         self._pool.shutdown(wait=True, cancel_futures=True)
         for v, old in self._saved.items():
             if old is None:
@@ -155,7 +165,8 @@ class RayExecutor(Executor):
             self._owned = True
         self.workers = int(ray.cluster_resources().get("CPU", 1))
 
-    def close(self) -> None:
+    def close(self, abort: bool = False) -> None:
+        # imap_unordered has already cancelled what was still running (ray.cancel)
         if self._owned and self._ray.is_initialized():
             self._ray.shutdown()
 

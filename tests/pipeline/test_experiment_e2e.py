@@ -33,7 +33,9 @@ def comparable(records):
     return out
 
 
-@pytest.fixture(scope="module")
+# Session scope, though only this module uses it: a module fixture would keep the module's many
+# slow tests on one worker (tests/conftest.py); this way each worker builds the run once.
+@pytest.fixture(scope="session")
 def full_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("full")
     assert cli(["experiment", *TINY, "--workers", "2", "--out", str(out)]) == 0

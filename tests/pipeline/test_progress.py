@@ -3,6 +3,7 @@
 import io
 import math
 import os
+import time
 
 import pytest
 
@@ -59,6 +60,19 @@ def test_executor_specs_and_local_pool():
     with make_executor("local", 2) as ex:
         local = dict(ex.imap_unordered(math.factorial, items))
     assert serial == local == {i: math.factorial(i) for i in items}
+
+
+def test_an_interrupted_pool_stops_its_running_tasks():
+    """Ctrl-C or SIGTERM ends the with block with an exception: the pool's running tasks are
+    stopped, not waited for (their results would be dropped), so the command ends at once."""
+    t0 = time.monotonic()
+    with pytest.raises(KeyboardInterrupt):
+        with make_executor("local", 2) as ex:
+            for _ in ex.imap_unordered(time.sleep, [0.0, 120.0, 120.0]):
+                workers = list(ex._pool._processes.values())
+                raise KeyboardInterrupt
+    assert time.monotonic() - t0 < 60  # the tasks sleep 120 s
+    assert workers and not any(p.is_alive() for p in workers)
 
 
 def _blas_threads(_):
