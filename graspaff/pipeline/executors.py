@@ -52,8 +52,9 @@ class Executor:
         self.close(abort=exc_type is not None)
 
     def close(self, abort: bool = False) -> None:
-        """Release workers; ``abort`` (the ``with`` block ended by an exception: Ctrl-C, SIGTERM)
-        stops the tasks still running instead of waiting for results nobody will read."""
+        """Release workers; ``abort`` (the ``with`` block ended by an exception: Ctrl-C, SIGTERM, a
+        task that raised) stops the tasks still running instead of waiting for results nobody
+        will read."""
 
     def imap_unordered(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[tuple[Any, Any]]:
         """Yield ``(item, fn(item))`` as each task finishes; a task's exception is re-raised."""
