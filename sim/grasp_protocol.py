@@ -58,6 +58,12 @@ GRAVITY = 9.81
 # s: the step at which the verdicts are converged (1 ms against 0.25 ms, docs/sim.md "A verdict converged in
 # the time step"); the scenes' own 2 ms is not
 TIMESTEP = 0.001
+# Objects whose verdicts converge only at a finer step, run at TIMESTEP divided by their divisor. The
+# spray bottle: against a step 4x finer its verdicts agree on 95.0 % at 1 ms, 96.3 % at 0.5 ms and 97.3 % at
+# 0.25 ms (the criterion's 97 %; 300 mixed postures each against 0.0625 ms): its centre of mass hangs 17 cm
+# below the grip, so a push's step error in the turn of the grip carries it across the 2 cm limit
+# (docs/sim.md, "The spray bottle's own step"). The other objects converge at TIMESTEP.
+STEP_DIVISORS = (("spray_bottle", 4),)
 # The other hand's hold while the fingers close: a person's relaxed arm, whose endpoint stiffness is a few
 # hundred to about a thousand N/m with a damping of the order of 10 N s/m (Mussa-Ivaldi, Hogan & Bizzi 1985;
 # Tsuji et al. 1995; Dolan, Friedman & Nagurka 1993; docs/sim.md "A hold in SI units"), the same for every object
@@ -176,6 +182,11 @@ class GraspProtocol:
     timestep : float or None
         Simulation time step (s), default :data:`TIMESTEP`, the step at which the verdicts are
         converged; None: the scene's own (``models/mjcf/common/options.xml``, 2 ms).
+    step_divisors : tuple of (str, int)
+        Objects that run at a finer step: ``(object name, divisor)`` pairs, each object at
+        ``timestep`` (or the scene's own) divided by its divisor (default :data:`STEP_DIVISORS`,
+        the spray bottle at a quarter). A protocol at a finer ``timestep`` keeps the divisors,
+        so "the same test at a step 4x finer" is 4x finer for every object.
     contact_timeconst, contact_dampratio : float or None
         The contacts' ``solref`` (time constant in s, damping ratio) on every geom of the
         scene; None: each geom's own (``models/mjcf/common/defaults.xml``). MuJoCo holds the
@@ -249,6 +260,7 @@ class GraspProtocol:
     record_rate: float = RECORD_RATE
     max_speed: float = MAX_SPEED
     timestep: float | None = TIMESTEP
+    step_divisors: tuple[tuple[str, int], ...] = STEP_DIVISORS
     contact_timeconst: float | None = None
     contact_dampratio: float | None = None
     hold_stiffness: float | None = HOLD_STIFFNESS
@@ -281,6 +293,7 @@ class GraspProtocol:
         if self.hold_stiffness is None and self.hold_turn_stiffness is not None:
             raise ValueError(f"hold_turn_stiffness needs a hold_stiffness, got {self.hold_turn_stiffness!r} "
                              "and None")
+        _check_step_divisors(self.step_divisors)
         k = self.noslip_iterations
         if k is not None and (isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 0):
             raise ValueError(f"noslip_iterations must be None or a non-negative integer, got {k!r}")
@@ -316,9 +329,12 @@ class GraspProtocol:
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 raise ValueError(f"{name} must be a bool, got {getattr(self, name)!r}")
 
-    def step_on(self, scene_timestep: float) -> float:
-        """The time step (s) the test runs at on a scene whose own is ``scene_timestep``."""
-        return scene_timestep if self.timestep is None else self.timestep
+    def step_on(self, scene_timestep: float, object_name: str | None = None) -> float:
+        """The time step (s) the test runs ``object_name`` at on a scene whose own is
+        ``scene_timestep``: ``timestep`` (or the scene's), divided by the object's step divisor.
+        ``object_name`` None: the protocol's step before any divisor."""
+        step = scene_timestep if self.timestep is None else self.timestep
+        return step / dict(self.step_divisors).get(object_name, 1)
 
     def grip_force_target(self, mass: float, friction: float, lever_ratio: float = 0.0,
                           load: float | None = None) -> float:
@@ -330,6 +346,33 @@ class GraspProtocol:
         need = load * mass * GRAVITY / friction * (1.0 + lever_ratio)
         return self.grip_margin * need + self.grip_floor
 
+
+
+def _check_step_divisors(step_divisors: object) -> None:
+    if not isinstance(step_divisors, tuple):
+        raise ValueError(f"step_divisors must be a tuple of (object name, divisor) pairs, got {step_divisors!r}")
+    names = []
+    for pair in step_divisors:
+        ok = isinstance(pair, tuple) and len(pair) == 2 and isinstance(pair[0], str) and pair[0]
+        divisor = pair[1] if ok else None
+        if not ok or isinstance(divisor, bool) or not isinstance(divisor, (int, np.integer)) or divisor < 1:
+            raise ValueError(f"step_divisors: each item must be (object name, integer >= 1), got {pair!r}")
+        names.append(pair[0])
+    if len(set(names)) < len(names):
+        raise ValueError(f"step_divisors: an object is named twice in {step_divisors!r}")
+
+
+def _parse_step_divisors(value: str) -> tuple[tuple[str, int], ...]:
+    """``step_divisors`` from a command line: ``NAME:DIVISOR;...``, or empty / ``none`` for none."""
+    if value.lower() in ("", "none"):
+        return ()
+    pairs = []
+    for item in value.split(";"):
+        name, sep, divisor = item.partition(":")
+        if not sep or not divisor.strip().isdigit():
+            raise ValueError(f"step_divisors={value!r}: each item must be OBJECT:DIVISOR (an integer), got {item!r}")
+        pairs.append((name.strip(), int(divisor)))
+    return tuple(pairs)
 
 
 def _check_number(grasp_protocol: GraspProtocol, name: str, *, positive: bool) -> None:
@@ -365,7 +408,8 @@ inside the limits (:func:`sim.rest.rest_stops`). Every figure of the project res
 
 FORMER_PROTOCOL = GraspProtocol(
     grip_time=0.0, release_time=0.0, release="drop", human_grip=False, reference="settle", close_strength=1.0,
-    touch_response="yield", grip_control="set", timestep=None, hold_stiffness=None, hold_damping=None
+    touch_response="yield", grip_control="set", timestep=None, step_divisors=(), hold_stiffness=None,
+    hold_damping=None
 )
 """The test the project used before the reference, for comparison only (``docs/sim.md``): the
 weld dropped at once after the close, the fingers' full squeeze, motion judged from the
@@ -393,8 +437,9 @@ def parse_protocol(text: str) -> GraspProtocol:
     ``NAME:field=value,...``, that protocol with some fields of :class:`GraspProtocol` replaced.
 
     A boolean field reads ``1``/``true``/``yes`` as true and anything else as false, a string
-    field takes the text as it is, a number field the number (converted to the field's type), and
-    a field that may be None (``timestep``, the hold's, ...) reads ``none`` as None: the scene's own.
+    field takes the text as it is, a number field the number (converted to the field's type), a
+    field that may be None (``timestep``, the hold's, ...) reads ``none`` as None: the scene's own,
+    and ``step_divisors`` reads ``OBJECT:DIVISOR;...`` (empty or ``none``: no object runs finer).
 
     Raises
     ------
@@ -417,7 +462,9 @@ def parse_protocol(text: str) -> GraspProtocol:
         if key in changes:  # which one was meant is not ours to guess
             raise ValueError(f"{text!r} gives the field {key} twice")
         current = getattr(grasp_protocol, key)
-        if value.lower() == "none" and "None" in str(_annotation(key)):
+        if key == "step_divisors":
+            changes[key] = _parse_step_divisors(value)
+        elif value.lower() == "none" and "None" in str(_annotation(key)):
             changes[key] = None
         elif isinstance(current, bool):
             changes[key] = value.lower() in ("1", "true", "yes")

@@ -459,14 +459,14 @@ def _results(
 def _with_options(scene: Scene, grasp_protocol: GraspProtocol) -> Scene:
     """The scene, or a copy with the protocol's friction scale, time step and contact model."""
     p = grasp_protocol
-    options = (p.timestep, p.contact_timeconst, p.contact_dampratio, p.impratio, p.noslip_iterations,
+    step = p.step_on(scene.model.opt.timestep, scene.name)
+    options = (p.contact_timeconst, p.contact_dampratio, p.impratio, p.noslip_iterations,
                p.hold_stiffness, p.hold_damping, p.hold_turn_damping)
-    if p.friction_scale == 1.0 and all(option is None for option in options):
+    if p.friction_scale == 1.0 and step == scene.model.opt.timestep and all(option is None for option in options):
         return scene
     model = scene.model.__copy__()
     model.geom_friction[:, 0] *= p.friction_scale
-    if p.timestep is not None:
-        model.opt.timestep = p.timestep
+    model.opt.timestep = step
     if p.contact_timeconst is not None:
         model.geom_solref[:, 0] = p.contact_timeconst
     if p.contact_dampratio is not None:

@@ -47,7 +47,7 @@ and the other levers are pinned by the rest criterion's own tests (tests/sim/tes
 def record_step(obj: str) -> float:
     """The time step (s) of the records of ``obj``: the reference protocol's on its scene, one
     sample per step."""
-    return REFERENCE_PROTOCOL.step_on(load_scene(obj).model.opt.timestep)
+    return REFERENCE_PROTOCOL.step_on(load_scene(obj).model.opt.timestep, obj)
 
 
 def _records(obj: str, mix: dict[str, np.ndarray], n_threads: int | None) -> dict[str, np.ndarray]:

@@ -39,7 +39,8 @@ def _label(setting: str, timestep: float) -> str:
 
 def setting_step(setting: str, scene_step: float) -> float:
     """The time step a setting runs at: its own ``timestep=``, else the default protocol's (the
-    scene's when that is ``none``)."""
+    scene's when that is ``none``), before an object's step divisor (which the finer reference
+    keeps, so it is as many times finer for that object too)."""
     return parse_protocol(f"default:{setting}" if setting else "default").step_on(scene_step)
 
 

@@ -109,6 +109,9 @@ def test_the_contact_model_and_the_hold_are_the_protocols():
     assert _with_options(scene, FORMER_PROTOCOL) is scene  # the scene's own step and hold
     default = _with_options(scene, DEFAULT_PROTOCOL).model
     assert default.opt.timestep == 0.001 and scene.model.opt.timestep == 0.002
+    bottle = load_scene("spray_bottle")  # the object with a step divisor
+    assert _with_options(bottle, DEFAULT_PROTOCOL).model.opt.timestep == 0.00025
+    assert _with_options(bottle, FORMER_PROTOCOL) is bottle
     # a person's relaxed hold, 1000 N/m and 10 N s/m, over the object's extent
     np.testing.assert_array_equal(default.actuator_gainprm[scene.hold_act, :3],
                                   hold_gains(scene.hold_inertia, 1000.0, damping=10.0))

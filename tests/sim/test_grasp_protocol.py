@@ -29,6 +29,41 @@ def test_none_gives_an_optional_field_back_to_the_scene():
         parse_protocol("default:push_load=none")
 
 
+def test_an_object_with_a_step_divisor_runs_finer_at_every_step():
+    from sim.grasp_protocol import DEFAULT_PROTOCOL, FORMER_PROTOCOL, REFERENCE_PROTOCOL
+
+    # the spray bottle converges only at a quarter of the others' step (docs/sim.md)
+    for proto in (DEFAULT_PROTOCOL, REFERENCE_PROTOCOL):
+        assert proto.step_on(0.002, "spray_bottle") == 0.00025 and proto.step_on(0.002, "hammer") == 0.001
+    assert FORMER_PROTOCOL.step_on(0.002, "spray_bottle") == 0.002  # the former test ran every scene at its own
+    finer = parse_protocol("default:timestep=0.00025")  # "4x finer" is 4x finer for the bottle too
+    assert finer.step_on(0.002, "spray_bottle") == 0.0000625 and finer.step_on(0.002, "plate") == 0.00025
+    own = parse_protocol("default:timestep=none")
+    assert own.step_on(0.002, "spray_bottle") == 0.0005 and own.step_on(0.002) == 0.002
+    assert parse_protocol("default:step_divisors=none").step_on(0.002, "spray_bottle") == 0.001
+    assert parse_protocol("default:step_divisors=").step_divisors == ()
+    assert parse_protocol("default:step_divisors=plate:2;spoon:3").step_divisors == (("plate", 2), ("spoon", 3))
+
+
+@pytest.mark.parametrize("text, message", [
+    ("default:step_divisors=plate", "each item must be OBJECT:DIVISOR \\(an integer\\), got 'plate'"),
+    ("default:step_divisors=plate:x", "each item must be OBJECT:DIVISOR"),
+    ("default:step_divisors=plate:0", "each item must be \\(object name, integer >= 1\\), got \\('plate', 0\\)"),
+    ("default:step_divisors=plate:2;plate:3", "an object is named twice"),
+])
+def test_bad_step_divisors_are_refused_with_the_item(text, message):
+    with pytest.raises(ValueError, match=message):
+        parse_protocol(text)
+
+
+def test_step_divisors_must_be_pairs():
+    from sim.grasp_protocol import GraspProtocol
+
+    for bad in ([("plate", 2)], (("plate", 2.0),), (("", 2),), (("plate", True),), (("plate",),)):
+        with pytest.raises(ValueError, match="step_divisors"):
+            GraspProtocol(step_divisors=bad)
+
+
 @pytest.mark.parametrize("text, message", [
     ("default:close_strength=1.5", "close_strength must be a fraction of the force limits in \\(0, 1\\], got 1.5"),
     ("default:close_strength=0", "close_strength must be finite and positive, got 0.0"),
