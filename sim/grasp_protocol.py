@@ -59,8 +59,8 @@ GRAVITY = 9.81
 # the time step"); the scenes' own 2 ms is not
 TIMESTEP = 0.001
 # Objects whose verdicts converge only at a finer step, run at TIMESTEP divided by their divisor. The
-# spray bottle: against a step 4x finer its verdicts agree on 95.0 % at 1 ms, 96.3 % at 0.5 ms and 97.3 % at
-# 0.25 ms (the criterion's 97 %; 300 mixed postures each against 0.0625 ms): its centre of mass hangs 17 cm
+# spray bottle: on 300 mixed postures its verdicts agree with those at 0.0625 ms on 95.0 % at 1 ms, 96.3 % at
+# 0.5 ms and 97.3 % at 0.25 ms (the criterion's 97 % against a step 4x finer): its centre of mass hangs 17 cm
 # below the grip, so a push's step error in the turn of the grip carries it across the 2 cm limit
 # (docs/sim.md, "The spray bottle's own step"). The other objects converge at TIMESTEP.
 STEP_DIVISORS = (("spray_bottle", 4),)
