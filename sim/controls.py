@@ -54,17 +54,28 @@ def initial_states(scene: Scene, obj_p_hand: np.ndarray, obj_q_hand: np.ndarray,
     return states
 
 
-def set_state(scene: Scene, data: mujoco.MjData, state: np.ndarray, control: np.ndarray) -> None:
+def set_state(
+    scene: Scene, data: mujoco.MjData, state: np.ndarray, control: np.ndarray, *, dynamics: bool = True
+) -> None:
     """Put ``data`` at a full physics ``state`` under one control row and run ``mj_forward``.
 
     Neither the controls nor the solver's warm start are part of the state: both are set here
     (warm start zero, as every rollout starts), or forces read afterwards would depend on
     whatever this ``MjData`` simulated before.
+
+    ``dynamics=False`` runs only ``mj_kinematics`` and ``mj_collision``: the poses and contacts
+    (their distances the same bits as ``mj_forward``'s) without the constraint solve that
+    ``mj_forward`` spends most of its time on, for callers that read geometry, not forces
+    (placing a hand: :func:`sim.placement.placement_report`).
     """
     mujoco.mj_setState(scene.model, data, state, STATE_SPEC)
     mujoco.mj_setState(scene.model, data, control, CONTROL_SPEC)
     data.qacc_warmstart[:] = 0.0
-    mujoco.mj_forward(scene.model, data)
+    if dynamics:
+        mujoco.mj_forward(scene.model, data)
+    else:
+        mujoco.mj_kinematics(scene.model, data)
+        mujoco.mj_collision(scene.model, data)
 
 
 def closing_targets(scene: Scene, synergy: str) -> np.ndarray:

@@ -50,10 +50,11 @@ def placement_report(
     scene: Scene, data: mujoco.MjData, obj_p_hand: np.ndarray, obj_q_hand: np.ndarray
 ) -> tuple[float, int]:
     """(deepest hand–object penetration in m, hand bodies touching the object) of one posture at
-    placement, fingers open; leaves ``data`` at that placement (after ``mj_forward``)."""
+    placement, fingers open; leaves ``data`` at that placement, its poses and contacts computed
+    (``mj_kinematics`` and ``mj_collision``, not forces)."""
     open_hand = synergy_vector(OPEN, scene.hand_actuators, scene.hand)
     state = initial_states(scene, obj_p_hand[None], obj_q_hand[None], data)[0]
-    set_state(scene, data, state, hold_control(scene, open_hand, 0.0, obj_p_hand, obj_q_hand, "drop"))
+    set_state(scene, data, state, hold_control(scene, open_hand, 0.0, obj_p_hand, obj_q_hand, "drop"), dynamics=False)
     sel, geoms = hand_object_contacts(scene, data)
     if sel.size == 0:
         return 0.0, 0
@@ -64,8 +65,8 @@ def placement_report(
 def palm_clearance_in(scene: Scene, data: mujoco.MjData) -> float:
     """Shortest distance (m) from the palm's skin to the object along the palm normal, over a
     grid of ``palm_rays`` x ``palm_rays`` points inset ``palm_ray_inset`` (along, across) from
-    the palm's edges (the scene's :class:`~sim.hand_contract.HandSpec`), in ``data`` (after
-    ``mj_forward``); ``inf`` when no ray meets the object.
+    the palm's edges (the scene's :class:`~sim.hand_contract.HandSpec`), in ``data`` (its geom
+    poses computed, e.g. by :func:`placement_report`); ``inf`` when no ray meets the object.
 
     The human-like hand's grid (5 x 5: 2 cm apart along the palm, 1.25 cm across) stays 5 mm
     inside the palm's wrist and finger ends and 15 mm inside its sides: a ray at a side edge

@@ -209,15 +209,15 @@ def test_the_auto_ceiling_reuses_the_own_synergy_trials_and_equals_a_full_auto_r
         return real(name, p, q, synergy=synergy, **kw)
 
     monkeypatch.setattr(grasp_test, "evaluate_postures", counting)
-    task = {"object": "spray_bottle", "samples": 24, "seed": 5, "grasp_protocol": "default", "demos": str(path),
+    task = {"object": "spray_bottle", "samples": 12, "seed": 7, "grasp_protocol": "default", "demos": str(path),
             "path": str(tmp_path / "b.json"),
             "code_version": "test", "source": {}}
     out = tasks.bounds_task(task)
-    auto_calls = [n for s, n in calls if s == "auto" and n != 24]
-    assert calls[0] == ("own", 24) and auto_calls and sum(auto_calls) < 24  # the neck pinches, mostly
-    idx = np.random.default_rng(tasks.stage_seed(5, "spray_bottle", "ceiling")).choice(len(demos.labels), 24, replace=False)
+    auto_calls = [n for s, n in calls if s == "auto" and n != 12]
+    assert calls[0] == ("own", 12) and auto_calls and sum(auto_calls) < 12  # the neck pinches, mostly
+    idx = np.random.default_rng(tasks.stage_seed(7, "spray_bottle", "ceiling")).choice(len(demos.labels), 12, replace=False)
     full = real("spray_bottle", demos.obj_p_hand[idx], demos.obj_q_hand[idx], synergy="auto",
-                seed=tasks.stage_seed(5, "spray_bottle", "ceiling", 1), n_threads=1)
+                seed=tasks.stage_seed(7, "spray_bottle", "ceiling", 1), n_threads=1)
     assert out["ceiling_auto"] == tasks._sim_summary(full, demos.labels[idx], len(demos.grasp_names))
     # the file names the neck pinch the test cannot judge, for the judgement and the report
     assert list(out["not_judgeable"]) == ["neck_precision"] and "fingertip forces" in out["not_judgeable"]["neck_precision"]

@@ -377,16 +377,20 @@ def _assert_same_results(got_results, want_results) -> None:
 
 
 def test_as_auto_equals_a_full_auto_run_and_simulates_only_what_auto_closes_otherwise():
+    from sim.grasp_protocol import DEFAULT_PROTOCOL
     from sim.teacher import demonstrate
 
+    # the bottle at the base step (a quarter of its own steps): the equality is the bookkeeping's,
+    # and as_auto must re-run what it re-runs under the protocol recorded in the results
+    base_step = dataclasses.replace(DEFAULT_PROTOCOL, step_divisors=())
     d = demonstrate("spray_bottle", 60, noise=False, seed=4)
     pick = np.concatenate([np.flatnonzero(d.labels == k)[::20] for k in range(len(d.grasp_names))])
     own = [d.synergies[d.labels[i]] for i in pick]
     p, q = d.obj_p_hand[pick], d.obj_q_hand[pick]
-    res = sim.evaluate_postures("spray_bottle", p, q, synergy=own, seed=3, n_threads=2)
+    res = sim.evaluate_postures("spray_bottle", p, q, synergy=own, seed=3, n_threads=2, grasp_protocol=base_step)
     assert (res.closed_with != [sim.auto_synergy(c) for c in res.palm_clearance]).any()  # the neck pinches
     derived = grasp_test.as_auto(res, p, q, n_threads=2)
-    full = sim.evaluate_postures("spray_bottle", p, q, synergy="auto", seed=3, n_threads=2)
+    full = sim.evaluate_postures("spray_bottle", p, q, synergy="auto", seed=3, n_threads=2, grasp_protocol=base_step)
     _assert_same_results(derived, full)
     with pytest.raises(ValueError, match="obj_p_hand"):
         grasp_test.as_auto(res, p[:-1], q[:-1])
