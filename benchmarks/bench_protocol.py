@@ -12,7 +12,8 @@ stage by stage, and one grasp trial's step split by MuJoCo's own timers (not a t
    perfect packing: (runs x the run tasks + the bounds + the demonstrations) / workers (the
    bounds are paid once per grasp protocol, code and library versions: the bounds cache).
 2. *Profile.* Each object's family fixtures (``tests/sim/fixtures/known_good``), each stepped
-   through one trial of the reference protocol's phases on one ``MjData`` (close held, grip,
+   through one trial of the reference protocol's phases on one ``MjData`` of the scene as that
+   protocol runs it (its time step, contacts and hold; close held, grip,
    ramped release, settle, one 1 s push; the grip's scaled force limits are left out: they
    change forces, not the work of a step), replayed from the grasp test's own state and control
    builders (``sim.controls``), with MuJoCo's timers (``MjData.timer``) summed: the share of a
@@ -42,6 +43,7 @@ from graspaff.pipeline.layout import read_bounds
 from graspaff.pipeline.runner import run_experiment
 from sim.controls import STATE_SPEC, closing_targets, hold_control, initial_states, push_control, release_control
 from sim.grasp_protocol import REFERENCE_PROTOCOL, PhaseSteps
+from sim.grasp_test import protocol_scene
 from sim.objects import OBJECTS
 from sim.scene import load_scene
 from sim.teacher import demonstrate
@@ -98,7 +100,8 @@ def profile(object_name: str) -> dict[str, float]:
     """Seconds per step in each of :data:`TIMERS`, over the object's family fixture trials."""
     fixture = json.loads((FIXTURES / f"{object_name}.json").read_text())["postures"]
     postures = [x for x in fixture if x.get("family")] or fixture
-    scene = load_scene(object_name)
+    # the scene as the test runs it: the protocol's step (the bottle's finer), contacts and hold
+    scene = protocol_scene(load_scene(object_name), REFERENCE_PROTOCOL)
     model = scene.model
     data = mujoco.MjData(model)
     steps = PhaseSteps.of(REFERENCE_PROTOCOL, model.opt.timestep)

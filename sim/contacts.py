@@ -1,7 +1,7 @@
 """The hand's contacts with the object: which parts touch, how hard, where, and the grasp class.
 
-Every function that reads an ``MjData`` expects it after ``mj_forward`` (the contacts of its
-current state).
+Every function here reads the contacts of an ``MjData``'s current state (after ``mj_collision``,
+which ``mj_forward`` runs); those that read forces need ``mj_forward``.
 """
 
 from __future__ import annotations

@@ -351,15 +351,17 @@ class GraspProtocol:
 def _check_step_divisors(step_divisors: object) -> None:
     if not isinstance(step_divisors, tuple):
         raise ValueError(f"step_divisors must be a tuple of (object name, divisor) pairs, got {step_divisors!r}")
-    names = []
     for pair in step_divisors:
-        ok = isinstance(pair, tuple) and len(pair) == 2 and isinstance(pair[0], str) and pair[0]
-        divisor = pair[1] if ok else None
-        if not ok or isinstance(divisor, bool) or not isinstance(divisor, (int, np.integer)) or divisor < 1:
+        if not (isinstance(pair, tuple) and len(pair) == 2 and _is_step_divisor(*pair)):
             raise ValueError(f"step_divisors: each item must be (object name, integer >= 1), got {pair!r}")
-        names.append(pair[0])
+    names = [name for name, _ in step_divisors]
     if len(set(names)) < len(names):
         raise ValueError(f"step_divisors: an object is named twice in {step_divisors!r}")
+
+
+def _is_step_divisor(name: object, divisor: object) -> bool:
+    integer = isinstance(divisor, (int, np.integer)) and not isinstance(divisor, bool)
+    return isinstance(name, str) and bool(name) and integer and divisor >= 1
 
 
 def _parse_step_divisors(value: str) -> tuple[tuple[str, int], ...]:

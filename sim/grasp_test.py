@@ -350,7 +350,7 @@ def run_trials(
     (``load_scene(object_name, hand)``).
     """
     n = obj_p_hand.shape[0]
-    scene = _with_options(scene, grasp_protocol)
+    scene = protocol_scene(scene, grasp_protocol)
     model = scene.model
     steps = PhaseSteps.of(grasp_protocol, model.opt.timestep)
     datas = tuple(mujoco.MjData(model) for _ in range(n_threads))
@@ -456,8 +456,9 @@ def _results(
     )
 
 
-def _with_options(scene: Scene, grasp_protocol: GraspProtocol) -> Scene:
-    """The scene, or a copy with the protocol's friction scale, time step and contact model."""
+def protocol_scene(scene: Scene, grasp_protocol: GraspProtocol) -> Scene:
+    """The scene as ``grasp_protocol`` runs it: ``scene`` itself, or a copy with the protocol's
+    friction scale, time step (:meth:`GraspProtocol.step_on`), contact model and hold."""
     p = grasp_protocol
     step = p.step_on(scene.model.opt.timestep, scene.name)
     options = (p.contact_timeconst, p.contact_dampratio, p.impratio, p.noslip_iterations,
@@ -896,7 +897,7 @@ def close_hand(
     """
     p, q = check_postures(obj_p_hand, obj_q_hand)
     grasp_protocol = get_protocol(grasp_protocol)
-    scene = _with_options(load_scene(object_name, hand), grasp_protocol)
+    scene = protocol_scene(load_scene(object_name, hand), grasp_protocol)
     steps = PhaseSteps.of(grasp_protocol, scene.model.opt.timestep)
     data = mujoco.MjData(scene.model)
     (name,) = _check_synergy(synergy, 1)

@@ -102,23 +102,23 @@ def test_the_time_step_and_the_segments_are_the_protocols(hammer):
 
 
 def test_the_contact_model_and_the_hold_are_the_protocols():
-    from sim.grasp_test import _with_options
+    from sim.grasp_test import protocol_scene
     from sim.scene import hold_gains
 
     scene = load_scene("spoon")
-    assert _with_options(scene, FORMER_PROTOCOL) is scene  # the scene's own step and hold
-    default = _with_options(scene, DEFAULT_PROTOCOL).model
+    assert protocol_scene(scene, FORMER_PROTOCOL) is scene  # the scene's own step and hold
+    default = protocol_scene(scene, DEFAULT_PROTOCOL).model
     assert default.opt.timestep == 0.001 and scene.model.opt.timestep == 0.002
     bottle = load_scene("spray_bottle")  # the object with a step divisor
-    assert _with_options(bottle, DEFAULT_PROTOCOL).model.opt.timestep == 0.00025
-    assert _with_options(bottle, FORMER_PROTOCOL) is bottle
+    assert protocol_scene(bottle, DEFAULT_PROTOCOL).model.opt.timestep == 0.00025
+    assert protocol_scene(bottle, FORMER_PROTOCOL) is bottle
     # a person's relaxed hold, 1000 N/m and 10 N s/m, over the object's extent
     np.testing.assert_array_equal(default.actuator_gainprm[scene.hold_act, :3],
                                   hold_gains(scene.hold_inertia, 1000.0, damping=10.0))
     changed = dataclasses.replace(DEFAULT_PROTOCOL, contact_timeconst=0.01, contact_dampratio=0.8, impratio=3.0,
                                   noslip_iterations=2, hold_stiffness=500.0, hold_turn_stiffness=1.0,
                                   hold_damping=10.0, hold_turn_damping=0.02)
-    model = _with_options(scene, changed).model
+    model = protocol_scene(scene, changed).model
     assert model is not scene.model and scene.model.opt.impratio == 10.0  # the cached scene is untouched
     np.testing.assert_array_equal(model.geom_solref, np.tile([0.01, 0.8], (model.ngeom, 1)))
     assert (model.opt.impratio, model.opt.noslip_iterations) == (3.0, 2)

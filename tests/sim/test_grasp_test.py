@@ -355,7 +355,7 @@ def test_with_rows_replaces_the_masked_rows_in_order():
 def _batch(name: str, grasp_protocol):
     """(scene, the grasp test's batch context with one thread, its data) of ``name``, the scene with
     the protocol's time step, hold and contact model as the test runs it."""
-    scene = grasp_test._with_options(load_scene(name), grasp_protocol)
+    scene = grasp_test.protocol_scene(load_scene(name), grasp_protocol)
     data = mujoco.MjData(scene.model)
     runner = rollout.Rollout(nthread=0)
     try:
