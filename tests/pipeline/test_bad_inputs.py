@@ -364,6 +364,21 @@ def _(c):
     return cli_error(["report", c.experiment(), "--out", c.case / "plain" / "rep"])
 
 
+@case("report-several-without-out", "`report DIR DIR2` without `--out`",
+      r"out: several folders make one report: give its folder with --out")
+def _(c):
+    exp = c.experiment()
+    return cli_error(["report", exp, exp])
+
+
+@case("report-object-in-two", "`report DIR DIR --out R`: the same object's results in both folders",
+      r"results_dir: 'hammer' has results in both .* and .*: a report takes each object from one folder")
+def _(c):
+    exp = c.experiment()
+    shutil.copytree(exp, c.case / "exp2")
+    return cli_error(["report", exp, c.case / "exp2", "--out", c.case / "rep"])
+
+
 # --------------------------------------------------------------------------- model JSON
 
 

@@ -236,3 +236,33 @@ def test_a_folder_in_the_present_format_gives_the_same_report(results_dir, tmp_p
     texts = [write_report(d, tmp_path / f"rep_{d.name}").read_text().splitlines() for d in (results_dir, new)]
     same = [[ln for ln in t if not ln.startswith(("Results folder:", "Report written in"))] for t in texts]
     assert same[0] == same[1]
+
+
+@pytest.mark.filterwarnings("ignore:Precision loss occurred")
+def test_folders_that_share_no_object_make_the_report_of_their_union(results_dir, tmp_path):
+    """The module's folder split by object (the hammer with its bounds and invocations, the plate
+    alone) reports every table and figure as the whole folder does, and names both folders with
+    their own regenerating commands; an object in two folders is refused, naming both."""
+    lines = read_jsonl(results_dir / "results.jsonl")
+    parts = {obj: tmp_path / obj for obj in ("hammer", "plate")}
+    for obj, folder in parts.items():
+        atomic_write_text(folder / "results.jsonl", "".join(json.dumps(r, sort_keys=True) + "\n"
+                                                            for r in lines if r["object"] == obj))
+        (folder / "invocations.jsonl").write_text(json.dumps({"wall_s": 4.0 if obj == "plate" else 12.5}) + "\n")
+    atomic_write_json(bounds_path(parts["hammer"], "hammer"), read_bounds(results_dir)["hammer"])
+    whole = write_report(results_dir, tmp_path / "rep_whole").read_text()
+    union = write_report([parts["plate"], parts["hammer"]], tmp_path / "rep_union").read_text()
+
+    def body(text):
+        return [ln for ln in text.split("Log-likelihoods are w.r.t.")[1].splitlines() if not ln.startswith("Report written")]
+
+    assert body(union) == body(whole)
+    assert sorted(p.name for p in (tmp_path / "rep_union").iterdir()) == sorted(p.name for p in (tmp_path / "rep_whole").iterdir())
+    assert f"## Folder `{parts['plate']}`: plate" in union and f"## Folder `{parts['hammer']}`: hammer" in union
+    assert "--objects plate --algorithms learned,fixed,fixed-best --runs 3" in union
+    assert "--objects hammer --algorithms learned,fixed,fixed-best --runs 3" in union
+    assert "Wall time of the invocations: 4.0 s" in union and "Wall time of the invocations: 12.5 s" in union
+    with pytest.raises(ValueError, match=rf"'hammer' has results in both {re.escape(str(results_dir))} and "
+                                         rf"{re.escape(str(parts['hammer']))}"):
+        write_report([results_dir, parts["hammer"]], tmp_path / "rep_overlap")
+    assert not (tmp_path / "rep_overlap").exists()

@@ -128,17 +128,34 @@ def _killed(invocations: list[dict]) -> str:
     return f", {n} killed without warning or still running: their wall time runs to their last finished task" if n else ""
 
 
-def header_section(src: Path, records: list[ResultsRecord], config: dict[str, Any] | None,
-                   invocations: list[dict], objs: list[str], algs: list[str]) -> list[str]:
-    """Title, provenance (folder, code and library versions, machine, times), parameters and
-    the command that regenerates the folder."""
+def header_section(folders: Sequence[tuple[Path, list[ResultsRecord], dict[str, Any] | None, list[dict]]],
+                   objs: list[str], algs: list[str]) -> list[str]:
+    """Title and, for each folder (its path, records, config and invocations), its provenance
+    (code and library versions, machine, times), parameters and the command that regenerates it."""
+    lines = ["# graspaff experiment report", ""]
+    if len(folders) > 1:
+        lines += [f"Made from {len(folders)} results folders that share no object: each object's numbers, "
+                  "bounds and figures are those of its own folder, and every comparison is within one "
+                  "object.", ""]
+    for src, records, config, invocations in folders:
+        own = [o for o in objs if any(r.object == o for r in records)]
+        if len(folders) > 1:
+            lines += [f"## Folder `{src}`: {', '.join(own)}", ""]
+        lines += _provenance(src, records, config, invocations, own, [a for a in algs if any(r.algorithm == a for r in records)])
+    return lines + [
+        "Log-likelihoods are w.r.t. Lebesgue measure on positions (m³) times the uniform probability "
+        "measure on S³ for orientations; test CLL is the sum over the test draw.",
+        "",
+    ]
+
+
+def _provenance(src: Path, records: list[ResultsRecord], config: dict[str, Any] | None,
+                invocations: list[dict], objs: list[str], algs: list[str]) -> list[str]:
     fingerprint = (config or {}).get("fingerprint") or records[0].params
     versions = sorted({r.code_version for r in records})
     n_runs = {o: len({r.run for r in records if r.object == o}) for o in objs}
     command = reproduce_command(fingerprint, objs, algs, 1 + max(r.run for r in records))
     return [
-        "# graspaff experiment report",
-        "",
         f"Results folder: `{src}`  ",
         f"Code version: {', '.join(f'`{v}`' for v in versions)}  ",
         f"Library versions: {'; '.join(f'`{v}`' for v in library_sets(config, records))}  ",
@@ -166,9 +183,6 @@ def header_section(src: Path, records: list[ResultsRecord], config: dict[str, An
         + "".join(f"; code older than the `--{flag}` flag has no `--{flag} {OFF}` and {what}"
                   for flag, what in (("race", "always selects exactly"), ("sequential", "simulates every posture"))
                   if f"--{flag} {OFF}" in command) + ").",
-        "",
-        "Log-likelihoods are w.r.t. Lebesgue measure on positions (m³) times the uniform probability "
-        "measure on S³ for orientations; test CLL is the sum over the test draw.",
         "",
     ]
 
