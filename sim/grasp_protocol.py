@@ -329,6 +329,13 @@ class GraspProtocol:
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 raise ValueError(f"{name} must be a bool, got {getattr(self, name)!r}")
 
+    @classmethod
+    def from_dict(cls, fields: dict) -> GraspProtocol:
+        """The protocol of ``dataclasses.asdict(protocol)``, also after a JSON round trip (which
+        turns the ``step_divisors`` pairs into lists)."""
+        pairs = fields.get("step_divisors", ())  # a record made before the field ran every object at one step
+        return cls(**{**fields, "step_divisors": tuple(tuple(pair) for pair in pairs)})
+
     def step_on(self, scene_timestep: float, object_name: str | None = None) -> float:
         """The time step (s) the test runs ``object_name`` at on a scene whose own is
         ``scene_timestep``: ``timestep`` (or the scene's), divided by the object's step divisor.

@@ -511,7 +511,7 @@ def as_auto(results: GraspResults, obj_p_hand: ArrayLike, obj_q_hand: ArrayLike,
         # an imported object is named by its folder (results of before the key: by its name)
         rerun = evaluate_postures(results.meta.get("object", results.object_name), p[other], q[other], synergy="auto",
                                   seed=results.meta["seed"],
-                                  n_threads=n_threads, grasp_protocol=GraspProtocol(**results.meta["protocol"]),
+                                  n_threads=n_threads, grasp_protocol=GraspProtocol.from_dict(results.meta["protocol"]),
                                   hand=hand)  # fmt: skip
         merged = results.with_rows(other, rerun)
     return dataclasses.replace(merged, synergy=np.full(len(results), "auto"))

@@ -84,3 +84,18 @@ def test_the_close_and_the_reference_refuse_what_they_cannot_mean(text, message)
     with pytest.raises(ValueError, match=message):
         parse_protocol(text)
     assert parse_protocol("default:close_strength=1").close_strength == 1.0  # the edge is allowed
+
+
+def test_a_protocol_comes_back_from_its_record_after_a_json_round_trip():
+    import dataclasses
+    import json
+
+    from sim.grasp_protocol import PROTOCOLS, GraspProtocol
+
+    for protocol in PROTOCOLS.values():
+        record = json.loads(json.dumps(dataclasses.asdict(protocol)))
+        assert GraspProtocol.from_dict(record) == protocol
+    # a record of before the field ran every object at its one step
+    record = dataclasses.asdict(PROTOCOLS["default"])
+    del record["step_divisors"]
+    assert GraspProtocol.from_dict(record).step_divisors == ()

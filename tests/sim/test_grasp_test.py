@@ -697,3 +697,14 @@ def test_the_release_reference_judges_motion_from_the_pose_at_the_start_of_the_r
         assert results[reference].settle_displacement[0] == pytest.approx(moved.max(), rel=1e-9)
         assert results[reference].settle_rotation[0] == pytest.approx(turned.max(), rel=1e-9)
     assert results["release"].settle_displacement[0] != results["placement"].settle_displacement[0]
+
+
+def test_as_auto_takes_results_read_back_from_json(hammer_known_good):
+    """The protocol in the results' meta is rebuilt after a JSON round trip (its step divisors
+    come back as lists), so results read from a file can be completed as "auto"."""
+    fixture = hammer_known_good("precision")[:1] + hammer_known_good("power")[:1]
+    p, q = np.array([x["obj_p_hand"] for x in fixture]), np.array([x["obj_q_hand"] for x in fixture])
+    res = sim.evaluate_postures("hammer", p, q, synergy="power", seed=3, n_threads=1)
+    back = GraspResults.from_dict(json.loads(res.to_json()))
+    assert (back.closed_with != [sim.auto_synergy(c) for c in back.palm_clearance]).any()  # something to re-run
+    _assert_same_results(grasp_test.as_auto(back, p, q, n_threads=1), grasp_test.as_auto(res, p, q, n_threads=1))
