@@ -266,3 +266,19 @@ def test_folders_that_share_no_object_make_the_report_of_their_union(results_dir
                                          rf"{re.escape(str(parts['hammer']))}"):
         write_report([results_dir, parts["hammer"]], tmp_path / "rep_overlap")
     assert not (tmp_path / "rep_overlap").exists()
+
+
+@pytest.mark.filterwarnings("ignore:Precision loss occurred")
+def test_a_folder_whose_objects_reached_different_runs_is_regenerated_as_it_is(results_dir, tmp_path):
+    """The plate's last run left out: one command per number of runs, each with its objects, so
+    that running them regenerates the folder rather than extending the plate to the hammer's runs."""
+    lines = read_jsonl(results_dir / "results.jsonl")
+    partial = tmp_path / "partial"
+    atomic_write_text(partial / "results.jsonl", "".join(json.dumps(r, sort_keys=True) + "\n" for r in lines
+                                                         if not (r["object"] == "plate" and r["run"] == 2)))
+    (partial / "invocations.jsonl").write_text(json.dumps({"wall_s": 1.0}) + "\n")
+    text = write_report(partial, tmp_path / "rep").read_text()
+    assert "Runs per object: hammer 3, plate 2" in text
+    assert re.search(r"`graspaff experiment --objects hammer --algorithms learned,fixed,fixed-best --runs 3 [^`]*--out DIR` "
+                     r"then `graspaff experiment --objects plate --algorithms learned,fixed,fixed-best --runs 2 [^`]*--out DIR`",
+                     text), [ln for ln in text.splitlines() if "Regenerate" in ln]

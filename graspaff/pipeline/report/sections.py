@@ -154,7 +154,13 @@ def _provenance(src: Path, records: list[ResultsRecord], config: dict[str, Any] 
     fingerprint = (config or {}).get("fingerprint") or records[0].params
     versions = sorted({r.code_version for r in records})
     n_runs = {o: len({r.run for r in records if r.object == o}) for o in objs}
-    command = reproduce_command(fingerprint, objs, algs, 1 + max(r.run for r in records))
+    # One command per number of runs: a folder whose objects reached different runs (a study
+    # still running, or resumed with fewer objects) is regenerated as it is, not extended.
+    by_runs: dict[int, list[str]] = {}
+    for o in objs:
+        by_runs.setdefault(1 + max(r.run for r in records if r.object == o), []).append(o)
+    commands = " then ".join(f"`{reproduce_command(fingerprint, group, algs, runs)}`"
+                             for runs, group in sorted(by_runs.items(), reverse=True))
     return [
         f"Results folder: `{src}`  ",
         f"Code version: {', '.join(f'`{v}`' for v in versions)}  ",
@@ -179,10 +185,10 @@ def _provenance(src: Path, records: list[ResultsRecord], config: dict[str, Any] 
         "",
         f"Regenerate the folder, models and demonstrations included (the same numbers, every seed "
         f"follows from the master seed), with the code at {', '.join(f'`{v}`' for v in versions)} "
-        f"installed from its lock: `{command}` (DIR: an empty folder, or this one to resume it"
+        f"installed from its lock: {commands} (DIR: an empty folder, or this one to resume it"
         + "".join(f"; code older than the `--{flag}` flag has no `--{flag} {OFF}` and {what}"
                   for flag, what in (("race", "always selects exactly"), ("sequential", "simulates every posture"))
-                  if f"--{flag} {OFF}" in command) + ").",
+                  if f"--{flag} {OFF}" in commands) + ").",
         "",
     ]
 
