@@ -4,16 +4,20 @@
 For every grasp type, the family's nominal posture (approach angle 0, the band's middle,
 resting on the object) and then, if it does not qualify, the family's noise-free postures of
 ``--draws`` variability draws in turn, are tested under the default protocol with the type's
-synergy. The first that holds *as its type* (a precision type as a ``pinch``, a power type as
-a ``wrap``; failing that, the first that holds at all, its class in the note) and whose two shifted copies fail as ``tests/sim/test_known_good.py`` asks
+synergy. Of those that hold *as their type* (a precision type as a ``pinch``, a power type as
+a ``wrap``; failing that, of those that hold at all, the class in the note) and whose two shifted copies fail as ``tests/sim/test_known_good.py`` asks
 (15 cm back along the hand's -z: ``no_contact``; forward by 3 cm, or by the posture's palm
 distance from its reference point + 5 mm where that is more, as for a pinch of a spoon's
-handle 5 cm above the palm (``into_m``): ``penetration``) replaces that
-type's ``"family"`` posture in ``tests/sim/fixtures/known_good/<object>.json``; postures of
-other provenance stay. It is also tested under the former protocol, and ``protocols`` lists
-both where it passes both.
+handle 5 cm above the palm (``into_m``): ``penetration``), the one with the largest margin
+(the smaller of ``1 - displacement / max_displacement`` and ``1 - rotation / max_rotation`` under
+the reference protocol, in the note) replaces that type's ``"family"`` posture in
+``tests/sim/fixtures/known_good/<object>.json``: a known-good posture at the edge of a limit
+flips with a solver release or a finer step, and then tests nothing. (Until 2026-12-22 the first
+qualifying candidate was taken; the fixtures made then stay until their type is regenerated.)
+Postures of other provenance stay. It is also tested under the former protocol, and
+``protocols`` lists both where it passes both.
 
-    .venv/bin/python scripts/family_fixtures.py [--objects hammer,spoon] [--draws 24]
+    .venv/bin/python scripts/family_fixtures.py [--objects hammer,spoon] [--grasps rim] [--draws 24]
 """
 
 from __future__ import annotations
@@ -70,7 +74,9 @@ def qualifying(family, draws: int, seed: int) -> dict | None:
         good = res.success[:n] & away & pushed_in
     if not good.any():
         return None
-    k = int(np.argmax(good))
+    limits = PROTOCOLS["reference"]
+    margin = np.minimum(1.0 - res.displacement[:n] / limits.max_displacement, 1.0 - res.rotation[:n] / limits.max_rotation)
+    k = int(np.argmax(np.where(good, margin, -np.inf)))
     protocols = [name for name, (r, a, i) in checks.items() if r.success[k] and a[k] and i[k]]
     return {
         "grasp_type": family.name,
@@ -80,7 +86,8 @@ def qualifying(family, draws: int, seed: int) -> dict | None:
         "note": (
             f"family posture ({labels[k]}) of sim.teacher.grasps: reference protocol "
             f"{1e3 * res.displacement[k]:.1f} mm / {np.degrees(res.rotation[k]):.1f} deg from placement, closes as "
-            f"{res.contact_class[k]}, grip {res.grip_force[k]:.1f} N"
+            f"{res.contact_class[k]}, grip {res.grip_force[k]:.1f} N, margin {margin[k]:.2f} (the largest of "
+            f"{int(good.sum())} qualifying of {n} candidates)"
         ),
         "protocols": sorted(protocols, key=list(PROTOCOLS).index),
         "family": True,
@@ -92,6 +99,8 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--objects", type=object_list, default=tuple(OBJECTS), metavar="A,B,...",
                     help="objects, comma separated (default: all)")
+    ap.add_argument("--grasps", type=lambda s: tuple(s.split(",")), metavar="A,B,...",
+                    help="grasp types to regenerate, comma separated (default: every type of each object)")
     ap.add_argument("--draws", type=int, default=24)
     ap.add_argument("--seed", type=int, default=5)
     args = ap.parse_args(argv)
@@ -99,7 +108,11 @@ def main(argv: list[str] | None = None) -> int:
     for name in args.objects:
         path = FIXTURES / f"{name}.json"
         data = json.loads(path.read_text()) if path.exists() else {"object": name, "postures": []}
-        for family in grasp_families(name).values():
+        families = grasp_families(name)
+        unknown = set(args.grasps or ()) - set(families)
+        if unknown:
+            ap.error(f"--grasps: {sorted(unknown)} are not grasp types of {name} ({', '.join(families)})")
+        for family in (f for f in families.values() if args.grasps is None or f.name in args.grasps):
             found = qualifying(family, args.draws, args.seed)
             if found is None:
                 missing.append(f"{name}:{family.name}")
