@@ -2,9 +2,8 @@
 """Known-good fixtures from the teacher's families: one posture per grasp type.
 
 For every grasp type, the family's nominal posture (approach angle 0, the band's middle,
-resting on the object) and then, if it does not qualify, the family's noise-free postures of
-``--draws`` variability draws in turn, are tested under the default protocol with the type's
-synergy. Of those that hold *as their type* (a precision type as a ``pinch``, a power type as
+resting on the object) and the family's noise-free postures of ``--draws`` variability draws
+are tested under the default protocol with the type's synergy. Of those that hold *as their type* (a precision type as a ``pinch``, a power type as
 a ``wrap``; failing that, of those that hold at all, the class in the note) and whose two shifted copies fail as ``tests/sim/test_known_good.py`` asks
 (15 cm back along the hand's -z: ``no_contact``; forward by 3 cm, or by the posture's palm
 distance from its reference point + 5 mm where that is more, as for a pinch of a spoon's
@@ -104,15 +103,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--draws", type=int, default=24)
     ap.add_argument("--seed", type=int, default=5)
     args = ap.parse_args(argv)
+    types = {name: grasp_families(name) for name in args.objects}
+    unknown = set(args.grasps or ()) - {t for families in types.values() for t in families}
+    if unknown:
+        ap.error(f"--grasps: {sorted(unknown)} are grasp types of none of {', '.join(args.objects)}")
     missing = []
     for name in args.objects:
         path = FIXTURES / f"{name}.json"
         data = json.loads(path.read_text()) if path.exists() else {"object": name, "postures": []}
-        families = grasp_families(name)
-        unknown = set(args.grasps or ()) - set(families)
-        if unknown:
-            ap.error(f"--grasps: {sorted(unknown)} are not grasp types of {name} ({', '.join(families)})")
-        for family in (f for f in families.values() if args.grasps is None or f.name in args.grasps):
+        for family in (f for f in types[name].values() if args.grasps is None or f.name in args.grasps):
             found = qualifying(family, args.draws, args.seed)
             if found is None:
                 missing.append(f"{name}:{family.name}")

@@ -40,6 +40,11 @@ def test_objects_are_one_comma_separated_argument(name, tmp_path):
     assert not (tmp_path / "never").exists()
 
 
+def test_family_fixtures_refuses_a_grasp_type_of_none_of_its_objects():
+    proc = _run("family_fixtures", "--objects", "hammer,spoon", "--grasps", "power,rim")
+    assert proc.returncode == 2 and "--grasps: ['rim'] are grasp types of none of hammer, spoon" in proc.stderr, proc.stderr
+
+
 def test_a_grasp_protocol_override_is_refused_by_its_field(tmp_path):
     proc = _run("verdict_agreement", "--candidate", "reference:push_lod=0", "--out", str(tmp_path / "never"))
     assert proc.returncode == 2 and "--candidate: 'push_lod=0' is not field=value" in proc.stderr, proc.stderr
